@@ -1,0 +1,57 @@
+"""driveby: drive-by bridge monitoring.
+
+Simulate vehicles crossing a bridge over a rough road (vehicle-bridge interaction by
+finite elements and Newmark-beta) and study which bridge frequencies show in the
+vehicle's response.
+
+Units and signs, once for the whole package: SI units (m, s, kg, N, Pa, Hz for
+frequencies, rad/s for circular frequencies, rad/m for wavenumbers). x runs along the
+bridge from its left support (x = 0) in the direction of travel. Vertical displacements,
+velocities, accelerations and forces are positive upward; vehicle DOFs are measured from
+their static equilibrium on a flat road; a contact force is the force on the surface
+beneath the contact (a weight is negative). Rotations are counter-clockwise positive
+(dw/dx for the bridge, nose-up for a vehicle's pitch).
+"""
+
+from ._validation import DrivebyError, InputError, TimeStepWarning
+from .bridge import Bridge, ModalResult
+from .kinematics import ConstantAcceleration, ConstantSpeed, SpeedHistory, SpeedProfile
+from .newmark import AVERAGE_ACCELERATION, Newmark
+from .results import SimulationResult, VehicleResponse
+from .road import ISO_CLASSES, Harmonics, RoadProfile
+from .solver import TimeStepRule, simulate, time_step_rule
+from .spectra import ExpectedFrequencies, Spectrum, amplitude_spectrum, expected_frequencies
+from .vehicles import GRAVITY, HalfCar, QuarterCar, SprungMass, Vehicle
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AVERAGE_ACCELERATION",
+    "GRAVITY",
+    "ISO_CLASSES",
+    "Bridge",
+    "ConstantAcceleration",
+    "ConstantSpeed",
+    "DrivebyError",
+    "ExpectedFrequencies",
+    "HalfCar",
+    "Harmonics",
+    "InputError",
+    "ModalResult",
+    "Newmark",
+    "QuarterCar",
+    "RoadProfile",
+    "SimulationResult",
+    "SpeedHistory",
+    "SpeedProfile",
+    "Spectrum",
+    "SprungMass",
+    "TimeStepRule",
+    "TimeStepWarning",
+    "Vehicle",
+    "VehicleResponse",
+    "amplitude_spectrum",
+    "expected_frequencies",
+    "simulate",
+    "time_step_rule",
+]

@@ -1,0 +1,101 @@
+"""Input validation at the public boundary.
+
+Every check raises :class:`InputError` (a :class:`ValueError`) whose message names the
+parameter, the value it received and what is accepted.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+
+class DrivebyError(Exception):
+    """Base class of driveby's own exceptions."""
+
+
+class InputError(DrivebyError, ValueError):
+    """A parameter has a value that driveby does not accept."""
+
+
+class TimeStepWarning(UserWarning):
+    """The time step is coarser than driveby's accuracy rule asks for."""
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def real(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float or raise naming ``name``."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"`{name}` must be a real number, got {_show(value)}.") from None
+    if not math.isfinite(out):
+        raise InputError(f"`{name}` must be finite, got {out}.")
+    return out
+
+
+def positive(name: str, value: Any) -> float:
+    """A finite number > 0."""
+    out = real(name, value)
+    if out <= 0.0:
+        raise InputError(f"`{name}` must be > 0, got {out}.")
+    return out
+
+
+def non_negative(name: str, value: Any) -> float:
+    """A finite number >= 0."""
+    out = real(name, value)
+    if out < 0.0:
+        raise InputError(f"`{name}` must be >= 0, got {out}.")
+    return out
+
+
+def positive_int(name: str, value: Any) -> int:
+    """An integer >= 1 (bools are refused)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"`{name}` must be an integer >= 1, got {_show(value)}.")
+    if value < 1:
+        raise InputError(f"`{name}` must be an integer >= 1, got {value}.")
+    return int(value)
+
+
+def choice(name: str, value: Any, options: Iterable[str]) -> str:
+    """One of a fixed set of strings."""
+    opts = tuple(options)
+    if value not in opts:
+        raise InputError(f"`{name}` must be one of {', '.join(map(repr, opts))}; got {_show(value)}.")
+    return value
+
+
+def finite_array(name: str, value: Any, *, ndim: int | None = None) -> np.ndarray:
+    """A float array with no NaN or inf."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"`{name}` must be an array of real numbers, got {_show(value)}.") from None
+    if ndim is not None and arr.ndim != ndim:
+        raise InputError(f"`{name}` must be {ndim}-dimensional, got shape {arr.shape}.")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
+        raise InputError(f"`{name}` must be finite; element {bad} is {arr.ravel()[bad]}.")
+    return arr
+
+
+def per_element(name: str, value: Any, n: int, *, strictly_positive: bool = True) -> np.ndarray:
+    """A scalar broadcast to ``n`` values, or an array of exactly ``n`` values."""
+    arr = finite_array(name, value)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    elif arr.shape != (n,):
+        raise InputError(f"`{name}` must be a number or an array of {n} values, got shape {arr.shape}.")
+    if strictly_positive and np.any(arr <= 0.0):
+        bad = int(np.flatnonzero(arr <= 0.0)[0])
+        raise InputError(f"`{name}` must be > 0; element {bad} is {arr[bad]}.")
+    return arr

@@ -1,0 +1,384 @@
+"""Finite-element bridge: 2D Euler-Bernoulli frame elements on point supports.
+
+Sign conventions: x (m) along the bridge from its left end; vertical displacement w (m)
+positive upward; rotation theta = dw/dx (rad), counter-clockwise positive; axial
+displacement u (m) positive in +x. Each node carries (u, w, theta): 3 DOF per node,
+6 per element, as in the paper (Section 3).
+
+The first support is a pin (u and w restrained), every other support a roller (w
+restrained). The beam is straight and horizontal and its loads are vertical, so the
+axial DOFs are exactly uncoupled from the flexural ones in K, M and the Rayleigh damping
+(a test checks this); the time integration therefore carries only the flexural DOFs
+(w, theta), on which the axial ones have no influence. Modal analysis reports flexural
+modes only; axial modes exist in the full model and are excluded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ._validation import InputError, non_negative, per_element, positive, positive_int
+
+
+@dataclass(frozen=True)
+class ModalResult:
+    """Flexural modes of a bridge.
+
+    Attributes
+    ----------
+    frequencies : ndarray
+        Natural frequencies f_n (Hz), ascending.
+    angular_frequencies : ndarray
+        omega_n = 2 pi f_n (rad/s).
+    node_positions : ndarray
+        x of the nodes (m).
+    vertical_shapes : ndarray
+        (n_modes, n_nodes) vertical displacement of each mode at the nodes, mass-normalised
+        (phi^T M phi = 1, in m / sqrt(kg)... per unit modal coordinate).
+    """
+
+    frequencies: np.ndarray
+    angular_frequencies: np.ndarray
+    node_positions: np.ndarray
+    vertical_shapes: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Bridge:
+    """A straight bridge of frame elements on point supports.
+
+    Use :meth:`simply_supported` or :meth:`continuous`; the constructor takes the mesh
+    directly.
+
+    Parameters
+    ----------
+    node_positions : array_like
+        x of the nodes (m), strictly increasing, first at 0.
+    flexural_rigidity : array_like
+        EI of each element (N m^2).
+    axial_rigidity : array_like
+        EA of each element (N).
+    mass_per_length : array_like
+        Mass per unit length of each element (kg/m).
+    support_positions : sequence of float
+        x of the supports (m); each must be a node. The first is a pin, the rest rollers.
+    damping_ratio : float or (float, float)
+        Rayleigh damping: the damping ratios of the two flexural modes ``damping_modes``
+        (default 0: undamped).
+    damping_modes : (int, int)
+        1-based numbers of the flexural modes that get ``damping_ratio``.
+    """
+
+    node_positions: np.ndarray
+    flexural_rigidity: np.ndarray
+    axial_rigidity: np.ndarray
+    mass_per_length: np.ndarray
+    support_positions: tuple[float, ...]
+    damping_ratio: tuple[float, float] = (0.0, 0.0)
+    damping_modes: tuple[int, int] = (1, 2)
+    _support_nodes: tuple[int, ...] = field(default=(), repr=False)
+
+    def __post_init__(self) -> None:
+        x = np.asarray(self.node_positions, dtype=float)
+        if x.ndim != 1 or x.size < 2 or not np.all(np.isfinite(x)):
+            raise InputError("`node_positions` must be a finite 1-D array of at least 2 nodes.")
+        if np.any(np.diff(x) <= 0):
+            raise InputError("`node_positions` must be strictly increasing.")
+        if x[0] != 0.0:
+            raise InputError(f"`node_positions` must start at 0, got {x[0]}.")
+        n_el = x.size - 1
+        object.__setattr__(self, "node_positions", x)
+        for name in ("flexural_rigidity", "axial_rigidity", "mass_per_length"):
+            object.__setattr__(self, name, per_element(name, getattr(self, name), n_el))
+        sup = tuple(float(s) for s in self.support_positions)
+        if len(sup) < 2:
+            raise InputError(f"`support_positions` must hold at least 2 supports, got {sup}.")
+        nodes = []
+        for s in sup:
+            i = int(np.argmin(np.abs(x - s)))
+            if abs(x[i] - s) > 1e-9 * x[-1]:
+                raise InputError(f"`support_positions` entry {s} m is not at a node.")
+            nodes.append(i)
+        if len(set(nodes)) != len(nodes):
+            raise InputError(f"`support_positions` must be distinct, got {sup}.")
+        object.__setattr__(self, "support_positions", sup)
+        object.__setattr__(self, "_support_nodes", tuple(nodes))
+        ratio = self.damping_ratio
+        ratio = (ratio, ratio) if np.ndim(ratio) == 0 else tuple(ratio)
+        if len(ratio) != 2:
+            raise InputError(f"`damping_ratio` must be a number or a pair, got {self.damping_ratio!r}.")
+        ratio = (non_negative("damping_ratio", ratio[0]), non_negative("damping_ratio", ratio[1]))
+        object.__setattr__(self, "damping_ratio", ratio)
+        modes = tuple(positive_int("damping_modes", m) for m in self.damping_modes)
+        if len(modes) != 2 or modes[0] == modes[1]:
+            raise InputError(f"`damping_modes` must be two distinct mode numbers, got {modes}.")
+        object.__setattr__(self, "damping_modes", modes)
+
+    # ---------------------------------------------------------------- constructors
+    @classmethod
+    def simply_supported(
+        cls,
+        length: float,
+        E: float,
+        I: float,  # noqa: E741 (the symbol of the field)
+        mass_per_length: float,
+        area: float,
+        n_elements: int = 20,
+        *,
+        damping_ratio: float | tuple[float, float] = 0.0,
+        damping_modes: tuple[int, int] = (1, 2),
+    ) -> Bridge:
+        """Single simply supported span.
+
+        Parameters
+        ----------
+        length : float
+            Span L (m).
+        E : float or array_like
+            Young's modulus (Pa), per element if an array.
+        I : float or array_like
+            Second moment of area (m^4), per element if an array.
+        mass_per_length : float or array_like
+            Mass per unit length (kg/m).
+        area : float or array_like
+            Cross-sectional area (m^2), for the axial stiffness EA.
+        n_elements : int
+            Number of equal elements.
+        """
+        return cls.continuous(
+            [length], E, I, mass_per_length, area, elements_per_span=n_elements,
+            damping_ratio=damping_ratio, damping_modes=damping_modes,
+        )
+
+    @classmethod
+    def continuous(
+        cls,
+        spans,
+        E: float,
+        I: float,  # noqa: E741
+        mass_per_length: float,
+        area: float,
+        elements_per_span: int = 20,
+        *,
+        damping_ratio: float | tuple[float, float] = 0.0,
+        damping_modes: tuple[int, int] = (1, 2),
+    ) -> Bridge:
+        """Multi-span continuous beam with supports at both ends and between spans.
+
+        ``spans`` are the span lengths (m); other parameters as :meth:`simply_supported`,
+        ``elements_per_span`` equal elements in each span.
+        """
+        spans_a = np.atleast_1d(np.asarray(spans, dtype=float))
+        if spans_a.ndim != 1 or spans_a.size == 0:
+            raise InputError(f"`spans` must be a non-empty list of lengths, got {spans!r}.")
+        for i, s in enumerate(spans_a):
+            positive(f"spans[{i}]" if spans_a.size > 1 else "length", s)
+        ne = positive_int("elements_per_span" if spans_a.size > 1 else "n_elements",
+                          elements_per_span)
+        supports = np.concatenate([[0.0], np.cumsum(spans_a)])
+        x = np.concatenate(
+            [np.linspace(a, b, ne + 1)[:-1] for a, b in zip(supports[:-1], supports[1:], strict=True)]
+            + [[supports[-1]]]
+        )
+        n_el = x.size - 1
+        e = per_element("E", E, n_el)
+        i_ = per_element("I", I, n_el)
+        a = per_element("area", area, n_el)
+        m = per_element("mass_per_length", mass_per_length, n_el)
+        return cls(
+            node_positions=x, flexural_rigidity=e * i_, axial_rigidity=e * a,
+            mass_per_length=m, support_positions=tuple(supports),
+            damping_ratio=damping_ratio, damping_modes=damping_modes,
+        )
+
+    def with_stiffness_factor(self, factor: float, *, x_range: tuple[float, float]) -> Bridge:
+        """A copy whose elements with midpoints in ``x_range`` (m) have EI scaled by ``factor``.
+
+        A damaged zone is a factor < 1.
+        """
+        f = positive("factor", factor)
+        mid = 0.5 * (self.node_positions[1:] + self.node_positions[:-1])
+        sel = (mid >= x_range[0]) & (mid <= x_range[1])
+        if not np.any(sel):
+            raise InputError(f"`x_range` {x_range} contains no element midpoint.")
+        ei = self.flexural_rigidity.copy()
+        ei[sel] *= f
+        return Bridge(self.node_positions, ei, self.axial_rigidity, self.mass_per_length,
+                      self.support_positions, self.damping_ratio, self.damping_modes)
+
+    # ---------------------------------------------------------------- geometry
+    @property
+    def length(self) -> float:
+        """Total length (m)."""
+        return float(self.node_positions[-1])
+
+    @property
+    def n_elements(self) -> int:
+        return self.node_positions.size - 1
+
+    @property
+    def spans(self) -> np.ndarray:
+        """Span lengths (m)."""
+        return np.diff(np.sort(np.asarray(self.support_positions)))
+
+    @property
+    def midspans(self) -> np.ndarray:
+        """x (m) of the middle of every span."""
+        s = np.sort(np.asarray(self.support_positions))
+        return 0.5 * (s[1:] + s[:-1])
+
+    # ---------------------------------------------------------------- matrices
+    @cached_property
+    def _full_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """Full K and M (3 DOF per node, order u, w, theta per node), unconstrained."""
+        n = 3 * self.node_positions.size
+        k = np.zeros((n, n))
+        m = np.zeros((n, n))
+        lens = np.diff(self.node_positions)
+        for e, le in enumerate(lens):
+            ke, me = _frame_element(le, self.flexural_rigidity[e], self.axial_rigidity[e],
+                                    self.mass_per_length[e])
+            idx = np.arange(3 * e, 3 * e + 6)
+            k[np.ix_(idx, idx)] += ke
+            m[np.ix_(idx, idx)] += me
+        return k, m
+
+    @cached_property
+    def free_dofs(self) -> np.ndarray:
+        """Indices (into the 3-per-node numbering) of the unrestrained DOFs."""
+        fixed = {3 * self._support_nodes[0]}  # pin: u
+        fixed |= {3 * i + 1 for i in self._support_nodes}  # every support: w
+        return np.array([d for d in range(3 * self.node_positions.size) if d not in fixed])
+
+    @cached_property
+    def flexural_dofs(self) -> np.ndarray:
+        """Indices of the free flexural DOFs (w and theta), in node order."""
+        f = self.free_dofs
+        return f[f % 3 != 0]
+
+    def matrices(self, which: str = "flexural") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Constrained stiffness, mass and damping matrices (K, M, C).
+
+        ``which="flexural"`` (w, theta DOFs: what the solver integrates) or ``"free"``
+        (every unrestrained DOF, axial included). SI units (N/m, kg, N s/m and the
+        rotational equivalents).
+        """
+        if which not in ("flexural", "free"):
+            raise InputError(f"`which` must be 'flexural' or 'free', got {which!r}.")
+        k, m = self._full_matrices
+        d = self.flexural_dofs if which == "flexural" else self.free_dofs
+        kk, mm = k[np.ix_(d, d)], m[np.ix_(d, d)]
+        alpha, beta = self.rayleigh_coefficients
+        return kk, mm, alpha * mm + beta * kk
+
+    @cached_property
+    def rayleigh_coefficients(self) -> tuple[float, float]:
+        """(alpha, beta) of C = alpha M + beta K from the damping ratios of two modes."""
+        z1, z2 = self.damping_ratio
+        if z1 == 0.0 and z2 == 0.0:
+            return 0.0, 0.0
+        i, j = self.damping_modes
+        w = self.modal_analysis(max(i, j)).angular_frequencies
+        wi, wj = w[i - 1], w[j - 1]
+        # zeta = alpha / (2 omega) + beta omega / 2 at both modes
+        a = np.array([[1 / (2 * wi), wi / 2], [1 / (2 * wj), wj / 2]])
+        alpha, beta = np.linalg.solve(a, [z1, z2])
+        return float(alpha), float(beta)
+
+    # ---------------------------------------------------------------- modal analysis
+    def modal_analysis(self, n_modes: int = 3) -> ModalResult:
+        """The first ``n_modes`` flexural modes (frequencies and mass-normalised shapes)."""
+        from scipy.linalg import eigh
+
+        n = positive_int("n_modes", n_modes)
+        k, m = self._full_matrices
+        d = self.flexural_dofs
+        if n > d.size:
+            raise InputError(f"`n_modes` must be <= {d.size} for this mesh, got {n}.")
+        lam, vec = eigh(k[np.ix_(d, d)], m[np.ix_(d, d)], subset_by_index=[0, n - 1])
+        omega = np.sqrt(np.maximum(lam, 0.0))
+        shapes = np.zeros((n, self.node_positions.size))
+        w_rows = d % 3 == 1
+        shapes[:, d[w_rows] // 3] = vec[w_rows].T
+        return ModalResult(omega / (2 * np.pi), omega, self.node_positions.copy(), shapes)
+
+    def frequencies(self, n_modes: int = 3) -> np.ndarray:
+        """Natural frequencies (Hz) of the first ``n_modes`` flexural (vertical) modes."""
+        return self.modal_analysis(n_modes).frequencies
+
+    # ---------------------------------------------------------------- interpolation
+    def locate(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Element index and local coordinate xi in [0, 1] of positions x on the bridge.
+
+        Positions outside [0, L] get element -1.
+        """
+        xa = np.asarray(x, dtype=float)
+        xn = self.node_positions
+        e = np.clip(np.searchsorted(xn, xa, side="right") - 1, 0, xn.size - 2)
+        le = xn[e + 1] - xn[e]
+        xi = (xa - xn[e]) / le
+        on = (xa >= 0.0) & (xa <= self.length)
+        return np.where(on, e, -1), np.where(on, xi, 0.0)
+
+    def shape_functions(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Cubic Hermite interpolation at positions x.
+
+        Returns
+        -------
+        element : ndarray of int
+            Element under each x (-1 off the bridge).
+        n, dn, ddn : ndarray
+            (..., 4) values of N, dN/dx (1/m) and d2N/dx2 (1/m^2) for the element DOFs
+            (w_i, theta_i, w_j, theta_j); zero off the bridge.
+        """
+        e, xi = self.locate(x)
+        le = np.diff(self.node_positions)[np.maximum(e, 0)]
+        n, dn, ddn = hermite(xi, le)
+        off = (e < 0)[..., None]
+        return e, np.where(off, 0.0, n), np.where(off, 0.0, dn), np.where(off, 0.0, ddn)
+
+    @cached_property
+    def element_dofs(self) -> np.ndarray:
+        """(n_elements, 4) index of each element's (w_i, theta_i, w_j, theta_j) among the
+        flexural DOFs, -1 where the DOF is restrained."""
+        pos = -np.ones(3 * self.node_positions.size, dtype=np.int64)
+        pos[self.flexural_dofs] = np.arange(self.flexural_dofs.size)
+        e = np.arange(self.n_elements)
+        return np.stack([pos[3 * e + 1], pos[3 * e + 2], pos[3 * e + 4], pos[3 * e + 5]], axis=1)
+
+
+def hermite(xi, le) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cubic Hermite shape functions of a beam element of length ``le`` at local xi.
+
+    Returns N, dN/dx and d2N/dx2, each (..., 4), for DOFs (w_i, theta_i, w_j, theta_j).
+    """
+    xi = np.asarray(xi, dtype=float)
+    le = np.asarray(le, dtype=float)
+    n = np.stack([1 - 3 * xi**2 + 2 * xi**3, le * (xi - 2 * xi**2 + xi**3),
+                  3 * xi**2 - 2 * xi**3, le * (-(xi**2) + xi**3)], axis=-1)
+    dn = np.stack([(-6 * xi + 6 * xi**2) / le, 1 - 4 * xi + 3 * xi**2,
+                   (6 * xi - 6 * xi**2) / le, -2 * xi + 3 * xi**2], axis=-1)
+    ddn = np.stack([(-6 + 12 * xi) / le**2, (-4 + 6 * xi) / le,
+                    (6 - 12 * xi) / le**2, (-2 + 6 * xi) / le], axis=-1)
+    return n, dn, ddn
+
+
+def _frame_element(le: float, ei: float, ea: float, mbar: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and consistent mass of a 2D frame element (u, w, theta at both ends)."""
+    k = np.zeros((6, 6))
+    m = np.zeros((6, 6))
+    ax = [0, 3]
+    k[np.ix_(ax, ax)] = ea / le * np.array([[1, -1], [-1, 1]])
+    m[np.ix_(ax, ax)] = mbar * le / 6 * np.array([[2, 1], [1, 2]])
+    b = [1, 2, 4, 5]
+    l2 = le * le
+    k[np.ix_(b, b)] = ei / le**3 * np.array(
+        [[12, 6 * le, -12, 6 * le], [6 * le, 4 * l2, -6 * le, 2 * l2],
+         [-12, -6 * le, 12, -6 * le], [6 * le, 2 * l2, -6 * le, 4 * l2]])
+    m[np.ix_(b, b)] = mbar * le / 420 * np.array(
+        [[156, 22 * le, 54, -13 * le], [22 * le, 4 * l2, 13 * le, -3 * l2],
+         [54, 13 * le, 156, -22 * le], [-13 * le, -3 * l2, -22 * le, 4 * l2]])
+    return k, m

@@ -1,0 +1,241 @@
+"""The result of a simulation, and its export to NetCDF.
+
+Units: s, m, m/s, m/s^2, N. Displacements and accelerations positive upward; vehicle
+DOFs measured from static equilibrium on a flat road; contact forces are the force on
+the surface beneath the contact, positive upward (a weight is negative).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._validation import InputError
+from .bridge import Bridge, hermite
+from .kinematics import SpeedProfile
+from .road import RoadProfile
+from .solver import TimeStepRule
+from .spectra import Spectrum, amplitude_spectrum
+from .vehicles import Vehicle
+
+
+@dataclass(frozen=True, eq=False)
+class VehicleResponse:
+    """Every DOF of one vehicle: (n_dof, nt) arrays, DOFs named by ``dof_names``."""
+
+    dof_names: tuple[str, ...]
+    displacement: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Time histories of a VBI run (see the module docstring for units and signs).
+
+    Attributes
+    ----------
+    time : ndarray
+        (nt,) s.
+    contact_vehicle : ndarray
+        (n_contacts,) vehicle index of every contact (vehicles' contacts, front first).
+    contact_positions : ndarray
+        (n_contacts, nt) x of every contact (m).
+    contact_force : ndarray
+        (n_contacts, nt) force on the surface beneath, positive upward (N).
+    contact_displacement, contact_velocity, contact_acceleration : ndarray
+        (n_contacts, nt) bridge plus road under each contact, and its time derivatives:
+        the ground truth of the contact-point response.
+    road_elevation : ndarray
+        (n_contacts, nt) r(x) under each contact (m).
+    """
+
+    time: np.ndarray
+    bridge: Bridge
+    vehicles: tuple[Vehicle, ...]
+    offsets: np.ndarray
+    road: RoadProfile
+    speed: SpeedProfile
+    start: str
+    dt: float
+    rigid_bridge: bool
+    time_step_rule: TimeStepRule
+    contact_vehicle: np.ndarray
+    contact_positions: np.ndarray
+    contact_force: np.ndarray
+    contact_displacement: np.ndarray
+    contact_velocity: np.ndarray
+    contact_acceleration: np.ndarray
+    road_elevation: np.ndarray
+    vehicle_states: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...] = field(repr=False)
+    bridge_dof_displacement: np.ndarray | None = field(default=None, repr=False)
+    bridge_dof_acceleration: np.ndarray | None = field(default=None, repr=False)
+    gravity: float = 9.81
+    approach_length: float = 0.0
+    exit_length: float = 0.0
+
+    # ------------------------------------------------------------------ vehicles
+    @property
+    def n_vehicles(self) -> int:
+        return len(self.vehicles)
+
+    def vehicle(self, i: int) -> VehicleResponse:
+        """All DOFs of vehicle ``i`` (0 = rear)."""
+        self._check_vehicle(i)
+        d, v, a = self.vehicle_states[i]
+        return VehicleResponse(self.vehicles[i].dof_names, d, v, a)
+
+    def _body(self, k: int) -> np.ndarray:
+        return np.stack([s[k][veh.body_dof] for s, veh in
+                         zip(self.vehicle_states, self.vehicles, strict=True)])
+
+    @property
+    def vehicle_displacement(self) -> np.ndarray:
+        """(n_vehicles, nt) body (sprung mass) vertical displacement (m)."""
+        return self._body(0)
+
+    @property
+    def vehicle_velocity(self) -> np.ndarray:
+        """(n_vehicles, nt) body vertical velocity (m/s)."""
+        return self._body(1)
+
+    @property
+    def vehicle_acceleration(self) -> np.ndarray:
+        """(n_vehicles, nt) body (sprung mass) vertical acceleration (m/s^2)."""
+        return self._body(2)
+
+    def _front(self) -> np.ndarray:
+        return np.array([int(np.flatnonzero(self.contact_vehicle == i)[0])
+                         for i in range(self.n_vehicles)])
+
+    @property
+    def contact_position(self) -> np.ndarray:
+        """(n_vehicles, nt) x of each vehicle's front contact (m)."""
+        return self.contact_positions[self._front()]
+
+    @property
+    def lift_off(self) -> np.ndarray:
+        """(n_contacts, nt) True where the contact force is tensile (the tyre would lift)."""
+        return self.contact_force > 0.0
+
+    def on_bridge(self, i: int = 0) -> np.ndarray:
+        """(nt,) True while vehicle ``i`` is on the bridge: from its front contact reaching
+        x = 0 to its rear contact reaching x = L."""
+        self._check_vehicle(i)
+        rows = self.contact_positions[self.contact_vehicle == i]
+        return (rows[0] >= 0.0) & (rows[-1] <= self.bridge.length + 1e-12)
+
+    def spectrum(self, i: int = 0, *, window: str | None = None, zero_pad: int = 1,
+                 on_bridge_only: bool = True) -> Spectrum:
+        """Amplitude spectrum of vehicle ``i``'s body acceleration while on the bridge."""
+        sel = self.on_bridge(i) if on_bridge_only else np.ones(self.time.size, bool)
+        return amplitude_spectrum(self.time[sel], self.vehicle_acceleration[i][sel],
+                                  window=window, zero_pad=zero_pad)
+
+    def _check_vehicle(self, i: int) -> None:
+        if not (isinstance(i, (int, np.integer)) and 0 <= i < self.n_vehicles):
+            raise InputError(f"vehicle index must be in 0..{self.n_vehicles - 1}, got {i!r}.")
+
+    # ------------------------------------------------------------------ bridge
+    def _bridge_at(self, x, history: np.ndarray | None, name: str) -> np.ndarray:
+        if self.rigid_bridge:
+            return np.zeros((np.size(x), self.time.size)).squeeze()
+        if history is None:
+            raise InputError(f"`{name}` needs the bridge history: simulate(..., store_bridge=True).")
+        xa = np.atleast_1d(np.asarray(x, dtype=float))
+        if np.any((xa < 0) | (xa > self.bridge.length)):
+            raise InputError(f"`x` must lie on the bridge [0, {self.bridge.length}] m, got {x!r}.")
+        e, xi = self.bridge.locate(xa)
+        le = np.diff(self.bridge.node_positions)[e]
+        n, _, _ = hermite(xi, le)
+        dofs = self.bridge.element_dofs[e]
+        out = np.zeros((xa.size, self.time.size))
+        for p in range(xa.size):
+            for q in range(4):
+                if dofs[p, q] >= 0:
+                    out[p] += n[p, q] * history[:, dofs[p, q]]
+        return out[0] if np.ndim(x) == 0 else out
+
+    def bridge_displacement(self, x) -> np.ndarray:
+        """Vertical displacement history (m) at position(s) x (m): (nt,) or (len(x), nt)."""
+        return self._bridge_at(x, self.bridge_dof_displacement, "bridge_displacement")
+
+    def bridge_acceleration(self, x) -> np.ndarray:
+        """Vertical acceleration history (m/s^2) at position(s) x (m)."""
+        return self._bridge_at(x, self.bridge_dof_acceleration, "bridge_acceleration")
+
+    @property
+    def midspan_displacement(self) -> np.ndarray:
+        """(n_spans, nt) vertical displacement at the middle of every span (m)."""
+        return np.atleast_2d(self.bridge_displacement(self.bridge.midspans))
+
+    # ------------------------------------------------------------------ export
+    def parameters(self) -> dict[str, Any]:
+        """Plain description of the run (for file metadata and reports)."""
+        return {
+            "start": self.start, "dt": self.dt, "n_steps": int(self.time.size),
+            "rigid_bridge": int(self.rigid_bridge), "gravity": self.gravity,
+            "approach_length": self.approach_length, "exit_length": self.exit_length,
+            "road": self.road.description, "bridge_length": self.bridge.length,
+            "bridge_elements": self.bridge.n_elements,
+            "vehicles": "; ".join(repr(v) for v in self.vehicles),
+            "offsets": self.offsets.tolist(),
+            "speed": repr(self.speed),
+        }
+
+    def to_dataset(self):
+        """An :class:`xarray.Dataset` with every history, units in the attributes."""
+        import xarray as xr
+
+        t = {"time": ("time", self.time, {"units": "s"})}
+        data: dict[str, Any] = {
+            "vehicle_acceleration": (("vehicle", "time"), self.vehicle_acceleration,
+                                     {"units": "m s-2", "long_name": "body acceleration, up"}),
+            "vehicle_displacement": (("vehicle", "time"), self.vehicle_displacement,
+                                     {"units": "m", "long_name": "body displacement, up"}),
+            "contact_position": (("contact", "time"), self.contact_positions, {"units": "m"}),
+            "contact_force": (("contact", "time"), self.contact_force,
+                              {"units": "N", "long_name": "force on the surface, up"}),
+            "contact_displacement": (("contact", "time"), self.contact_displacement,
+                                     {"units": "m"}),
+            "contact_acceleration": (("contact", "time"), self.contact_acceleration,
+                                     {"units": "m s-2"}),
+            "road_elevation": (("contact", "time"), self.road_elevation, {"units": "m"}),
+            "contact_vehicle": ("contact", self.contact_vehicle.astype(np.int32)),
+        }
+        for i, veh in enumerate(self.vehicles):
+            d, v, a = self.vehicle_states[i]
+            dim = f"dof_{i}"
+            data[f"vehicle_{i}_displacement"] = ((dim, "time"), d, {"units": "m or rad"})
+            data[f"vehicle_{i}_acceleration"] = ((dim, "time"), a, {"units": "m s-2 or rad s-2"})
+            data[f"vehicle_{i}_dof_names"] = (dim, np.array(veh.dof_names))
+        coords: dict[str, Any] = dict(t)
+        if not self.rigid_bridge and self.bridge_dof_displacement is not None:
+            mids = self.bridge.midspans
+            coords["midspan_x"] = ("span", mids, {"units": "m"})
+            data["midspan_displacement"] = (("span", "time"), self.midspan_displacement,
+                                            {"units": "m"})
+            data["midspan_acceleration"] = (("span", "time"),
+                                            np.atleast_2d(self.bridge_acceleration(mids)),
+                                            {"units": "m s-2"})
+        attrs = {k: (str(v) if isinstance(v, list) else v) for k, v in self.parameters().items()}
+        attrs["conventions"] = "SI units; displacements and forces positive upward"
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def to_netcdf(self, path) -> None:
+        """Write :meth:`to_dataset` to a NetCDF file (atomically: temporary file, rename)."""
+        import os
+        import tempfile
+        from pathlib import Path
+
+        target = Path(path)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".tmp")
+        os.close(fd)
+        try:
+            self.to_dataset().to_netcdf(tmp, engine="scipy")
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise

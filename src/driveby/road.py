@@ -1,0 +1,432 @@
+"""Road surface profiles r(x): ISO 8608 random roughness, measured samples, smooth road.
+
+Elevation r is in metres, positive upward, as a function of the position x (m) along the
+road (x = 0 at the bridge's left support). Every profile gives r(x), r'(x) and r''(x),
+vectorised.
+
+ISO 8608 (paper Eqs. 1-3)
+-------------------------
+The displacement PSD is G_d(n) = G_d(n0) (n / n0)^-w with n0 = 0.1 cycle/m and w = 2.
+The profile is a sum of harmonics
+
+    r(x) = sum_i d_i cos(k_i x + theta_i),   d_i = sqrt(2 G_d(n_i) dn),
+
+with n_i at the *centre* of the i-th frequency bin of width dn and theta_i uniform on
+[0, 2 pi). Two readings of the phase are offered (``reading``):
+
+- ``"standard"`` (default): k_i = 2 pi n_i, n in cycle/m, the ISO/textbook form;
+- ``"literal"``: k_i = n_i, Eq. (3) of the paper as printed (cos(n_s,i x + theta_i) with
+  n in cycle/m), i.e. the standard profile stretched by 2 pi along x.
+
+The harmonics are synthesised on a grid with one inverse FFT and evaluated between grid
+points by cubic Hermite interpolation (see :class:`_HarmonicGrid`): the cost of evaluating
+a profile at 15 000 points is a few milliseconds, and the values agree with the direct sum
+of cosines to about 1e-5 of the profile's amplitude.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ._validation import InputError, choice, finite_array, non_negative, positive
+
+ISO_CLASSES = "ABCDEFGH"
+#: n0 of ISO 8608 (cycle/m).
+ISO_REFERENCE_FREQUENCY = 0.1
+#: Geometric-mean G_d(n0) of each ISO 8608 class (m^3).
+ISO_GEOMETRIC_MEAN = {c: 16e-6 * 4.0**i for i, c in enumerate(ISO_CLASSES)}
+#: The paper's modified values G_d*(n0) (m^3): class A 0.001e-6; for B and C the square
+#: root of the ISO geometric mean taken in units of 1e-6 m^3 (sqrt(64)e-6, sqrt(256)e-6).
+#: driveby extends the square-root rule to D-H (sqrt(1024)e-6 = 32e-6, ...).
+PAPER_GD0 = {"A": 0.001e-6} | {
+    c: math.sqrt(ISO_GEOMETRIC_MEAN[c] / 1e-6) * 1e-6 for c in ISO_CLASSES[1:]
+}
+#: Default spatial-frequency band (cycle/m) of the ISO preset: 0.01-4 cycle/m (wavelengths
+#: 0.25-100 m), VBI-2D's default and the range that excites road vehicles.
+ISO_DEFAULT_BAND = (0.01, 4.0)
+#: Default bin width (cycle/m) of the ISO preset: the profile does not repeat within 1 km.
+ISO_DEFAULT_DN = 0.001
+#: The paper's band (cycle/m) and bin width (Section 2).
+PAPER_BAND = (1.0, 100.0)
+PAPER_DN = 0.04
+
+Reading = Literal["standard", "literal"]
+
+
+@dataclass(frozen=True)
+class Harmonics:
+    """The harmonic content of a profile: r(x) = sum_i amplitude_i cos(wavenumber_i x + phase_i).
+
+    Attributes
+    ----------
+    wavenumber : ndarray
+        Angular spatial frequency k_i (rad/m). A vehicle at speed v sees k_i v (rad/s).
+    amplitude : ndarray
+        d_i (m), >= 0.
+    phase : ndarray
+        theta_i (rad).
+    spatial_frequency : ndarray
+        n_i as specified (cycle/m): k_i = 2 pi n_i in the standard reading, k_i = n_i in the
+        paper's literal reading.
+    """
+
+    wavenumber: np.ndarray
+    amplitude: np.ndarray
+    phase: np.ndarray
+    spatial_frequency: np.ndarray
+
+    def evaluate_direct(self, x: np.ndarray, derivative: int = 0) -> np.ndarray:
+        """Direct sum of cosines (slow; a reference for tests)."""
+        x = np.asarray(x, dtype=float)
+        out = np.zeros_like(x)
+        for start in range(0, self.wavenumber.size, 256):
+            k = self.wavenumber[start : start + 256, None]
+            arg = k * x.ravel()[None, :] + self.phase[start : start + 256, None]
+            d = self.amplitude[start : start + 256, None] * k**derivative
+            # d^p/dx^p cos(a) = cos(a + p pi/2)
+            out += np.sum(d * np.cos(arg + derivative * np.pi / 2), axis=0).reshape(x.shape)
+        return out
+
+
+class _HarmonicGrid:
+    """Fast evaluation of a harmonic sum whose wavenumbers are equally spaced.
+
+    With k_i = k_0 + i dk, r(x) = Re[exp(i k_0 x) S(x)] where S(x) = sum_i c_i exp(i i dk x)
+    and c_i = d_i exp(i theta_i). S is periodic with period 2 pi / dk and band-limited to
+    M dk, so one inverse FFT gives S and its derivatives on a grid 16 times finer than
+    its shortest wavelength; cubic Hermite interpolation (value and slope at both ends of
+    a grid cell) is accurate to ~(2 pi / 16)^4 / 384 = 6e-5 of the amplitude.
+    """
+
+    OVERSAMPLING = 16
+
+    def __init__(self, harmonics: Harmonics):
+        k = harmonics.wavenumber
+        self.k0 = float(k[0])
+        dk = float(k[1] - k[0]) if k.size > 1 else 1.0
+        m = k.size
+        n = _fast_len(self.OVERSAMPLING * m)
+        self.period = 2.0 * np.pi / dk
+        self.dx = self.period / n
+        c = np.zeros(n, dtype=complex)
+        c[:m] = harmonics.amplitude * np.exp(1j * harmonics.phase)
+        ik = 1j * dk * np.arange(n)
+        # derivatives 0..3 of S on the grid (S is a trigonometric polynomial)
+        self.s = np.stack([np.fft.ifft(c * ik**p) * n for p in range(4)])
+
+    def __call__(self, x: np.ndarray, derivative: int) -> np.ndarray:
+        u = np.mod(x, self.period) / self.dx
+        i0 = np.floor(u).astype(np.intp)
+        t = u - i0
+        n = self.s.shape[1]
+        i0 %= n
+        i1 = (i0 + 1) % n
+        h = self.dx
+        h00 = (1 + 2 * t) * (1 - t) ** 2
+        h10 = t * (1 - t) ** 2
+        h01 = t**2 * (3 - 2 * t)
+        h11 = t**2 * (t - 1)
+
+        def interp(p: int) -> np.ndarray:
+            s, ds = self.s[p], self.s[p + 1]
+            return h00 * s[i0] + h10 * h * ds[i0] + h01 * s[i1] + h11 * h * ds[i1]
+
+        phase = np.exp(1j * self.k0 * x)
+        ik0 = 1j * self.k0
+        # Leibniz rule for d^p/dx^p [exp(i k0 x) S(x)]
+        total = np.zeros(np.shape(x), dtype=complex)
+        for q in range(derivative + 1):
+            total += math.comb(derivative, q) * ik0 ** (derivative - q) * interp(q)
+        return np.real(phase * total)
+
+
+def _fast_len(n: int) -> int:
+    import scipy.fft
+
+    return int(scipy.fft.next_fast_len(int(n)))
+
+
+@dataclass(frozen=True, eq=False)
+class RoadProfile:
+    """A road surface profile r(x) (m, positive upward) along x (m).
+
+    Build one with :meth:`iso8608`, :meth:`from_samples`, :meth:`smooth` or
+    :meth:`from_harmonics`; refine with :meth:`with_tyre_envelope`.
+
+    Attributes
+    ----------
+    description : str
+        What the profile is, for reports.
+    extent : tuple of float
+        Interval of x (m) where the profile is defined (infinite for harmonic profiles).
+    harmonics : Harmonics or None
+        The harmonic content (random profiles), else None.
+    max_spatial_frequency : float
+        Highest angular spatial frequency present (rad/m), used by the time-step rule;
+        0 for a smooth road.
+    """
+
+    description: str
+    extent: tuple[float, float]
+    harmonics: Harmonics | None = None
+    max_spatial_frequency: float = 0.0
+    _samples: tuple[np.ndarray, np.ndarray, str] | None = field(default=None, repr=False)
+    _grid: _HarmonicGrid | None = field(default=None, repr=False)
+
+    # ----------------------------------------------------------------- constructors
+    @classmethod
+    def smooth(cls) -> RoadProfile:
+        """A perfectly smooth road, r(x) = 0 everywhere."""
+        return cls(description="smooth road", extent=(-np.inf, np.inf))
+
+    @classmethod
+    def iso8608(
+        cls,
+        road_class: str,
+        seed: int | np.random.Generator | None = None,
+        *,
+        convention: Literal["iso", "paper"] = "iso",
+        reading: Reading = "standard",
+        band: tuple[float, float] | None = None,
+        dn: float | None = None,
+        gd0: float | None = None,
+        waviness: float = 2.0,
+    ) -> RoadProfile:
+        """Random ISO 8608 profile by harmonic superposition (paper Eqs. 1-3).
+
+        Parameters
+        ----------
+        road_class : {"A", ..., "H"}
+            ISO 8608 roughness class.
+        seed : int or numpy.random.Generator, optional
+            Source of the random phases. The same seed gives the same profile. ``None``
+            draws fresh entropy (not reproducible).
+        convention : {"iso", "paper"}
+            ``"iso"``: G_d(n0) is the class's geometric mean, band 0.01-4 cycle/m,
+            dn = 0.001 cycle/m. ``"paper"``: the paper's G_d*(n0) (:data:`PAPER_GD0`),
+            band 1-100 cycle/m, dn = 0.04 cycle/m.
+        reading : {"standard", "literal"}
+            Phase of Eq. (3): ``"standard"`` cos(2 pi n x + theta) (default),
+            ``"literal"`` cos(n x + theta) as printed in the paper.
+        band : (float, float), optional
+            Spatial-frequency band [n1, n2] (cycle/m), overriding the convention's.
+        dn : float, optional
+            Bin width (cycle/m), overriding the convention's. Harmonics sit at the bin
+            centres n1 + (i + 1/2) dn; the number of bins is round((n2 - n1) / dn).
+        gd0 : float, optional
+            G_d(n0) (m^3), overriding the class value.
+        waviness : float
+            Exponent w of Eq. (1) (default 2).
+        """
+        road_class = choice("road_class", road_class, ISO_CLASSES)
+        convention = choice("convention", convention, ("iso", "paper"))
+        reading = choice("reading", reading, ("standard", "literal"))
+        table = ISO_GEOMETRIC_MEAN if convention == "iso" else PAPER_GD0
+        default_band = ISO_DEFAULT_BAND if convention == "iso" else PAPER_BAND
+        g0 = table[road_class] if gd0 is None else positive("gd0", gd0)
+        n1, n2 = default_band if band is None else band
+        n1, n2 = positive("band[0]", n1), positive("band[1]", n2)
+        if n2 <= n1:
+            raise InputError(f"`band` must be (n1, n2) with n2 > n1 > 0, got ({n1}, {n2}).")
+        dn = (ISO_DEFAULT_DN if convention == "iso" else PAPER_DN) if dn is None else dn
+        dn = positive("dn", dn)
+        n_bins = round((n2 - n1) / dn)
+        if n_bins < 1:
+            raise InputError(f"`dn` must be smaller than the band width {n2 - n1}, got {dn}.")
+        w = positive("waviness", waviness)
+        rng = _rng(seed)
+        n = n1 + (np.arange(n_bins) + 0.5) * dn  # bin centres
+        gd = g0 * (n / ISO_REFERENCE_FREQUENCY) ** (-w)  # Eq. (1)
+        d = np.sqrt(2.0 * gd * dn)  # Eq. (2)
+        theta = rng.uniform(0.0, 2.0 * np.pi, n_bins)
+        k = 2.0 * np.pi * n if reading == "standard" else n.copy()
+        harmonics = Harmonics(wavenumber=k, amplitude=d, phase=theta, spatial_frequency=n)
+        desc = (
+            f"ISO 8608 class {road_class} ({convention} convention, G_d(n0)={g0:.4g} m^3, "
+            f"band {n1:g}-{n2:g} cycle/m, dn={dn:g}, {reading} reading)"
+        )
+        return cls._from_harmonics(harmonics, desc)
+
+    @classmethod
+    def from_harmonics(
+        cls, wavenumber, amplitude, phase, *, description: str = "harmonic profile"
+    ) -> RoadProfile:
+        """Profile r(x) = sum_i amplitude_i cos(wavenumber_i x + phase_i).
+
+        ``wavenumber`` (rad/m) must be equally spaced and increasing (for the fast grid).
+        """
+        k = finite_array("wavenumber", wavenumber, ndim=1)
+        d = finite_array("amplitude", amplitude, ndim=1)
+        th = finite_array("phase", phase, ndim=1)
+        if not (k.size == d.size == th.size) or k.size == 0:
+            raise InputError(
+                "`wavenumber`, `amplitude` and `phase` must be non-empty and of one length, "
+                f"got {k.size}, {d.size}, {th.size}."
+            )
+        if np.any(d < 0):
+            raise InputError("`amplitude` must be >= 0.")
+        if k.size > 1:
+            dk = np.diff(k)
+            if np.any(dk <= 0) or np.ptp(dk) > 1e-9 * abs(dk[0]):
+                raise InputError("`wavenumber` must be increasing and equally spaced.")
+        h = Harmonics(k, d, th, k / (2 * np.pi))
+        return cls._from_harmonics(h, description)
+
+    @classmethod
+    def _from_harmonics(cls, harmonics: Harmonics, description: str) -> RoadProfile:
+        return cls(
+            description=description,
+            extent=(-np.inf, np.inf),
+            harmonics=harmonics,
+            max_spatial_frequency=float(np.max(harmonics.wavenumber)),
+            _grid=_HarmonicGrid(harmonics),
+        )
+
+    @classmethod
+    def from_samples(
+        cls, x, r, *, interpolation: Literal["linear", "cubic"] = "linear",
+        description: str = "sampled profile",
+    ) -> RoadProfile:
+        """Profile from samples (x_i, r_i), e.g. a measured profile.
+
+        Parameters
+        ----------
+        x : array_like
+            Strictly increasing positions (m).
+        r : array_like
+            Elevations (m), positive upward.
+        interpolation : {"linear", "cubic"}
+            ``"linear"``: piecewise linear, slope piecewise constant (right-hand slope at a
+            sample point), exact for ramps. ``"cubic"``: a not-a-knot cubic spline.
+
+        The profile is defined on [x[0], x[-1]] only.
+        """
+        xs = finite_array("x", x, ndim=1)
+        rs = finite_array("r", r, ndim=1)
+        if xs.size != rs.size or xs.size < 2:
+            raise InputError(
+                f"`x` and `r` must have one length >= 2, got {xs.size} and {rs.size}."
+            )
+        if np.any(np.diff(xs) <= 0):
+            raise InputError("`x` must be strictly increasing.")
+        interpolation = choice("interpolation", interpolation, ("linear", "cubic"))
+        if interpolation == "cubic" and xs.size < 4:
+            raise InputError("`interpolation='cubic'` needs at least 4 samples.")
+        nyquist = np.pi / float(np.min(np.diff(xs)))
+        smooth = bool(np.all(rs == 0.0))
+        return cls(
+            description=description,
+            extent=(float(xs[0]), float(xs[-1])),
+            max_spatial_frequency=0.0 if smooth else nyquist,
+            _samples=(xs.copy(), rs.copy(), interpolation),
+        )
+
+    # ------------------------------------------------------------------ evaluation
+    @property
+    def is_smooth(self) -> bool:
+        """True for the smooth road (r = 0 everywhere)."""
+        return self.harmonics is None and self._samples is None
+
+    def covers(self, xmin: float, xmax: float) -> bool:
+        """Whether the profile is defined on [xmin, xmax]."""
+        return self.extent[0] <= xmin and xmax <= self.extent[1]
+
+    def _check_extent(self, x: np.ndarray) -> None:
+        if x.size and (np.min(x) < self.extent[0] or np.max(x) > self.extent[1]):
+            raise InputError(
+                f"`x` must lie within the profile's extent [{self.extent[0]}, {self.extent[1]}] m; "
+                f"got values in [{np.min(x)}, {np.max(x)}]."
+            )
+
+    def derivative(self, x, order: int) -> np.ndarray:
+        """d^order r / dx^order at x (order 0, 1 or 2), in m / m^order."""
+        if order not in (0, 1, 2):
+            raise InputError(f"`order` must be 0, 1 or 2, got {order!r}.")
+        xa = finite_array("x", x)
+        self._check_extent(xa)
+        if self._grid is not None:
+            return self._grid(xa, order)
+        if self._samples is not None:
+            return _sampled(self._samples, xa, order)
+        return np.zeros_like(xa)
+
+    def elevation(self, x) -> np.ndarray:
+        """r(x) (m)."""
+        return self.derivative(x, 0)
+
+    def slope(self, x) -> np.ndarray:
+        """r'(x) (m/m)."""
+        return self.derivative(x, 1)
+
+    def curvature(self, x) -> np.ndarray:
+        """r''(x) (1/m)."""
+        return self.derivative(x, 2)
+
+    def variance(self) -> float:
+        """Theoretical variance of r (m^2): sum of d_i^2 / 2 (harmonic profiles only)."""
+        if self.harmonics is None:
+            raise InputError("`variance` is defined for harmonic (random) profiles only.")
+        return float(np.sum(self.harmonics.amplitude**2) / 2.0)
+
+    # ------------------------------------------------------------------ refinement
+    def with_tyre_envelope(self, length: float) -> RoadProfile:
+        """Moving average of r over a tyre contact of ``length`` (m), centred on x.
+
+        For harmonic profiles the average is exact: each harmonic is scaled by
+        sinc(k a / 2) = sin(k a / 2) / (k a / 2). For sampled profiles the piecewise
+        linear profile is integrated exactly; the extent shrinks by a / 2 at each end.
+        """
+        a = non_negative("length", length)
+        if a == 0.0 or self.is_smooth:
+            return self
+        desc = f"{self.description}, tyre envelope {a:g} m"
+        if self.harmonics is not None:
+            h = self.harmonics
+            factor = np.sinc(h.wavenumber * a / (2 * np.pi))  # numpy sinc is sin(pi u)/(pi u)
+            phase = np.where(factor < 0, h.phase + np.pi, h.phase)
+            new = Harmonics(h.wavenumber, h.amplitude * np.abs(factor), phase, h.spatial_frequency)
+            return self._from_harmonics(new, desc)
+        xs, rs, _ = self._samples  # type: ignore[misc]
+        lo, hi = xs[0] + a / 2, xs[-1] - a / 2
+        if hi <= lo:
+            raise InputError(f"`length` {a} m is longer than the sampled profile.")
+        # integral of the linear interpolant, then the centred difference
+        cum = np.concatenate([[0.0], np.cumsum(np.diff(xs) * (rs[1:] + rs[:-1]) / 2)])
+        xn = xs[(xs >= lo) & (xs <= hi)]
+        xn = np.unique(np.concatenate([[lo], xn, [hi]]))
+
+        def integral(z: np.ndarray) -> np.ndarray:
+            i = np.clip(np.searchsorted(xs, z, side="right") - 1, 0, xs.size - 2)
+            t = z - xs[i]
+            slope = (rs[i + 1] - rs[i]) / (xs[i + 1] - xs[i])
+            return cum[i] + rs[i] * t + 0.5 * slope * t**2
+
+        rn = (integral(xn + a / 2) - integral(xn - a / 2)) / a
+        return RoadProfile.from_samples(xn, rn, interpolation="linear", description=desc)
+
+
+def _sampled(samples: tuple[np.ndarray, np.ndarray, str], x: np.ndarray, order: int) -> np.ndarray:
+    xs, rs, kind = samples
+    if kind == "cubic":
+        from scipy.interpolate import CubicSpline
+
+        return CubicSpline(xs, rs)(x, order)
+    i = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
+    slope = (rs[i + 1] - rs[i]) / (xs[i + 1] - xs[i])
+    if order == 0:
+        return rs[i] + slope * (x - xs[i])
+    if order == 1:
+        return slope
+    return np.zeros_like(x)
+
+
+def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
+        raise InputError(f"`seed` must be an int, a numpy.random.Generator or None, got {seed!r}.")
+    return np.random.default_rng(seed)

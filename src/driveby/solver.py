@@ -1,0 +1,335 @@
+"""Vehicle-bridge interaction by finite elements and Newmark-beta (paper Section 3).
+
+:func:`simulate` sets the model up (bridge matrices factored once, shape functions and
+road under every contact at every step, vectorised) and hands the step loop to the
+compiled kernel in :mod:`driveby._kernel`.
+
+Equations (paper Eq. 4, generalised to any vehicle with contacts j): with
+u_c,j = N_j^T q_b + r(x_j) and u_c,j' = N_j^T q_b' + v N_j'^T q_b + v r'(x_j),
+
+    vehicle: M_v q'' + C_v q' + K_v q + sum_j a_j [k_j (a_j^T q - u_c,j) + c_j (a_j^T q' - u_c,j')] = 0
+    bridge:  M_b q_b'' + C_b q_b' + K_b q_b = sum_j N_j F_j,
+             F_j = -W_j + k_j (a_j^T q - u_c,j) + c_j (a_j^T q' - u_c,j')
+
+The bridge row of the right-hand side therefore carries -c_j v r'(x_j) N_j: the printed
+Eq. (4) drops this v (a typo; the vehicle row has it).
+
+Start conventions
+-----------------
+``"on-bridge"`` (the paper's, assumed by the closed forms): at t = 0 the rear vehicle's
+front contact is at x = 0 and the others are ahead at their offsets; the bridge is at
+rest and undeformed, every vehicle DOF is zero (static equilibrium on a flat road), so
+the weights act from t = 0 and the road elevation at t = 0 is not compensated. The run
+ends when the rear vehicle's front contact reaches x = L.
+
+``"approach"``: the front vehicle's front contact starts ``approach_length`` before the
+left support, the others behind it; each vehicle is at rest in static equilibrium on the
+road beneath it. The run ends when the rear vehicle's rear contact has left the bridge,
+plus ``exit_length``. Off the bridge a contact rides the rigid road.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ._validation import InputError, TimeStepWarning, choice, finite_array, non_negative, positive
+from .bridge import Bridge
+from .kinematics import SpeedProfile, as_speed_profile
+from .newmark import AVERAGE_ACCELERATION, Newmark, max_omega_dt
+from .road import RoadProfile
+from .vehicles import GRAVITY, Vehicle
+
+Start = Literal["on-bridge", "approach"]
+
+#: Accuracy rule: period error of the highest bridge mode of interest (relative).
+PERIOD_ERROR_TOLERANCE = 1e-3
+#: Accuracy rule: steps per period of vehicle modes and of the highest roughness frequency.
+STEPS_PER_PERIOD = 20
+
+
+@dataclass(frozen=True)
+class TimeStepRule:
+    """driveby's default time step and what sets it (all in s).
+
+    ``dt = min(bridge, vehicle, road)`` where ``bridge`` keeps Newmark's period error below
+    0.1 % for the highest bridge mode of interest and ``vehicle``, ``road`` give 20 steps
+    per period of the fastest vehicle mode and of the highest roughness frequency (spatial
+    band times the highest speed).
+    """
+
+    dt: float
+    bridge: float
+    vehicle: float
+    road: float
+
+
+def time_step_rule(bridge: Bridge, vehicles: Sequence[Vehicle], max_speed: float,
+                   road: RoadProfile, *, n_modes: int = 3, rigid_bridge: bool = False,
+                   ) -> TimeStepRule:
+    """The accuracy rule for the time step (see :class:`TimeStepRule`)."""
+    if rigid_bridge:
+        dt_b = np.inf
+    else:
+        n = min(n_modes, bridge.flexural_dofs.size)
+        omega = bridge.modal_analysis(n).angular_frequencies[-1]
+        dt_b = max_omega_dt(PERIOD_ERROR_TOLERANCE) / omega
+    f_v = max(float(np.max(v.frequencies())) for v in vehicles)
+    dt_v = 1.0 / (STEPS_PER_PERIOD * f_v)
+    f_r = road.max_spatial_frequency / (2 * np.pi) * max_speed
+    dt_r = 1.0 / (STEPS_PER_PERIOD * f_r) if f_r > 0 else np.inf
+    return TimeStepRule(float(min(dt_b, dt_v, dt_r)), float(dt_b), float(dt_v), float(dt_r))
+
+
+def simulate(
+    bridge: Bridge,
+    vehicles: Vehicle | Sequence[Vehicle],
+    speed: float | SpeedProfile,
+    offsets: Sequence[float] | None = None,
+    road: RoadProfile | None = None,
+    *,
+    start: Start = "on-bridge",
+    approach_length: float = 0.0,
+    exit_length: float = 0.0,
+    dt: float | None = None,
+    rigid_bridge: bool = False,
+    gravity: float = GRAVITY,
+    newmark: Newmark = AVERAGE_ACCELERATION,
+    n_modes: int = 3,
+    store_bridge: bool = True,
+):
+    """Simulate vehicles crossing a bridge over a road profile.
+
+    Parameters
+    ----------
+    bridge : Bridge
+        The finite-element bridge.
+    vehicles : Vehicle or sequence of Vehicle
+        One vehicle or a convoy, rear first.
+    speed : float or SpeedProfile
+        Convoy speed (m/s) or speed history shared by all vehicles.
+    offsets : sequence of float, optional
+        Distance (m) of each vehicle's front contact ahead of the rear vehicle's:
+        ``offsets[0] == 0``, strictly increasing. Default 0 for a single vehicle.
+    road : RoadProfile, optional
+        Road surface (default smooth). Must cover every contact's path.
+    start : {"on-bridge", "approach"}
+        Start convention (module docstring).
+    approach_length, exit_length : float
+        Rigid road (m) before the bridge for the front vehicle, and after the bridge for
+        the rear vehicle (``"approach"`` only).
+    dt : float, optional
+        Time step (s). Default: :func:`time_step_rule`. A coarser step warns
+        (:class:`TimeStepWarning`) and runs.
+    rigid_bridge : bool
+        Infinitely stiff bridge: the vehicle is excited by the road alone (Section 5).
+    gravity : float
+        g (m/s^2).
+    newmark : Newmark
+        Integration parameters (default constant average acceleration).
+    n_modes : int
+        Bridge modes of interest for the time-step rule.
+    store_bridge : bool
+        Keep the bridge's nodal displacement and acceleration histories (needed by
+        :meth:`SimulationResult.bridge_displacement`).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    from scipy.linalg import cholesky_banded
+
+    from . import _kernel
+    from .results import SimulationResult
+
+    if not isinstance(bridge, Bridge):
+        raise InputError(f"`bridge` must be a driveby.Bridge, got {type(bridge).__name__}.")
+    fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
+    if not fleet or not all(isinstance(v, Vehicle) for v in fleet):
+        raise InputError("`vehicles` must be a Vehicle or a non-empty sequence of Vehicles.")
+    profile = as_speed_profile(speed)
+    road = RoadProfile.smooth() if road is None else road
+    if not isinstance(road, RoadProfile):
+        raise InputError(f"`road` must be a driveby.RoadProfile, got {type(road).__name__}.")
+    start = choice("start", start, ("on-bridge", "approach"))
+    g = positive("gravity", gravity)
+    approach = non_negative("approach_length", approach_length)
+    exit_ = non_negative("exit_length", exit_length)
+    if start == "on-bridge" and (approach > 0 or exit_ > 0):
+        raise InputError("`approach_length` and `exit_length` apply to start='approach' only.")
+    off = _offsets(offsets, len(fleet))
+    length = bridge.length
+    if start == "on-bridge" and off[-1] >= length:
+        raise InputError(
+            f"`offsets` must all be < the bridge length {length} m with start='on-bridge', "
+            f"got {off[-1]}."
+        )
+
+    # ---- geometry of the run: front-contact start positions and travel distance
+    if start == "on-bridge":
+        x0 = off.copy()
+        travel = length
+    else:
+        x0 = off - off[-1] - approach
+        travel = length + exit_ + fleet[0].length - x0[0]
+    t_end = profile.time_to_travel(travel)
+    rule = time_step_rule(bridge, fleet, profile.max_speed(t_end), road,
+                          n_modes=n_modes, rigid_bridge=rigid_bridge)
+    if dt is None:
+        step = rule.dt
+    else:
+        step = positive("dt", dt)
+        if step > rule.dt * (1 + 1e-9):
+            warnings.warn(
+                f"dt={step:g} s is coarser than the accuracy rule's {rule.dt:.3g} s "
+                f"(bridge modes {rule.bridge:.3g} s, vehicle {rule.vehicle:.3g} s, "
+                f"roughness {rule.road:.3g} s); running anyway.",
+                TimeStepWarning, stacklevel=2,
+            )
+    nt = int(np.ceil(t_end / step - 1e-9)) + 1
+    time = np.arange(nt) * step
+    travelled = profile.distance(time)
+    vel = profile.speed(time)
+    acc = profile.acceleration(time)
+
+    # ---- contacts: every vehicle's contacts, concatenated
+    owner = np.concatenate([np.full(v.n_contacts, i) for i, v in enumerate(fleet)])
+    behind = np.concatenate([v.contact_offsets for v in fleet])
+    xc = (x0[owner] - behind)[:, None] + travelled[None, :]
+    lo, hi = float(xc.min()), float(xc.max())
+    if not road.covers(lo, hi):
+        raise InputError(
+            f"`road` must cover the contacts' path [{lo:.4g}, {hi:.4g}] m; its extent is "
+            f"[{road.extent[0]:.4g}, {road.extent[1]:.4g}] m."
+        )
+    rr = road.elevation(xc)
+    rp = road.slope(xc)
+    rpp = road.curvature(xc)
+
+    # ---- bridge
+    coef = newmark.constants(step)
+    if rigid_bridge:
+        nb = 0
+        elem = -np.ones(xc.shape, dtype=np.int64)
+        nw = ns = nss = np.zeros((*xc.shape, 4))
+        chol = mband = cband = np.zeros((1, 0))
+        edofs = np.zeros((1, 4), dtype=np.int64)
+    else:
+        kb, mb, cb = bridge.matrices("flexural")
+        nb = kb.shape[0]
+        elem, nw, ns, nss = bridge.shape_functions(xc)
+        elem = elem.astype(np.int64)
+        edofs = bridge.element_dofs
+        p = _half_bandwidth(kb)
+        chol = cholesky_banded(_to_band(kb + coef[0] * mb + coef[1] * cb, p), lower=True)
+        mband, cband = _to_band(mb, p), _to_band(cb, p)
+
+    # ---- vehicles: block-diagonal internal matrices, contact arrays
+    nv = sum(v.n_dof for v in fleet)
+    mv, cv, kv = (np.zeros((nv, nv)) for _ in range(3))
+    att = np.zeros((owner.size, nv))
+    start_dof = np.cumsum([0] + [v.n_dof for v in fleet])
+    row = 0
+    for i, v in enumerate(fleet):
+        sl = slice(start_dof[i], start_dof[i + 1])
+        m_i, c_i, k_i = v.internal_matrices()
+        mv[sl, sl], cv[sl, sl], kv[sl, sl] = m_i, c_i, k_i
+        att[row:row + v.n_contacts, sl] = v.contact_attachment
+        row += v.n_contacts
+    kc = np.concatenate([v.contact_stiffness for v in fleet])
+    cc = np.concatenate([v.contact_damping for v in fleet])
+    wc = np.concatenate([v.static_contact_loads(g) for v in fleet])
+    kappa = kc + coef[1] * cc
+    avv = kv + coef[0] * mv + coef[1] * cv + (att.T * kappa) @ att
+    avv_inv = np.linalg.inv(avv)
+    z = avv_inv @ att.T
+    dmat = kappa[:, None] * (att @ z)
+
+    # ---- initial state
+    u = np.zeros(nb + nv)
+    ud = np.zeros(nb + nv)
+    if start == "approach":
+        ktot = kv + (att.T * kc) @ att
+        u[nb:] = np.linalg.solve(ktot, att.T @ (kc * rr[:, 0]))
+    udd = _initial_acceleration(bridge, nb, rigid_bridge, u, ud, mv, cv, kv, att, kc, cc, wc,
+                                elem[:, 0], nw[:, 0], rr[:, 0], rp[:, 0], vel[0])
+
+    keep = store_bridge and nb > 0
+    out_ub = np.zeros((nt if keep else 0, nb))
+    out_ab = np.zeros((nt if keep else 0, nb))
+    out_q, out_qd, out_qdd = (np.zeros((nt, nv)) for _ in range(3))
+    out_uc, out_vc, out_ac, out_f = (np.zeros((owner.size, nt)) for _ in range(4))
+    _kernel.integrate(coef, chol, mband, cband, edofs, elem, nw, ns, nss,
+                      mv, cv, avv_inv, att, z, dmat, kc, cc, wc, vel, acc, rr, rp, rpp,
+                      u, ud, udd, out_ub, out_ab, out_q, out_qd, out_qdd,
+                      out_uc, out_vc, out_ac, out_f)
+
+    per_vehicle = tuple(
+        (out_q[:, a:b].T.copy(), out_qd[:, a:b].T.copy(), out_qdd[:, a:b].T.copy())
+        for a, b in zip(start_dof[:-1], start_dof[1:], strict=True)
+    )
+    return SimulationResult(
+        time=time, bridge=bridge, vehicles=fleet, offsets=off, road=road, speed=profile,
+        start=start, dt=step, rigid_bridge=rigid_bridge, time_step_rule=rule,
+        contact_vehicle=owner, contact_positions=xc, contact_force=out_f,
+        contact_displacement=out_uc, contact_velocity=out_vc, contact_acceleration=out_ac,
+        road_elevation=rr, vehicle_states=per_vehicle,
+        bridge_dof_displacement=out_ub if keep else None,
+        bridge_dof_acceleration=out_ab if keep else None,
+        gravity=g, approach_length=approach, exit_length=exit_,
+    )
+
+
+def _offsets(offsets, n: int) -> np.ndarray:
+    if offsets is None:
+        if n > 1:
+            raise InputError(f"`offsets` is required for {n} vehicles (one per vehicle).")
+        return np.zeros(1)
+    off = finite_array("offsets", offsets, ndim=1)
+    if off.size != n:
+        raise InputError(f"`offsets` must hold one value per vehicle ({n}), got {off.size}.")
+    if off[0] != 0.0:
+        raise InputError(f"`offsets[0]` must be 0 (the rear vehicle), got {off[0]}.")
+    if np.any(np.diff(off) <= 0):
+        raise InputError(f"`offsets` must be strictly increasing, got {off.tolist()}.")
+    return off
+
+
+def _half_bandwidth(a: np.ndarray) -> int:
+    i, j = np.nonzero(a)
+    return int(np.max(np.abs(i - j))) if i.size else 0
+
+
+def _to_band(a: np.ndarray, p: int) -> np.ndarray:
+    """Lower band storage band[d, j] = a[j + d, j] of a symmetric matrix."""
+    n = a.shape[0]
+    band = np.zeros((p + 1, n))
+    for d in range(p + 1):
+        band[d, : n - d] = np.diagonal(a, -d)
+    return band
+
+
+def _initial_acceleration(bridge, nb, rigid, u, ud, mv, cv, kv, att, kc, cc, wc,
+                          elem0, nw0, r0, rp0, v0) -> np.ndarray:
+    """Accelerations that satisfy the equations of motion at t = 0 (bridge at rest)."""
+    nv = mv.shape[0]
+    q, qd = u[nb:], ud[nb:]
+    # bridge at rest and undeformed: u_c = r, u_c' = v r'
+    force = -wc + kc * (att @ q - r0) + cc * (att @ qd - v0 * rp0)
+    out = np.zeros(nb + nv)
+    out[nb:] = np.linalg.solve(mv, -cv @ qd - kv @ q - att.T @ (force + wc))
+    if not rigid and nb:
+        _, mb, _ = bridge.matrices("flexural")
+        load = np.zeros(nb)
+        edofs = bridge.element_dofs
+        for j, e in enumerate(elem0):
+            if e >= 0:
+                d = edofs[e]
+                ok = d >= 0
+                load[d[ok]] += nw0[j][ok] * force[j]
+        out[:nb] = np.linalg.solve(mb, load)
+    return out

@@ -1,0 +1,141 @@
+"""Amplitude spectra and the frequencies to expect in a passing vehicle's response.
+
+Frequencies in Hz throughout. For a vehicle at speed v on a simple span L (paper
+Section 6, corrected):
+
+- vehicle: f_v (its own modes on a rigid road);
+- shifted bridge: f_b,n - n v / (2 L) and f_b,n + n v / (2 L) (omega_b,n -+ n pi v / L);
+- driving: 0 and n v / L for mode n (2 n pi v / L rad/s). The paper's (n +- 1) pi v / L
+  (Eqs. 21-24) agrees with this only for n = 1: the load term sin(n pi v t / L) times the
+  mode shape at the contact point, sin(n pi v t / L), is a square, whose frequencies are
+  0 and 2 n pi v / L;
+- roughness: spatial frequency times v, over the profile's band.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import InputError, choice, finite_array, positive, positive_int
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """One-sided amplitude spectrum.
+
+    Attributes
+    ----------
+    frequency : ndarray
+        Frequencies (Hz).
+    amplitude : ndarray
+        Amplitude in the signal's unit: a sinusoid of amplitude A shows a peak of A (at a
+        bin centre; less between bins, by up to 36 % without a window).
+    resolution : float
+        1 / T (Hz), T the record's duration: the finest separable frequency difference.
+    """
+
+    frequency: np.ndarray
+    amplitude: np.ndarray
+    resolution: float
+
+    def peak(self, fmin: float, fmax: float) -> tuple[float, float]:
+        """(frequency, amplitude) of the largest amplitude in [fmin, fmax] Hz."""
+        sel = (self.frequency >= fmin) & (self.frequency <= fmax)
+        if not np.any(sel):
+            raise InputError(f"no spectral line in [{fmin}, {fmax}] Hz.")
+        i = np.flatnonzero(sel)[np.argmax(self.amplitude[sel])]
+        return float(self.frequency[i]), float(self.amplitude[i])
+
+
+def amplitude_spectrum(time, signal, *, window: str | None = None, zero_pad: int = 1,
+                       detrend: bool = True) -> Spectrum:
+    """FFT amplitude spectrum of a uniformly sampled record.
+
+    Parameters
+    ----------
+    time : array_like
+        Sample times (s), uniform.
+    signal : array_like
+        Record (any unit).
+    window : {None, "hann", "hamming", "blackman"}
+        Taper; the amplitude is corrected by the window's coherent gain.
+    zero_pad : int
+        Pad to ``zero_pad`` times the record length (interpolates the spectrum; the
+        resolution 1/T does not change).
+    detrend : bool
+        Remove the mean first.
+    """
+    t = finite_array("time", time, ndim=1)
+    y = finite_array("signal", signal, ndim=1)
+    if t.size != y.size or t.size < 4:
+        raise InputError(f"`time` and `signal` must have one length >= 4, got {t.size}, {y.size}.")
+    dt = np.diff(t)
+    if np.any(dt <= 0) or np.ptp(dt) > 1e-6 * dt.mean():
+        raise InputError("`time` must be uniformly sampled and increasing.")
+    pad = positive_int("zero_pad", zero_pad)
+    step = float(dt.mean())
+    if detrend:
+        y = y - y.mean()
+    n = y.size
+    if window is None:
+        w = np.ones(n)
+    else:
+        window = choice("window", window, ("hann", "hamming", "blackman"))
+        w = getattr(np, window if window != "hann" else "hanning")(n)
+    spec = np.fft.rfft(y * w, n=n * pad)
+    amp = 2.0 * np.abs(spec) / np.sum(w)
+    amp[0] /= 2.0
+    freq = np.fft.rfftfreq(n * pad, step)
+    return Spectrum(freq, amp, 1.0 / (n * step))
+
+
+@dataclass(frozen=True)
+class ExpectedFrequencies:
+    """Frequencies (Hz) expected in a vehicle's response on a simple span.
+
+    Attributes
+    ----------
+    vehicle : ndarray
+        Vehicle natural frequencies on a rigid road.
+    bridge : ndarray
+        f_b,n, n = 1..n_modes.
+    shifted_lower, shifted_upper : ndarray
+        f_b,n -+ n v / (2 L).
+    driving : ndarray
+        (n_modes, 2): 0 and n v / L.
+    roughness_band : (float, float)
+        Time frequencies spanned by the road's spatial band at speed v ((0, 0) if smooth).
+    """
+
+    vehicle: np.ndarray
+    bridge: np.ndarray
+    shifted_lower: np.ndarray
+    shifted_upper: np.ndarray
+    driving: np.ndarray
+    roughness_band: tuple[float, float]
+
+
+def expected_frequencies(bridge, vehicles, speed: float, road=None, *,
+                         n_modes: int = 3, span: float | None = None) -> ExpectedFrequencies:
+    """Frequencies expected in the response of ``vehicles`` crossing ``bridge`` at ``speed``.
+
+    ``span`` (m) is the span the shift n v / (2 L) refers to (default: the bridge's
+    first span).
+    """
+    v = positive("speed", speed)
+    n = positive_int("n_modes", n_modes)
+    fleet = vehicles if isinstance(vehicles, Sequence) else (vehicles,)
+    fv = np.unique(np.concatenate([veh.frequencies() for veh in fleet]))
+    fb = bridge.frequencies(n)
+    ell = float(bridge.spans[0]) if span is None else positive("span", span)
+    modes = np.arange(1, n + 1)
+    shift = modes * v / (2 * ell)
+    driving = np.stack([np.zeros(n), modes * v / ell], axis=1)
+    band = (0.0, 0.0)
+    if road is not None and road.harmonics is not None:
+        k = road.harmonics.wavenumber
+        band = (float(k.min() * v / (2 * np.pi)), float(k.max() * v / (2 * np.pi)))
+    return ExpectedFrequencies(fv, fb, fb - shift, fb + shift, driving, band)

@@ -1,0 +1,284 @@
+"""Vehicle models: sprung mass, quarter car, half car.
+
+Every vehicle is a linear system of DOFs q (vertical displacements in m, positive
+upward, measured from static equilibrium on a flat road; pitch in rad, nose-up
+positive) resting on the road through one or more *contact points*. Each contact is a
+spring k_j and dashpot c_j between an *attachment* a_j^T q of the vehicle (the mass of a
+sprung mass, the axle of a car) and the contact displacement u_c,j = w_bridge(x_j) + r(x_j).
+
+    M q'' + C q' + K q = - sum_j a_j [k_j (a_j^T q - u_c,j) + c_j (a_j^T q' - u_c,j')]
+
+The force that contact j exerts on what is beneath it is, positive upward,
+
+    F_j = -W_j + k_j (a_j^T q - u_c,j) + c_j (a_j^T q' - u_c,j'),
+
+with W_j the static load of the contact (N, positive downward). M, C, K are the vehicle's
+*internal* matrices (suspension between body and axles); the contact springs and
+dashpots are listed separately so that any number of contacts fits one interface.
+Contact offsets are distances behind the vehicle's front contact (m, >= 0): a
+multi-axle truck or a trailer is one more class implementing :class:`Vehicle`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ._validation import InputError, non_negative, positive
+
+#: Standard gravity (m/s^2).
+GRAVITY = 9.81
+
+
+class Vehicle(ABC):
+    """Interface of a vehicle model (see the module docstring for the equations)."""
+
+    #: Names of the DOFs, in order.
+    dof_names: tuple[str, ...]
+    #: Index of the DOF whose acceleration is "the vehicle's" (the body, sprung mass).
+    body_dof: int = 0
+
+    @property
+    def n_dof(self) -> int:
+        return len(self.dof_names)
+
+    @abstractmethod
+    def internal_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, K) of the vehicle without its contact springs."""
+
+    @abstractmethod
+    def gravity_force(self, g: float = GRAVITY) -> np.ndarray:
+        """Generalised weight of each DOF (N or N m), negative for downward weight."""
+
+    #: (n_contacts,) distance of each contact behind the front contact (m).
+    contact_offsets: np.ndarray
+    #: (n_contacts,) contact spring stiffness (N/m).
+    contact_stiffness: np.ndarray
+    #: (n_contacts,) contact dashpot (N s/m).
+    contact_damping: np.ndarray
+    #: (n_contacts, n_dof) attachment vectors a_j.
+    contact_attachment: np.ndarray
+
+    @property
+    def n_contacts(self) -> int:
+        return int(np.size(self.contact_offsets))
+
+    @property
+    def length(self) -> float:
+        """Distance from the front to the rear contact (m)."""
+        return float(np.max(self.contact_offsets))
+
+    def static_contact_loads(self, g: float = GRAVITY) -> np.ndarray:
+        """Static load W_j carried by each contact on a flat rigid road (N, downward > 0)."""
+        _, _, k = self.internal_matrices()
+        a = self.contact_attachment
+        k_tot = k + (a.T * self.contact_stiffness) @ a
+        q_static = np.linalg.solve(k_tot, self.gravity_force(g))
+        return -self.contact_stiffness * (a @ q_static)
+
+    def frequencies(self) -> np.ndarray:
+        """Undamped natural frequencies (Hz) on a rigid road, ascending."""
+        from scipy.linalg import eigh
+
+        m, _, k = self.internal_matrices()
+        a = self.contact_attachment
+        k_tot = k + (a.T * self.contact_stiffness) @ a
+        lam = eigh(k_tot, m, eigvals_only=True)
+        return np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
+
+
+@dataclass(frozen=True, eq=False)
+class SprungMass(Vehicle):
+    """A lumped mass on a suspension spring and dashpot (paper Fig. 1).
+
+    Parameters
+    ----------
+    mass : float
+        m_v (kg).
+    stiffness : float
+        k_v, suspension stiffness (N/m).
+    damping : float
+        c_v, suspension damping (N s/m), default 0.
+    """
+
+    mass: float
+    stiffness: float
+    damping: float = 0.0
+
+    dof_names = ("body",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", positive("mass", self.mass))
+        object.__setattr__(self, "stiffness", positive("stiffness", self.stiffness))
+        object.__setattr__(self, "damping", non_negative("damping", self.damping))
+
+    def internal_matrices(self):
+        return np.array([[self.mass]]), np.zeros((1, 1)), np.zeros((1, 1))
+
+    def gravity_force(self, g: float = GRAVITY):
+        return np.array([-self.mass * g])
+
+    @cached_property
+    def contact_offsets(self):  # type: ignore[override]
+        return np.zeros(1)
+
+    @cached_property
+    def contact_stiffness(self):  # type: ignore[override]
+        return np.array([self.stiffness])
+
+    @cached_property
+    def contact_damping(self):  # type: ignore[override]
+        return np.array([self.damping])
+
+    @cached_property
+    def contact_attachment(self):  # type: ignore[override]
+        return np.ones((1, 1))
+
+    @property
+    def frequency(self) -> float:
+        """f_v = sqrt(k_v / m_v) / (2 pi) (Hz), Eq. (14)."""
+        return float(np.sqrt(self.stiffness / self.mass) / (2 * np.pi))
+
+
+@dataclass(frozen=True, eq=False)
+class QuarterCar(Vehicle):
+    """Two-DOF quarter car: body on a suspension, axle on a tyre.
+
+    Parameters
+    ----------
+    body_mass, axle_mass : float
+        Sprung and unsprung mass (kg).
+    suspension_stiffness, suspension_damping : float
+        Between body and axle (N/m, N s/m).
+    tyre_stiffness, tyre_damping : float
+        Between axle and road (N/m, N s/m).
+    """
+
+    body_mass: float
+    axle_mass: float
+    suspension_stiffness: float
+    suspension_damping: float
+    tyre_stiffness: float
+    tyre_damping: float = 0.0
+
+    dof_names = ("body", "axle")
+
+    def __post_init__(self) -> None:
+        for name in ("body_mass", "axle_mass", "suspension_stiffness", "tyre_stiffness"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        for name in ("suspension_damping", "tyre_damping"):
+            object.__setattr__(self, name, non_negative(name, getattr(self, name)))
+
+    def internal_matrices(self):
+        s = np.array([[1.0, -1.0], [-1.0, 1.0]])
+        m = np.diag([self.body_mass, self.axle_mass])
+        return m, self.suspension_damping * s, self.suspension_stiffness * s
+
+    def gravity_force(self, g: float = GRAVITY):
+        return -g * np.array([self.body_mass, self.axle_mass])
+
+    @cached_property
+    def contact_offsets(self):  # type: ignore[override]
+        return np.zeros(1)
+
+    @cached_property
+    def contact_stiffness(self):  # type: ignore[override]
+        return np.array([self.tyre_stiffness])
+
+    @cached_property
+    def contact_damping(self):  # type: ignore[override]
+        return np.array([self.tyre_damping])
+
+    @cached_property
+    def contact_attachment(self):  # type: ignore[override]
+        return np.array([[0.0, 1.0]])
+
+
+def _pair(name: str, value, check) -> tuple[float, float]:
+    vals = (value, value) if np.ndim(value) == 0 else tuple(value)
+    if len(vals) != 2:
+        raise InputError(f"`{name}` must be a number or a (front, rear) pair, got {value!r}.")
+    return check(f"{name}[0]", vals[0]), check(f"{name}[1]", vals[1])
+
+
+@dataclass(frozen=True, eq=False)
+class HalfCar(Vehicle):
+    """Two-axle half car: body bounce and pitch, front and rear axles (4 DOF).
+
+    DOFs: body bounce z at the centre of mass (m, up), pitch phi (rad, nose-up positive:
+    the body point a distance d ahead of the centre of mass moves z + d phi), front axle,
+    rear axle (m, up). Pairs are (front, rear); a single number applies to both.
+
+    Parameters
+    ----------
+    body_mass : float
+        Sprung mass (kg).
+    pitch_inertia : float
+        Body moment of inertia about the centre of mass (kg m^2).
+    axle_mass : float or (float, float)
+        Unsprung masses (kg).
+    front_distance, rear_distance : float
+        Horizontal distance from the centre of mass to the front and rear axle (m).
+    suspension_stiffness, suspension_damping : float or pair
+        Body-axle springs (N/m) and dashpots (N s/m).
+    tyre_stiffness, tyre_damping : float or pair
+        Axle-road springs (N/m) and dashpots (N s/m).
+    """
+
+    body_mass: float
+    pitch_inertia: float
+    axle_mass: float | tuple[float, float]
+    front_distance: float
+    rear_distance: float
+    suspension_stiffness: float | tuple[float, float]
+    suspension_damping: float | tuple[float, float]
+    tyre_stiffness: float | tuple[float, float]
+    tyre_damping: float | tuple[float, float] = 0.0
+
+    dof_names = ("body", "pitch", "front_axle", "rear_axle")
+
+    def __post_init__(self) -> None:
+        for name in ("body_mass", "pitch_inertia", "front_distance", "rear_distance"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        for name, check in (("axle_mass", positive), ("suspension_stiffness", positive),
+                            ("suspension_damping", non_negative), ("tyre_stiffness", positive),
+                            ("tyre_damping", non_negative)):
+            object.__setattr__(self, name, _pair(name, getattr(self, name), check))
+
+    @property
+    def wheelbase(self) -> float:
+        return self.front_distance + self.rear_distance
+
+    def _suspension_map(self) -> np.ndarray:
+        # suspension deflection j = body point above axle j minus axle j
+        a, b = self.front_distance, self.rear_distance
+        return np.array([[1.0, a, -1.0, 0.0], [1.0, -b, 0.0, -1.0]])
+
+    def internal_matrices(self):
+        t = self._suspension_map()
+        m = np.diag([self.body_mass, self.pitch_inertia, *self.axle_mass])
+        k = t.T @ np.diag(self.suspension_stiffness) @ t
+        c = t.T @ np.diag(self.suspension_damping) @ t
+        return m, c, k
+
+    def gravity_force(self, g: float = GRAVITY):
+        return -g * np.array([self.body_mass, 0.0, *self.axle_mass])
+
+    @cached_property
+    def contact_offsets(self):  # type: ignore[override]
+        return np.array([0.0, self.wheelbase])
+
+    @cached_property
+    def contact_stiffness(self):  # type: ignore[override]
+        return np.array(self.tyre_stiffness)
+
+    @cached_property
+    def contact_damping(self):  # type: ignore[override]
+        return np.array(self.tyre_damping)
+
+    @cached_property
+    def contact_attachment(self):  # type: ignore[override]
+        return np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
