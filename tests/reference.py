@@ -1,0 +1,158 @@
+"""Independent reference solutions for the solver tests.
+
+Modal superposition of a simply supported Euler-Bernoulli beam (analytic sine modes) coupled
+to vehicles whose equations of motion are written out here by hand, integrated with
+scipy's ``solve_ivp`` (DOP853, tight tolerances). Nothing here uses driveby's matrices,
+shape functions or time integration: only a road profile's r(x), r'(x) as input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+G = 9.81
+
+
+@dataclass
+class Contact:
+    """A spring-dashpot from a vehicle point to the road; position relative to the
+    vehicle's front contact (<= 0)."""
+
+    k: float
+    c: float
+    behind: float
+
+
+def fryba_midspan(t, force, v, length, ei, mbar, n_terms=99):
+    """Midspan deflection (m, positive up) of a simple beam under a downward force
+    ``force`` (N) crossing at speed v from t = 0 (benchmarks.md section 2)."""
+    w = np.zeros_like(t)
+    for j in range(1, n_terms + 1):
+        d = 2 * force * length**3 / (np.pi**4 * ei * j**4)
+        om = (j * np.pi / length) ** 2 * np.sqrt(ei / mbar)
+        s = j * np.pi * v / (length * om)
+        w += d / (1 - s * s) * (np.sin(j * np.pi * v * t / length) - s * np.sin(om * t)) * np.sin(
+            j * np.pi / 2
+        )
+    return -w
+
+
+def modal_vbi(*, length, ei, mbar, n_modes, vehicles, x0, position, speed, t_eval,
+              road=None, zeta=0.0, max_step=np.inf, static_correction=False):
+    """Integrate beam modes + vehicles; return dict of histories at ``t_eval``.
+
+    ``vehicles`` is a list of ("sprung", m, k, c) or ("halfcar", params dict). Vehicle i's
+    front contact is at x0[i] + position(t). Returns body accelerations (n_veh, nt) and
+    the midspan deflection (nt,).
+    """
+    modes = np.arange(1, n_modes + 1)
+    om = (modes * np.pi / length) ** 2 * np.sqrt(ei / mbar)
+    specs = []  # (n_states, rhs builder)
+    for veh in vehicles:
+        specs.append(veh)
+
+    # the road under each contact, tabulated along the path every 0.5 mm and linearly
+    # interpolated (error < (2 pi n dx)^2 / 8 ~ 2e-5 relative for n <= 4 cycle/m)
+    if road is not None:
+        lo = min(x0) - 5.0 - max((s[1]["front_distance"] + s[1]["rear_distance"])
+                                  if s[0] == "halfcar" else 0.0 for s in vehicles)
+        hi = max(x0) + position(t_eval[-1]) + 1.0
+        xt = np.arange(lo, hi, 5e-4)
+        rt, rpt = road.elevation(xt), road.slope(xt)
+
+    def road_at(x):
+        if road is None:
+            return np.zeros_like(x), np.zeros_like(x)
+        return np.interp(x, xt, rt), np.interp(x, xt, rpt)
+
+    kn = modes * np.pi / length
+
+    def phi(x):
+        out_s = np.zeros((x.size, n_modes))
+        out_d = np.zeros((x.size, n_modes))
+        for i, xi in enumerate(x):
+            if 0.0 <= xi <= length:
+                out_s[i] = np.sin(kn * xi)
+                out_d[i] = kn * np.cos(kn * xi)
+        return out_s, out_d
+
+    nveh_states = []
+    for veh in specs:
+        nveh_states.append(2 if veh[0] == "sprung" else 8)
+    offsets_state = np.cumsum([2 * n_modes, *nveh_states])
+
+    def rhs(t, y, want_acc=False):
+        qb, qbd = y[:n_modes], y[n_modes:2 * n_modes]
+        v = speed(t)
+        load = np.zeros(n_modes)
+        dy = np.zeros_like(y)
+        accs = []
+        for i, veh in enumerate(specs):
+            s0 = offsets_state[i]
+            xf = x0[i] + position(t)
+            if veh[0] == "sprung":
+                _, m, k, c = veh
+                q, qd = y[s0], y[s0 + 1]
+                xs = np.array([xf])
+                ph, dph = phi(xs)
+                r, rp = road_at(xs)
+                ub = ph @ qb
+                ubd = ph @ qbd + v * (dph @ qb)
+                if static_correction:
+                    assert c == 0.0 and len(specs) == 1
+                    xc = xs[0]
+                    res_flex = 0.0
+                    if 0.0 <= xc <= length:
+                        res_flex = xc**2 * (length - xc) ** 2 / (3 * ei * length) - np.sum(
+                            2 * ph[0] ** 2 / (mbar * length * om**2))
+                    # u_c = ub + r + R F with F = -m g + k (q - u_c)
+                    ub = (ub + res_flex * (-m * G + k * (q - r))) / (1 + res_flex * k)
+                uc, ucd = ub + r, ubd + v * rp
+                f_spring = k * (q - uc[0]) + c * (qd - ucd[0])
+                qdd = -f_spring / m
+                force = -m * G + f_spring  # on the bridge, up
+                load += 2 / (mbar * length) * ph[0] * force
+                dy[s0], dy[s0 + 1] = qd, qdd
+                accs.append(qdd)
+            else:
+                p = veh[1]
+                z, th, ya, yb, zd, thd, yad, ybd = y[s0:s0 + 8]
+                a, b = p["front_distance"], p["rear_distance"]
+                xs = np.array([xf, xf - a - b])
+                ph, dph = phi(xs)
+                r, rp = road_at(xs)
+                ub = ph @ qb
+                ubd = ph @ qbd + v * (dph @ qb)
+                uc, ucd = ub + r, ubd + v * rp
+                # suspension forces (tension positive) at front and rear
+                sf = p["ks"][0] * (z + a * th - ya) + p["cs"][0] * (zd + a * thd - yad)
+                sr = p["ks"][1] * (z - b * th - yb) + p["cs"][1] * (zd - b * thd - ybd)
+                tf = p["kt"][0] * (ya - uc[0]) + p["ct"][0] * (yad - ucd[0])
+                tr = p["kt"][1] * (yb - uc[1]) + p["ct"][1] * (ybd - ucd[1])
+                zdd = -(sf + sr) / p["mb"]
+                thdd = -(a * sf - b * sr) / p["ip"]
+                yadd = (sf - tf) / p["ma"][0]
+                ybdd = (sr - tr) / p["ma"][1]
+                mb = p["mb"]
+                wf = mb * G * b / (a + b) + p["ma"][0] * G
+                wr = mb * G * a / (a + b) + p["ma"][1] * G
+                load += 2 / (mbar * length) * (ph[0] * (-wf + tf) + ph[1] * (-wr + tr))
+                dy[s0:s0 + 4] = zd, thd, yad, ybd
+                dy[s0 + 4:s0 + 8] = zdd, thdd, yadd, ybdd
+                accs.append(zdd)
+        dy[:n_modes] = qbd
+        dy[n_modes:2 * n_modes] = load - 2 * zeta * om * qbd - om**2 * qb
+        if want_acc:
+            return dy, np.array(accs)
+        return dy
+
+    y0 = np.zeros(offsets_state[-1])
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), y0, method="DOP853", t_eval=t_eval,
+                    rtol=1e-9, atol=1e-12, max_step=max_step)
+    assert sol.success, sol.message
+    acc = np.array([rhs(t, y, True)[1] for t, y in zip(sol.t, sol.y.T, strict=True)]).T
+    midspan = np.sin(modes * np.pi / 2) @ sol.y[:n_modes]
+    return {"time": sol.t, "acceleration": acc, "midspan": midspan, "states": sol.y}
