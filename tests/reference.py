@@ -54,19 +54,28 @@ def modal_vbi(*, length, ei, mbar, n_modes, vehicles, x0, position, speed, t_eva
     for veh in vehicles:
         specs.append(veh)
 
-    # the road under each contact, tabulated along the path every 0.5 mm and linearly
-    # interpolated (error < (2 pi n dx)^2 / 8 ~ 2e-5 relative for n <= 4 cycle/m)
+    # the road under each contact, tabulated along the path every 5 mm with r, r', r''
+    # and evaluated by cubic Hermite interpolation (C1 in r and in r'; error
+    # ~ (2 pi n dx)^4 / 384 ~ 4e-7 relative for n <= 4 cycle/m)
     if road is not None:
         lo = min(x0) - 5.0 - max((s[1]["front_distance"] + s[1]["rear_distance"])
                                   if s[0] == "halfcar" else 0.0 for s in vehicles)
         hi = max(x0) + position(t_eval[-1]) + 1.0
-        xt = np.arange(lo, hi, 5e-4)
-        rt, rpt = road.elevation(xt), road.slope(xt)
+        dx = 5e-3
+        xt = np.arange(lo, hi + dx, dx)
+        tab = [road.elevation(xt), road.slope(xt), road.curvature(xt)]
+
+    def _herm(f, df, x):
+        u = (x - xt[0]) / dx
+        i = np.clip(np.floor(u).astype(int), 0, xt.size - 2)
+        t = u - i
+        return ((1 + 2 * t) * (1 - t) ** 2 * f[i] + t * (1 - t) ** 2 * dx * df[i]
+                + t**2 * (3 - 2 * t) * f[i + 1] + t**2 * (t - 1) * dx * df[i + 1])
 
     def road_at(x):
         if road is None:
             return np.zeros_like(x), np.zeros_like(x)
-        return np.interp(x, xt, rt), np.interp(x, xt, rpt)
+        return _herm(tab[0], tab[1], x), _herm(tab[1], tab[2], x)
 
     kn = modes * np.pi / length
 
