@@ -100,7 +100,7 @@ def test_newmark_converges_at_second_order(case1_vehicle, zeta):
         warnings.simplefilter("ignore", db.TimeStepWarning)
         for dt in dts:
             r = db.simulate(bridge, case1_vehicle, 2.0, dt=dt)
-            s = int(round(dts[0] / dt))
+            s = round(dts[0] / dt)
             runs[dt] = {
                 "vehicle displacement": r.vehicle_displacement[0][::s],
                 "bridge mode 1": _modal_coordinate(bridge, r)[::s],
@@ -112,7 +112,7 @@ def test_newmark_converges_at_second_order(case1_vehicle, zeta):
     # displacement or the first-mode coordinate. Rayleigh damping removes them.
     names = list(runs[dts[0]]) if zeta > 0 else ["vehicle displacement", "bridge mode 1"]
     for name in names:
-        err = [np.max(np.abs(runs[a][name] - runs[b][name])) for a, b in zip(dts, dts[1:])]
+        err = [np.max(np.abs(runs[a][name] - runs[b][name])) for a, b in zip(dts, dts[1:], strict=False)]
         orders = np.log2(np.array(err[:-1]) / np.array(err[1:]))
         assert_allclose(orders, 2.0, atol=0.1, err_msg=name)
 

@@ -123,7 +123,7 @@ class Bridge:
         cls,
         length: float,
         E: float,
-        I: float,  # noqa: E741 (the symbol of the field)
+        I: float,
         mass_per_length: float,
         area: float,
         n_elements: int = 20,
@@ -158,7 +158,7 @@ class Bridge:
         cls,
         spans,
         E: float,
-        I: float,  # noqa: E741
+        I: float,
         mass_per_length: float,
         area: float,
         elements_per_span: int = 20,

@@ -206,7 +206,7 @@ class SimulationResult:
             "contact_vehicle": ("contact", self.contact_vehicle.astype(np.int32)),
         }
         for i, veh in enumerate(self.vehicles):
-            d, v, a = self.vehicle_states[i]
+            d, _, a = self.vehicle_states[i]
             dim = f"dof_{i}"
             data[f"vehicle_{i}_displacement"] = ((dim, "time"), d, {"units": "m or rad"})
             data[f"vehicle_{i}_acceleration"] = ((dim, "time"), a, {"units": "m s-2 or rad s-2"})
@@ -226,16 +226,7 @@ class SimulationResult:
 
     def to_netcdf(self, path) -> None:
         """Write :meth:`to_dataset` to a NetCDF file (atomically: temporary file, rename)."""
-        import os
-        import tempfile
-        from pathlib import Path
+        from ._io import atomic_path
 
-        target = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".tmp")
-        os.close(fd)
-        try:
+        with atomic_path(path) as tmp:
             self.to_dataset().to_netcdf(tmp, engine="scipy")
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise

@@ -123,8 +123,9 @@ def simulate(
         Rigid road (m) before the bridge for the front vehicle, and after the bridge for
         the rear vehicle (``"approach"`` only).
     dt : float, optional
-        Time step (s). Default: :func:`time_step_rule`. A coarser step warns
-        (:class:`TimeStepWarning`) and runs.
+        Time step (s). Default: :func:`time_step_rule`, shortened so that a whole number
+        of steps spans the run. A coarser step warns (:class:`TimeStepWarning`) and runs;
+        the last step may then end up to one step past the end of the run.
     rigid_bridge : bool
         Infinitely stiff bridge: the vehicle is excited by the road alone (Section 5).
     gravity : float
@@ -180,7 +181,8 @@ def simulate(
     rule = time_step_rule(bridge, fleet, profile.max_speed(t_end), road,
                           n_modes=n_modes, rigid_bridge=rigid_bridge)
     if dt is None:
-        step = rule.dt
+        # the rule's step, shortened so that a whole number of steps spans the run
+        step = t_end / np.ceil(t_end / rule.dt - 1e-9)
     else:
         step = positive("dt", dt)
         if step > rule.dt * (1 + 1e-9):
