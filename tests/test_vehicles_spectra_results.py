@@ -182,3 +182,31 @@ def test_seeded_runs_are_reproducible(paper_bridge):
         a = db.simulate(paper_bridge, car, 2.0, road=db.RoadProfile.iso8608("C", seed=5), dt=1e-3)
         b = db.simulate(paper_bridge, car, 2.0, road=db.RoadProfile.iso8608("C", seed=5), dt=1e-3)
     assert np.array_equal(a.vehicle_acceleration, b.vehicle_acceleration)
+
+
+# ------------------------------------------------------------------ more models
+def test_two_span_quasi_static_deflection_matches_beam_theory():
+    # load P at the middle of span 1 of two equal continuous spans: support moment
+    # 3 P l / 32, deflection under the load P l^3 / EI (1/48 - 3/512) = 23 P l^3 / (1536 EI)
+    span, ei = 20.0, 27.5e9 * 0.175
+    bridge = db.Bridge.continuous([span, span], E=27.5e9, I=0.175, mass_per_length=1000.0,
+                                  area=2.0, elements_per_span=10)
+    res = db.simulate(bridge, db.SprungMass(1000.0, 1.0), 0.2)  # slow moving force
+    i = np.argmin(np.abs(res.contact_position[0] - span / 2))
+    exact = 23 * 9810.0 * span**3 / (1536 * ei)
+    # v = 0.2 m/s against f_1 = 7.4 Hz: dynamic part ~ v / (2 f_1 L) ~ 0.1 %; allow 1 %
+    assert -res.midspan_displacement[0, i] == pytest.approx(exact, rel=0.01)
+    # the second span lifts while the first is loaded
+    assert res.midspan_displacement[1, i] > 0
+
+
+def test_speed_history_equals_constant_acceleration(paper_bridge):
+    car = db.SprungMass(1000.0, 170e3)
+    t = np.linspace(0.0, 20.0, 401)
+    hist = db.SpeedHistory(t, 2.0 + 0.25 * t)
+    const = db.ConstantAcceleration(2.0, 0.25)
+    assert hist.time_to_travel(30.0) == pytest.approx(const.time_to_travel(30.0), rel=1e-9)
+    a = db.simulate(paper_bridge, car, hist, dt=5e-4)
+    b = db.simulate(paper_bridge, car, const, dt=5e-4)
+    assert_allclose(a.contact_position, b.contact_position, atol=1e-9)
+    assert_allclose(a.vehicle_acceleration, b.vehicle_acceleration, atol=1e-9)
