@@ -36,8 +36,8 @@ class ModalResult:
     node_positions : ndarray
         x of the nodes (m).
     vertical_shapes : ndarray
-        (n_modes, n_nodes) vertical displacement of each mode at the nodes, mass-normalised
-        (phi^T M phi = 1, in m / sqrt(kg)... per unit modal coordinate).
+        (n_modes, n_nodes) vertical displacement of each mode at the nodes, from the
+        mass-normalised eigenvectors (phi^T M phi = 1).
     """
 
     frequencies: np.ndarray
