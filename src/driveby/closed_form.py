@@ -106,7 +106,12 @@ def _beam(bridge: Bridge) -> tuple[float, float, float]:
 
 
 def _fleet(vehicles) -> tuple[SprungMass, ...]:
-    fleet = (vehicles,) if isinstance(vehicles, SprungMass) else tuple(vehicles)
+    if isinstance(vehicles, SprungMass):
+        fleet: tuple = (vehicles,)
+    elif isinstance(vehicles, Sequence):
+        fleet = tuple(vehicles)
+    else:
+        fleet = (vehicles,)
     if not fleet or not all(isinstance(v, SprungMass) for v in fleet):
         raise InputError("`vehicle` must be a SprungMass (or a sequence of them): the closed "
                          "form is derived for sprung masses.")
