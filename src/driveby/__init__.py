@@ -13,13 +13,26 @@ beneath the contact (a weight is negative). Rotations are counter-clockwise posi
 (dw/dx for the bridge, nose-up for a vehicle's pitch).
 """
 
+from . import closed_form
 from ._validation import DrivebyError, InputError, TimeStepWarning
 from .bridge import Bridge, ModalResult
+from .contact import contact_point_acceleration
+from .identification import Identification, Peak, identify
 from .kinematics import ConstantAcceleration, ConstantSpeed, SpeedHistory, SpeedProfile
 from .newmark import AVERAGE_ACCELERATION, Newmark
+from .pair import (
+    PairResponse,
+    PairWarning,
+    recommend_spacings,
+    spacing_factor,
+    subtract_pair,
+    subtract_records,
+)
 from .results import SimulationResult, VehicleResponse
 from .road import ISO_CLASSES, Harmonics, RoadProfile
+from .sensor import Sensor
 from .solver import TimeStepRule, simulate, time_step_rule
+from .sources import SourceSeparation, separate_sources
 from .spectra import ExpectedFrequencies, Spectrum, amplitude_spectrum, expected_frequencies
 from .vehicles import GRAVITY, HalfCar, QuarterCar, SprungMass, Vehicle
 
@@ -36,12 +49,18 @@ __all__ = [
     "ExpectedFrequencies",
     "HalfCar",
     "Harmonics",
+    "Identification",
     "InputError",
     "ModalResult",
     "Newmark",
+    "PairResponse",
+    "PairWarning",
+    "Peak",
     "QuarterCar",
     "RoadProfile",
+    "Sensor",
     "SimulationResult",
+    "SourceSeparation",
     "Spectrum",
     "SpeedHistory",
     "SpeedProfile",
@@ -51,7 +70,15 @@ __all__ = [
     "Vehicle",
     "VehicleResponse",
     "amplitude_spectrum",
+    "closed_form",
+    "contact_point_acceleration",
     "expected_frequencies",
+    "identify",
+    "recommend_spacings",
+    "separate_sources",
     "simulate",
+    "spacing_factor",
+    "subtract_pair",
+    "subtract_records",
     "time_step_rule",
 ]

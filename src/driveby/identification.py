@@ -25,7 +25,8 @@ Estimate
     spectrum; ``frequencies`` corrects it for the shift: the midpoint when both lines of
     the shifted pair are found, the peak -+ n v / (2 L) when one is found and the pair is
     resolvable (n v / L >= 2 / T), the peak itself when the pair merges (``kind``).
-    Uncertainty: the resolution 1/T.
+    Uncertainty: the resolution 1/T, plus the shift n v / (2 L) for a merged pair (its peak
+    can sit anywhere between the two lines, depending on their relative phase).
 """
 
 from __future__ import annotations
@@ -76,7 +77,9 @@ class Identification:
     threshold : ndarray
         Visibility needed for identification at the false-alarm probability (dB).
     identified : ndarray of bool
-    uncertainty : float
+    uncertainty : ndarray
+        Per mode (Hz): 1/T, plus n v / (2 L) where the shifted pair merges ("peak").
+    resolution : float
         1/T (Hz).
     vehicle_frequency : float
         Peak near the given vehicle frequency (NaN if none was given).
@@ -97,7 +100,8 @@ class Identification:
     visibility: np.ndarray
     threshold: np.ndarray
     identified: np.ndarray
-    uncertainty: float
+    uncertainty: np.ndarray
+    resolution: float
     vehicle_frequency: float
     candidates: np.ndarray
     candidate_visibility: np.ndarray
@@ -239,6 +243,7 @@ def identify(time, acceleration, speed: float | None = None, bridge_length: floa
     # ---- expected modes
     n_exp = exp.size
     est, peak_f, vis, thr = (np.full(n_exp, np.nan) for _ in range(4))
+    unc = np.full(n_exp, res)
     kinds = []
     windows = []
     for k, fk in enumerate(exp):
@@ -272,6 +277,8 @@ def identify(time, acceleration, speed: float | None = None, bridge_length: floa
             else:
                 kind = "shift-corrected"
                 value = peak_f[k] + shift if peak_f[k] < fk else peak_f[k] - shift
+        if kind == "peak":
+            unc[k] = res + shift
         est[k] = value
         kinds.append(kind)
     identified = np.nan_to_num(vis, nan=-np.inf) >= thr
@@ -305,7 +312,8 @@ def identify(time, acceleration, speed: float | None = None, bridge_length: floa
     cand.sort(key=lambda c: -c[1])
     return Identification(
         frequencies=est, peak_frequencies=peak_f, kind=tuple(kinds), visibility=vis,
-        threshold=thr, identified=identified, uncertainty=res, vehicle_frequency=f_vehicle,
+        threshold=thr, identified=identified, uncertainty=unc, resolution=res,
+        vehicle_frequency=f_vehicle,
         candidates=np.array([c[0] for c in cand]),
         candidate_visibility=np.array([c[1] for c in cand]), peaks=peaks, spectrum=spec,
         false_alarm=float(false_alarm),

@@ -1,0 +1,78 @@
+"""Contact-point response from a vehicle's own records (Yang et al. 2018).
+
+Sprung mass (m, k, c): m q'' = -k (q - u_c) - c (q' - u_c'), so in the frequency domain
+
+    U_c'' = [1 - m w^2 / (k + i c w)] Q''                  (benchmarks.md 6)
+
+(undamped: u_c = q + q'' / w_v^2). Quarter car (body b, axle a, tyre k_t, c_t): adding the
+two equations of motion, m_b q_b'' + m_a q_a'' = -k_t (q_a - u_c) - c_t (q_a' - u_c'), so
+
+    U_c'' = Q_a'' - w^2 (m_b Q_b'' + m_a Q_a'') / (k_t + i c_t w),
+
+which needs both the body and the axle records. The vehicle's own frequency disappears;
+the contact point is bridge plus road (u_c = u_b + r), so roughness stays in it.
+
+The filter is applied by FFT on the record with its mean removed, zero-padded to twice its
+length to limit wrap-around; it grows as w^2 at high frequency, so content above
+``cutoff`` (default: 0.4 x the sampling rate) is removed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validation import InputError, finite_array, positive
+from .vehicles import QuarterCar, SprungMass, Vehicle
+
+
+def contact_point_acceleration(time, acceleration, vehicle: Vehicle, *, axle_acceleration=None,
+                               cutoff: float | None = None) -> np.ndarray:
+    """Contact-point acceleration (m/s^2) from the body (and axle) acceleration record.
+
+    Parameters
+    ----------
+    time : array_like
+        Uniform sample times (s).
+    acceleration : array_like
+        Body (sprung-mass) acceleration (m/s^2).
+    vehicle : SprungMass or QuarterCar
+        Its properties (damping included).
+    axle_acceleration : array_like, optional
+        Axle acceleration (m/s^2): required for a QuarterCar.
+    cutoff : float, optional
+        Low-pass cut-off (Hz) of the result.
+    """
+    t = finite_array("time", time, ndim=1)
+    a = finite_array("acceleration", acceleration, ndim=1)
+    if t.size != a.size or t.size < 8:
+        raise InputError(f"`time` and `acceleration` must have one length >= 8, got {t.size}, "
+                         f"{a.size}.")
+    dt = np.diff(t)
+    if np.ptp(dt) > 1e-6 * dt.mean():
+        raise InputError("`time` must be uniformly sampled.")
+    fs = 1.0 / dt.mean()
+    fc = 0.4 * fs if cutoff is None else positive("cutoff", cutoff)
+    n = t.size
+    nfft = 2 * n
+    w = 2 * np.pi * np.fft.rfftfreq(nfft, 1.0 / fs)
+    mean = a.mean()
+    spec = np.fft.rfft(a - mean, nfft)
+    if isinstance(vehicle, SprungMass):
+        h = 1.0 - vehicle.mass * w**2 / (vehicle.stiffness + 1j * vehicle.damping * w)
+        out = spec * h
+    elif isinstance(vehicle, QuarterCar):
+        if axle_acceleration is None:
+            raise InputError("`axle_acceleration` is required for a QuarterCar (body and axle "
+                             "records).")
+        b = finite_array("axle_acceleration", axle_acceleration, ndim=1)
+        if b.size != n:
+            raise InputError(f"`axle_acceleration` must have {n} samples, got {b.size}.")
+        spec_a = np.fft.rfft(b - b.mean(), nfft)
+        kt = vehicle.tyre_stiffness + 1j * vehicle.tyre_damping * w
+        out = spec_a - w**2 * (vehicle.body_mass * spec + vehicle.axle_mass * spec_a) / kt
+        mean = b.mean()
+    else:
+        raise InputError("`vehicle` must be a SprungMass or a QuarterCar, got "
+                         f"{type(vehicle).__name__}.")
+    out[w > 2 * np.pi * fc] = 0.0
+    return np.fft.irfft(out, nfft)[:n] + mean

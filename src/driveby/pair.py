@@ -1,0 +1,177 @@
+"""Two connected vehicles: synchronise by position, subtract (paper Sections 7-8).
+
+Two vehicles of equal frequency on one road feel the roughness as the same function of
+*position* (Eqs. 42-47), so their records, aligned by contact position, cancel it when
+subtracted. The rear vehicle's time base is kept: at each rear sample (time t, position
+x_r(t)) the front vehicle's record is interpolated at the instant t' when the front
+vehicle was at x_r(t), found from the recorded front positions (so a varying speed is
+handled, not only a shift by s / v). The common window is where both records cover the
+same positions.
+
+A bridge component of frequency f reaches the two vehicles s / v apart, so the difference
+keeps it scaled by the spacing factor 2 |sin(pi f s / v)| (benchmarks.md 7); at its nulls
+(f s / v an integer) subtraction removes the bridge too.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import InputError, finite_array, positive
+
+
+class PairWarning(UserWarning):
+    """The two-vehicle method's premise or geometry is doubtful (frequencies, spacing)."""
+
+
+#: Relative difference of the two vehicles' frequencies beyond which a warning is given.
+FREQUENCY_TOLERANCE = 0.02
+#: Spacing factor below which a mode is reported as near a null (-6 dB).
+NULL_FACTOR = 0.5
+
+
+@dataclass(frozen=True, eq=False)
+class PairResponse:
+    """Synchronised and subtracted records on the rear vehicle's time base.
+
+    Attributes
+    ----------
+    time : ndarray
+        Rear vehicle's sample times in the common window (s).
+    position : ndarray
+        Rear vehicle's contact position at those times (m).
+    acceleration : ndarray
+        rear - front, the front taken at the same positions (m/s^2).
+    rear, front : ndarray
+        The two synchronised records (m/s^2).
+    front_time : ndarray
+        The instants at which the front vehicle was at ``position`` (s).
+    """
+
+    time: np.ndarray
+    position: np.ndarray
+    acceleration: np.ndarray
+    rear: np.ndarray
+    front: np.ndarray
+    front_time: np.ndarray
+
+
+def spacing_factor(frequency, spacing: float, speed: float) -> np.ndarray:
+    """2 |sin(pi f s / v)|: what subtraction keeps of a bridge component at f (Hz)."""
+    f = finite_array("frequency", frequency)
+    s = positive("spacing", spacing)
+    v = positive("speed", speed)
+    return 2.0 * np.abs(np.sin(np.pi * f * s / v))
+
+
+def recommend_spacings(frequencies, speed: float, spacings=None, *, count: int = 5):
+    """Spacings (m) that keep every mode best: the largest minimum spacing factor.
+
+    ``spacings`` is the set to choose from (default 1-20 m every 0.1 m). Returns
+    (spacings, their minimum factor over the modes), best first.
+    """
+    f = np.atleast_1d(finite_array("frequencies", frequencies))
+    grid = np.arange(1.0, 20.0001, 0.1) if spacings is None else finite_array("spacings", spacings)
+    worst = np.array([spacing_factor(f, s, speed).min() for s in grid])
+    order = np.argsort(-worst, kind="stable")[:count]
+    return grid[order], worst[order]
+
+
+def subtract_records(rear_time, rear_position, rear_acceleration, front_time, front_position,
+                     front_acceleration, *, window: tuple[float, float] | None = None
+                     ) -> PairResponse:
+    """Synchronise the front record onto the rear record by position and subtract.
+
+    Positions must increase strictly with time (the vehicles move forward). ``window``
+    restricts the positions kept (m), e.g. to the bridge; it is intersected with the
+    positions both records cover.
+    """
+    tr, xr, ar = (finite_array(n, v, ndim=1) for n, v in
+                  (("rear_time", rear_time), ("rear_position", rear_position),
+                   ("rear_acceleration", rear_acceleration)))
+    tf, xf, af = (finite_array(n, v, ndim=1) for n, v in
+                  (("front_time", front_time), ("front_position", front_position),
+                   ("front_acceleration", front_acceleration)))
+    if not tr.size == xr.size == ar.size:
+        raise InputError(f"rear records differ in length: {tr.size}, {xr.size}, {ar.size}.")
+    if not tf.size == xf.size == af.size:
+        raise InputError(f"front records differ in length: {tf.size}, {xf.size}, {af.size}.")
+    for name, x in (("rear_position", xr), ("front_position", xf)):
+        if np.any(np.diff(x) <= 0):
+            raise InputError(f"`{name}` must increase strictly (a vehicle moving forward).")
+    lo, hi = max(xr[0], xf[0]), min(xr[-1], xf[-1])
+    if window is not None:
+        lo, hi = max(lo, window[0]), min(hi, window[1])
+    if hi <= lo:
+        raise InputError(
+            f"the records cover no common positions: rear [{xr[0]:.4g}, {xr[-1]:.4g}] m, "
+            f"front [{xf[0]:.4g}, {xf[-1]:.4g}] m" + (f", window {window}" if window else "") + ".")
+    keep = (xr >= lo) & (xr <= hi)
+    from scipy.interpolate import CubicSpline
+
+    # when was the front vehicle at the rear's positions; its record at those instants
+    t_at = CubicSpline(xf, tf)(xr[keep])
+    front = CubicSpline(tf, af)(t_at)
+    return PairResponse(tr[keep], xr[keep], ar[keep] - front, ar[keep], front, t_at)
+
+
+def subtract_pair(result, rear: int = 0, front: int = 1, *, response: str = "body",
+                  on_bridge: bool = True, frequency_tolerance: float = FREQUENCY_TOLERANCE,
+                  n_modes: int = 3) -> PairResponse:
+    """Subtract two vehicles of a simulation (``result``), synchronised by position.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    rear, front : int
+        Vehicle indices.
+    response : {"body", "contact"}
+        Subtract the body accelerations, or the contact-point responses recovered from
+        them with :func:`driveby.contact_point_acceleration`.
+    on_bridge : bool
+        Keep only rear positions on the bridge, [0, L].
+    frequency_tolerance : float
+        Warn (:class:`PairWarning`) when the vehicles' lowest frequencies differ by more
+        than this fraction: the method's premise.
+    n_modes : int
+        Bridge modes whose spacing factor is checked; a warning names those near a null.
+    """
+    from .contact import contact_point_acceleration
+
+    for i in (rear, front):
+        result._check_vehicle(i)
+    if rear == front:
+        raise InputError("`rear` and `front` must be different vehicles.")
+    f_r = float(result.vehicles[rear].frequencies()[0])
+    f_f = float(result.vehicles[front].frequencies()[0])
+    if abs(f_r - f_f) > frequency_tolerance * min(f_r, f_f):
+        warnings.warn(f"the two vehicles' frequencies differ ({f_r:.4g} vs {f_f:.4g} Hz, more "
+                      f"than {frequency_tolerance:.0%}): their roughness responses do not "
+                      "cancel.", PairWarning, stacklevel=2)
+    if response not in ("body", "contact"):
+        raise InputError(f"`response` must be 'body' or 'contact', got {response!r}.")
+    records = []
+    for i in (rear, front):
+        acc = result.vehicle_acceleration[i]
+        if response == "contact":
+            veh = result.vehicles[i]
+            axle = result.vehicle(i).acceleration[-1] if veh.n_dof > 1 else None
+            acc = contact_point_acceleration(result.time, acc, veh, axle_acceleration=axle)
+        records.append((result.time, result.contact_position[i], acc))
+    window = (0.0, result.bridge.length) if on_bridge else None
+    pair = subtract_records(*records[0], *records[1], window=window)
+    if not result.rigid_bridge:
+        spacing = float(np.median(result.contact_position[front] - result.contact_position[rear]))
+        v = float(np.mean(result.speed.speed(result.time)))
+        fb = result.bridge.frequencies(n_modes)
+        factor = spacing_factor(fb, spacing, v)
+        weak = np.flatnonzero(factor < NULL_FACTOR)
+        if weak.size:
+            modes = ", ".join(f"mode {k + 1} ({fb[k]:.3g} Hz): {factor[k]:.2f}" for k in weak)
+            warnings.warn(f"spacing {spacing:.3g} m at {v:.3g} m/s is near a null of the spacing "
+                          f"factor 2|sin(pi f s/v)| for {modes}; subtraction suppresses these "
+                          "bridge components too.", PairWarning, stacklevel=2)
+    return pair

@@ -1,0 +1,135 @@
+"""Identification on synthetic records of known content, and on the paper's Case 1."""
+
+import numpy as np
+import pytest
+from scipy.stats import binom
+
+import driveby as db
+from driveby.identification import threshold_db
+
+T_REC, DT = 15.0, 1e-3
+
+
+def _record(lines, noise_rms, seed):
+    t = np.arange(0.0, T_REC, DT)
+    rng = np.random.default_rng(seed)
+    a = sum(amp * np.cos(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi)) for f, amp in lines)
+    return t, a + rng.normal(0.0, noise_rms, t.size)
+
+
+def test_planted_frequencies_are_found_within_the_resolution():
+    # SNR: each line of amplitude 0.02 in white noise of rms 0.1; in a 15 s, 1 kHz record
+    # the noise per resolution cell is ~0.1 * sqrt(2 / 15000) = 1.2e-3 (~24 dB below)
+    planted = [3.9, 15.2, 34.6]
+    for seed in range(20):
+        t, a = _record([(f, 0.02) for f in planted] + [(2.07, 0.1)], 0.1, seed)
+        idn = db.identify(t, a, expected=[3.8, 15.3, 34.5], vehicle_frequency=2.07)
+        assert np.all(idn.identified)
+        assert np.all(np.abs(idn.frequencies - planted) <= idn.resolution)
+        assert abs(idn.vehicle_frequency - 2.07) <= idn.resolution
+        # blind: the planted lines are the strongest candidates; 2.07 Hz is excluded
+        top = np.sort(idn.candidates[:3])
+        assert np.all(np.abs(top - planted) <= idn.resolution)
+        assert not np.any(np.abs(idn.candidates - 2.07) < idn.resolution)
+
+
+def test_pure_noise_false_alarms_stay_within_the_stated_probability():
+    p_fa, n = 0.05, 300
+    per_mode = np.zeros(3)
+    blind = 0
+    for seed in range(n):
+        t, a = _record([], 1.0, 1000 + seed)
+        idn = db.identify(t, a, speed=2.0, bridge_length=30.0, expected=[3.83, 15.3, 34.5],
+                          false_alarm=p_fa)
+        per_mode += idn.identified
+        blind += idn.candidates.size > 0
+    # binomial: the count must not exceed the 99.9 % quantile of Bin(n, p_fa) (=27 of 300);
+    # the threshold is designed conservative (measured ~1-2 % per mode and blind)
+    limit = binom.ppf(0.999, n, p_fa)
+    assert np.all(per_mode <= limit), per_mode
+    assert blind <= limit, blind
+
+
+def test_threshold_grows_with_cells_and_shrinks_with_probability():
+    assert threshold_db(0.01, 10, 30) > threshold_db(0.01, 1, 30)
+    assert threshold_db(0.01, 10, 30) > threshold_db(0.1, 10, 30)
+    assert threshold_db(0.01, 10, 10) > threshold_db(0.01, 10, 1000)  # noisier floor
+    # one cell, exact floor: amplitude ratio t with exp(-t^2 ln 2) = p
+    assert threshold_db(0.5, 1) == pytest.approx(10 * np.log10(-np.log(0.5) / np.log(2)))
+
+
+def test_case1_smooth_road_identifies_three_modes_and_the_vehicle(paper_bridge, case1_vehicle):
+    res = db.simulate(paper_bridge, case1_vehicle, 2.0)
+    fb = paper_bridge.frequencies(3)
+    idn = db.identify(res.time, res.vehicle_acceleration[0], 2.0, 30.0, fb,
+                      case1_vehicle.frequency)
+    assert np.all(idn.identified)
+    # mode 1's shifted pair merges (kind "peak": uncertainty 1/T + v/2L); modes 2 and 3
+    # are corrected for the shift
+    assert idn.kind[0] == "peak" and idn.kind[2] == "pair midpoint"
+    assert np.all(np.abs(idn.frequencies - fb) <= idn.uncertainty)
+    assert np.all(np.abs(idn.frequencies[1:] - fb[1:]) <= idn.resolution)
+    assert abs(idn.vehicle_frequency - case1_vehicle.frequency) <= idn.resolution
+    fam = {p.family for p in idn.peaks}
+    assert {"vehicle", "shifted bridge"} <= fam
+
+
+def test_case1_class_a_paper_value(paper_bridge, case1_vehicle):
+    # The paper's class A (0.001e-6, literal reading) over 5 seeds. Modes 1 and 3 are
+    # identified in every seed within their uncertainty. Mode 2 stands only ~6-14 dB
+    # above the roughness floor and is identified in a minority of seeds (measured 1 of
+    # 5): driveby does not confirm "clearly identified" for 15.27 Hz (docs).
+    fb = paper_bridge.frequencies(3)
+    found2 = 0
+    for seed in range(1, 6):
+        road = db.RoadProfile.iso8608("A", seed=seed, convention="paper", reading="literal")
+        res = db.simulate(paper_bridge, case1_vehicle, 2.0, road=road)
+        idn = db.identify(res.time, res.vehicle_acceleration[0], 2.0, 30.0, fb,
+                          case1_vehicle.frequency)
+        assert idn.identified[0] and idn.identified[2]
+        ok = idn.identified
+        assert np.all(np.abs(idn.frequencies[ok] - fb[ok]) <= idn.uncertainty[ok])
+        assert abs(idn.vehicle_frequency - case1_vehicle.frequency) <= idn.resolution
+        assert idn.visibility[1] > 0
+        found2 += bool(idn.identified[1])
+    assert found2 < 5
+
+
+def test_sensor_model_record_is_identifiable(paper_bridge, case1_vehicle):
+    res = db.simulate(paper_bridge, case1_vehicle, 2.0)
+    sensor = db.Sensor(sampling_rate=200.0, noise_rms=2e-5)
+    t, a = sensor.record(res.time, res.vehicle_acceleration[0], seed=3)
+    assert np.allclose(np.diff(t), 1 / 200.0)
+    t2, a2 = sensor.record(res.time, res.vehicle_acceleration[0], seed=3)
+    assert np.array_equal(a, a2)  # seeded
+    idn = db.identify(t, a, 2.0, 30.0, paper_bridge.frequencies(2), case1_vehicle.frequency)
+    assert idn.identified[0]  # 1.5e-3 line vs 2e-5 rms noise over 3000 samples
+    # the anti-alias filter removes what would alias: a 330 Hz tone (-> 70 Hz at 200 Hz
+    # sampling) is attenuated by (330/80)^8 ~ 8e4 by the 4th-order Butterworth at 80 Hz
+    tone = np.sin(2 * np.pi * 330.0 * res.time)
+    _, a_tone = db.Sensor(sampling_rate=200.0).record(res.time, tone)
+    assert np.std(a_tone[200:]) < 0.01
+    assert np.std(np.interp(t, res.time, tone)) > 0.5  # what plain sampling would give
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda t, a: (t, np.where(np.arange(t.size) == 50, np.nan, a)), "gap"),
+        (lambda t, a: (t ** 1.01, a), "not uniform"),
+        (lambda t, a: (t, a[:-3]), "one length"),
+        (lambda t, a: (t[:600], a[:600]), "too short"),  # 1/T = 1.7 Hz vs 1.7 Hz apart
+    ],
+)
+def test_bad_records_are_refused(make, match):
+    t, a = _record([(3.9, 1.0)], 0.1, 0)
+    tt, aa = make(t, a)
+    with pytest.raises(db.InputError, match=match):
+        db.identify(tt, aa, expected=[3.8, 15.3], vehicle_frequency=2.07)
+
+
+def test_non_uniform_record_can_be_resampled():
+    t, a = _record([(3.9, 1.0)], 0.01, 0)
+    jitter = t + np.random.default_rng(1).uniform(-2e-4, 2e-4, t.size)
+    idn = db.identify(np.sort(jitter), a, expected=[3.8], resample=True)
+    assert idn.identified[0] and abs(idn.frequencies[0] - 3.9) <= idn.resolution
