@@ -100,7 +100,7 @@ def test_sensor_model_record_is_identifiable(paper_bridge, case1_vehicle):
     sensor = db.Sensor(sampling_rate=200.0, noise_rms=2e-5)
     t, a = sensor.record(res.time, res.vehicle_acceleration[0], seed=3)
     assert np.allclose(np.diff(t), 1 / 200.0)
-    t2, a2 = sensor.record(res.time, res.vehicle_acceleration[0], seed=3)
+    _, a2 = sensor.record(res.time, res.vehicle_acceleration[0], seed=3)
     assert np.array_equal(a, a2)  # seeded
     idn = db.identify(t, a, 2.0, 30.0, paper_bridge.frequencies(2), case1_vehicle.frequency)
     assert idn.identified[0]  # 1.5e-3 line vs 2e-5 rms noise over 3000 samples

@@ -13,8 +13,10 @@ which needs both the body and the axle records. The vehicle's own frequency disa
 the contact point is bridge plus road (u_c = u_b + r), so roughness stays in it.
 
 The filter is applied by FFT on the record with its mean removed, zero-padded to twice its
-length to limit wrap-around; it grows as w^2 at high frequency, so content above
-``cutoff`` (default: 0.4 x the sampling rate) is removed.
+length to limit wrap-around. It grows as w^2 at high frequency and would amplify noise
+(and, in simulated records, the unresolved high modes of the FE model) without bound, so
+it is tapered to zero between 0.8 and 1 x ``cutoff`` (default: 100 Hz or 0.4 x the
+sampling rate if lower; drive-by frequencies of interest lie well below).
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ import numpy as np
 
 from ._validation import InputError, finite_array, positive
 from .vehicles import QuarterCar, SprungMass, Vehicle
+
+#: Default upper frequency (Hz) of the contact-point filter.
+DEFAULT_CUTOFF = 100.0
 
 
 def contact_point_acceleration(time, acceleration, vehicle: Vehicle, *, axle_acceleration=None,
@@ -51,7 +56,7 @@ def contact_point_acceleration(time, acceleration, vehicle: Vehicle, *, axle_acc
     if np.ptp(dt) > 1e-6 * dt.mean():
         raise InputError("`time` must be uniformly sampled.")
     fs = 1.0 / dt.mean()
-    fc = 0.4 * fs if cutoff is None else positive("cutoff", cutoff)
+    fc = min(0.4 * fs, DEFAULT_CUTOFF) if cutoff is None else positive("cutoff", cutoff)
     n = t.size
     nfft = 2 * n
     w = 2 * np.pi * np.fft.rfftfreq(nfft, 1.0 / fs)
@@ -74,5 +79,10 @@ def contact_point_acceleration(time, acceleration, vehicle: Vehicle, *, axle_acc
     else:
         raise InputError("`vehicle` must be a SprungMass or a QuarterCar, got "
                          f"{type(vehicle).__name__}.")
-    out[w > 2 * np.pi * fc] = 0.0
-    return np.fft.irfft(out, nfft)[:n] + mean
+    return np.fft.irfft(out * lowpass_taper(w / (2 * np.pi), fc), nfft)[:n] + mean
+
+
+def lowpass_taper(f, cutoff: float) -> np.ndarray:
+    """1 below 0.8 cutoff, a raised cosine to 0 at cutoff, 0 above."""
+    x = np.clip((np.asarray(f) / cutoff - 0.8) / 0.2, 0.0, 1.0)
+    return 0.5 * (1 + np.cos(np.pi * x))
