@@ -15,6 +15,7 @@ beneath the contact (a weight is negative). Rotations are counter-clockwise posi
 
 from . import closed_form
 from ._validation import DrivebyError, InputError, TimeStepWarning
+from .batch import BatchChunk, BatchResult, simulate_batch
 from .bridge import Bridge, ModalResult
 from .contact import contact_point_acceleration
 from .identification import Identification, Peak, identify
@@ -42,6 +43,8 @@ __all__ = [
     "AVERAGE_ACCELERATION",
     "GRAVITY",
     "ISO_CLASSES",
+    "BatchChunk",
+    "BatchResult",
     "Bridge",
     "ConstantAcceleration",
     "ConstantSpeed",
@@ -77,6 +80,7 @@ __all__ = [
     "recommend_spacings",
     "separate_sources",
     "simulate",
+    "simulate_batch",
     "spacing_factor",
     "subtract_pair",
     "subtract_records",

@@ -97,9 +97,11 @@ class _HarmonicGrid:
 
     With k_i = k_0 + i dk, r(x) = Re[exp(i k_0 x) S(x)] where S(x) = sum_i c_i exp(i i dk x)
     and c_i = d_i exp(i theta_i). S is periodic with period 2 pi / dk and band-limited to
-    M dk, so one inverse FFT gives S and its derivatives on a grid 16 times finer than
-    its shortest wavelength; cubic Hermite interpolation (value and slope at both ends of
-    a grid cell) is accurate to ~(2 pi / 16)^4 / 384 = 6e-5 of the amplitude.
+    M dk, so one inverse FFT gives S (or a derivative) on a grid 16 times finer than its
+    shortest wavelength; cubic Hermite interpolation (value and slope at both ends of a grid
+    cell) is accurate to ~(2 pi / 16)^4 / 384 = 6e-5 of the amplitude. The grids of S^(p)
+    are computed lazily, only for the orders that are evaluated (r needs p = 0, 1; r' also
+    p = 2; r'' also p = 3).
     """
 
     OVERSAMPLING = 16
@@ -107,41 +109,82 @@ class _HarmonicGrid:
     def __init__(self, harmonics: Harmonics):
         k = harmonics.wavenumber
         self.k0 = float(k[0])
-        dk = float(k[1] - k[0]) if k.size > 1 else 1.0
-        m = k.size
-        n = _fast_len(self.OVERSAMPLING * m)
-        self.period = 2.0 * np.pi / dk
-        self.dx = self.period / n
-        c = np.zeros(n, dtype=complex)
-        c[:m] = harmonics.amplitude * np.exp(1j * harmonics.phase)
-        ik = 1j * dk * np.arange(n)
-        # derivatives 0..3 of S on the grid (S is a trigonometric polynomial)
-        self.s = np.stack([np.fft.ifft(c * ik**p) * n for p in range(4)])
+        self.dk = float(k[1] - k[0]) if k.size > 1 else 1.0
+        self.m = k.size
+        self.n = _fast_len(self.OVERSAMPLING * self.m)
+        self.period = 2.0 * np.pi / self.dk
+        self.dx = self.period / self.n
+        self.coef = harmonics.amplitude * np.exp(1j * harmonics.phase)
+        self.s: dict[int, np.ndarray] = {}
 
-    def __call__(self, x: np.ndarray, derivative: int) -> np.ndarray:
+    def spectrum(self, p: int) -> np.ndarray:
+        """Zero-padded coefficients of S^(p) (length n)."""
+        c = np.zeros(self.n, dtype=complex)
+        c[: self.m] = self.coef * (1j * self.dk * np.arange(self.m)) ** p
+        return c
+
+    def ensure(self, orders) -> None:
+        """Compute the grids of S^(p) for the given p (one inverse FFT each)."""
+        import scipy.fft
+
+        need = [p for p in orders if p not in self.s]
+        if need:
+            batch = np.stack([self.spectrum(p) for p in need])
+            grids = scipy.fft.ifft(batch, axis=1, workers=-1) * self.n
+            self.s.update(zip(need, grids, strict=True))
+
+    def evaluate(self, x: np.ndarray, derivatives) -> list[np.ndarray]:
+        """r^(d)(x) for each d in ``derivatives``."""
+        derivatives = tuple(derivatives)
+        top = max(derivatives)
+        self.ensure(range(top + 2))
         u = np.mod(x, self.period) / self.dx
         i0 = np.floor(u).astype(np.intp)
         t = u - i0
-        n = self.s.shape[1]
-        i0 %= n
-        i1 = (i0 + 1) % n
+        i0 %= self.n
+        i1 = (i0 + 1) % self.n
         h = self.dx
         h00 = (1 + 2 * t) * (1 - t) ** 2
-        h10 = t * (1 - t) ** 2
+        h10 = h * t * (1 - t) ** 2
         h01 = t**2 * (3 - 2 * t)
-        h11 = t**2 * (t - 1)
-
-        def interp(p: int) -> np.ndarray:
+        h11 = h * t**2 * (t - 1)
+        interp = []
+        for p in range(top + 1):
             s, ds = self.s[p], self.s[p + 1]
-            return h00 * s[i0] + h10 * h * ds[i0] + h01 * s[i1] + h11 * h * ds[i1]
-
+            interp.append(h00 * s[i0] + h10 * ds[i0] + h01 * s[i1] + h11 * ds[i1])
         phase = np.exp(1j * self.k0 * x)
         ik0 = 1j * self.k0
-        # Leibniz rule for d^p/dx^p [exp(i k0 x) S(x)]
-        total = np.zeros(np.shape(x), dtype=complex)
-        for q in range(derivative + 1):
-            total += math.comb(derivative, q) * ik0 ** (derivative - q) * interp(q)
-        return np.real(phase * total)
+        out = []
+        for d in derivatives:
+            # Leibniz rule for d^d/dx^d [exp(i k0 x) S(x)]
+            total = sum(math.comb(d, q) * ik0 ** (d - q) * interp[q] for q in range(d + 1))
+            out.append(np.real(phase * total))
+        return out
+
+    def __call__(self, x: np.ndarray, derivative: int) -> np.ndarray:
+        return self.evaluate(x, (derivative,))[0]
+
+
+def prepare_grids(roads, derivatives=(0, 1, 2)) -> None:
+    """Compute the evaluation grids of many harmonic profiles at once (batched FFTs on
+    all cores): for Monte Carlo batches of roads."""
+    import scipy.fft
+
+    orders = range(max(derivatives) + 2)
+    groups: dict[tuple, list] = {}
+    for road in roads:
+        g = road._grid
+        if g is not None:
+            groups.setdefault((g.n, g.m, g.dk), []).append(g)
+    for grids in groups.values():
+        for p in orders:
+            todo = [g for g in grids if p not in g.s]
+            for start in range(0, len(todo), 32):
+                chunk = todo[start:start + 32]
+                out = scipy.fft.ifft(np.stack([g.spectrum(p) for g in chunk]), axis=1,
+                                     workers=-1) * chunk[0].n
+                for g, row in zip(chunk, out, strict=True):
+                    g.s[p] = row
 
 
 def _fast_len(n: int) -> int:
@@ -344,15 +387,20 @@ class RoadProfile:
 
     def derivative(self, x, order: int) -> np.ndarray:
         """d^order r / dx^order at x (order 0, 1 or 2), in m / m^order."""
-        if order not in (0, 1, 2):
-            raise InputError(f"`order` must be 0, 1 or 2, got {order!r}.")
+        return self.derivatives(x, (order,))[0]
+
+    def derivatives(self, x, orders=(0, 1, 2)) -> list[np.ndarray]:
+        """[d^p r / dx^p at x for p in orders] (each 0, 1 or 2), sharing the work."""
+        orders = tuple(orders)
+        if not orders or any(p not in (0, 1, 2) for p in orders):
+            raise InputError(f"`order` must be 0, 1 or 2, got {orders!r}.")
         xa = finite_array("x", x)
         self._check_extent(xa)
         if self._grid is not None:
-            return self._grid(xa, order)
+            return self._grid.evaluate(xa, orders)
         if self._samples is not None:
-            return _sampled(self._samples, xa, order)
-        return np.zeros_like(xa)
+            return [_sampled(self._samples, xa, p) for p in orders]
+        return [np.zeros_like(xa) for _ in orders]
 
     def elevation(self, x) -> np.ndarray:
         """r(x) (m)."""

@@ -142,10 +142,62 @@ def simulate(
     -------
     SimulationResult
     """
-    from scipy.linalg import cholesky_banded
-
     from . import _kernel
     from .results import SimulationResult
+
+    road = RoadProfile.smooth() if road is None else road
+    md = _prepare(bridge, vehicles, speed, offsets, [road], start=start,
+                  approach_length=approach_length, exit_length=exit_length, dt=dt,
+                  rigid_bridge=rigid_bridge, gravity=gravity, newmark=newmark, n_modes=n_modes)
+    rr, rp, rpp = road.derivatives(md.xc, (0, 1, 2))
+    u, ud, udd = md.initial_state(rr[:, 0], rp[:, 0])
+    nt, nb, nv = md.time.size, md.nb, md.mv.shape[0]
+    keep = store_bridge and nb > 0
+    out_ub = np.zeros((nt if keep else 0, nb))
+    out_ab = np.zeros((nt if keep else 0, nb))
+    out_q, out_qd, out_qdd = (np.zeros((nt, nv)) for _ in range(3))
+    out_uc, out_vc, out_ac, out_f = (np.zeros((md.owner.size, nt)) for _ in range(4))
+    _kernel.integrate(md.coef, md.chol, md.mband, md.cband, md.edofs, md.elem, md.nw, md.ns,
+                      md.nss, md.mv, md.cv, md.avv_inv, md.att, md.z, md.dmat, md.kc, md.cc,
+                      md.wc, md.vel, md.acc, rr, rp, rpp, u, ud, udd, out_ub, out_ab, out_q,
+                      out_qd, out_qdd, out_uc, out_vc, out_ac, out_f)
+    per_vehicle = tuple(
+        (out_q[:, a:b].T.copy(), out_qd[:, a:b].T.copy(), out_qdd[:, a:b].T.copy())
+        for a, b in zip(md.start_dof[:-1], md.start_dof[1:], strict=True)
+    )
+    return SimulationResult(
+        time=md.time, bridge=bridge, vehicles=md.fleet, offsets=md.offsets, road=road,
+        speed=md.profile, start=md.start, dt=md.dt, rigid_bridge=rigid_bridge,
+        time_step_rule=md.rule, contact_vehicle=md.owner, contact_positions=md.xc,
+        contact_force=out_f, contact_displacement=out_uc, contact_velocity=out_vc,
+        contact_acceleration=out_ac, road_elevation=rr, vehicle_states=per_vehicle,
+        bridge_dof_displacement=out_ub if keep else None,
+        bridge_dof_acceleration=out_ab if keep else None,
+        gravity=md.gravity, approach_length=md.approach, exit_length=md.exit,
+    )
+
+
+class _Model:
+    """Everything a run needs apart from the road: geometry, time grid, matrices."""
+
+    def initial_state(self, r0: np.ndarray, rp0: np.ndarray):
+        """(u, u', u'') at t = 0 for the road values r0, r'0 under the contacts."""
+        nb, nv = self.nb, self.mv.shape[0]
+        u = np.zeros(nb + nv)
+        ud = np.zeros(nb + nv)
+        if self.start == "approach":
+            ktot = self.kv + (self.att.T * self.kc) @ self.att
+            u[nb:] = np.linalg.solve(ktot, self.att.T @ (self.kc * r0))
+        udd = _initial_acceleration(self.bridge, nb, self.rigid, u, ud, self.mv, self.cv,
+                                    self.kv, self.att, self.kc, self.cc, self.wc,
+                                    self.elem[:, 0], self.nw[:, 0], r0, rp0, self.vel[0])
+        return u, ud, udd
+
+
+def _prepare(bridge, vehicles, speed, offsets, roads, *, start, approach_length, exit_length,
+             dt, rigid_bridge, gravity, newmark, n_modes) -> _Model:
+    """Validate the inputs and build the model of a run (module docstring)."""
+    from scipy.linalg import cholesky_banded
 
     if not isinstance(bridge, Bridge):
         raise InputError(f"`bridge` must be a driveby.Bridge, got {type(bridge).__name__}.")
@@ -153,9 +205,9 @@ def simulate(
     if not fleet or not all(isinstance(v, Vehicle) for v in fleet):
         raise InputError("`vehicles` must be a Vehicle or a non-empty sequence of Vehicles.")
     profile = as_speed_profile(speed)
-    road = RoadProfile.smooth() if road is None else road
-    if not isinstance(road, RoadProfile):
-        raise InputError(f"`road` must be a driveby.RoadProfile, got {type(road).__name__}.")
+    for road in roads:
+        if not isinstance(road, RoadProfile):
+            raise InputError(f"`road` must be a driveby.RoadProfile, got {type(road).__name__}.")
     start = choice("start", start, ("on-bridge", "approach"))
     g = positive("gravity", gravity)
     approach = non_negative("approach_length", approach_length)
@@ -169,6 +221,9 @@ def simulate(
             f"`offsets` must all be < the bridge length {length} m with start='on-bridge', "
             f"got {off[-1]}."
         )
+    md = _Model()
+    md.bridge, md.fleet, md.profile, md.start, md.offsets = bridge, fleet, profile, start, off
+    md.gravity, md.approach, md.exit, md.rigid = g, approach, exit_, rigid_bridge
 
     # ---- geometry of the run: front-contact start positions and travel distance
     if start == "on-bridge":
@@ -178,7 +233,8 @@ def simulate(
         x0 = off - off[-1] - approach
         travel = length + exit_ + fleet[0].length - x0[0]
     t_end = profile.time_to_travel(travel)
-    rule = time_step_rule(bridge, fleet, profile.max_speed(t_end), road,
+    roughest = max(roads, key=lambda r: r.max_spatial_frequency)
+    rule = time_step_rule(bridge, fleet, profile.max_speed(t_end), roughest,
                           n_modes=n_modes, rigid_bridge=rigid_bridge)
     if dt is None:
         # the rule's step, shortened so that a whole number of steps spans the run
@@ -190,100 +246,67 @@ def simulate(
                 f"dt={step:g} s is coarser than the accuracy rule's {rule.dt:.3g} s "
                 f"(bridge modes {rule.bridge:.3g} s, vehicle {rule.vehicle:.3g} s, "
                 f"roughness {rule.road:.3g} s); running anyway.",
-                TimeStepWarning, stacklevel=2,
+                TimeStepWarning, stacklevel=3,
             )
+    md.rule, md.dt = rule, step
     nt = int(np.ceil(t_end / step - 1e-9)) + 1
-    time = np.arange(nt) * step
-    travelled = profile.distance(time)
-    vel = profile.speed(time)
-    acc = profile.acceleration(time)
+    md.time = np.arange(nt) * step
+    travelled = profile.distance(md.time)
+    md.vel = profile.speed(md.time)
+    md.acc = profile.acceleration(md.time)
 
     # ---- contacts: every vehicle's contacts, concatenated
-    owner = np.concatenate([np.full(v.n_contacts, i) for i, v in enumerate(fleet)])
+    md.owner = np.concatenate([np.full(v.n_contacts, i) for i, v in enumerate(fleet)])
     behind = np.concatenate([v.contact_offsets for v in fleet])
-    xc = (x0[owner] - behind)[:, None] + travelled[None, :]
-    lo, hi = float(xc.min()), float(xc.max())
-    if not road.covers(lo, hi):
-        raise InputError(
-            f"`road` must cover the contacts' path [{lo:.4g}, {hi:.4g}] m; its extent is "
-            f"[{road.extent[0]:.4g}, {road.extent[1]:.4g}] m."
-        )
-    rr = road.elevation(xc)
-    rp = road.slope(xc)
-    rpp = road.curvature(xc)
+    md.xc = (x0[md.owner] - behind)[:, None] + travelled[None, :]
+    lo, hi = float(md.xc.min()), float(md.xc.max())
+    for road in roads:
+        if not road.covers(lo, hi):
+            raise InputError(
+                f"`road` must cover the contacts' path [{lo:.4g}, {hi:.4g}] m; its extent is "
+                f"[{road.extent[0]:.4g}, {road.extent[1]:.4g}] m."
+            )
 
     # ---- bridge
-    coef = newmark.constants(step)
+    md.coef = coef = newmark.constants(step)
     if rigid_bridge:
-        nb = 0
-        elem = -np.ones(xc.shape, dtype=np.int64)
-        nw = ns = nss = np.zeros((*xc.shape, 4))
-        chol = mband = cband = np.zeros((1, 0))
-        edofs = np.zeros((1, 4), dtype=np.int64)
+        md.nb = 0
+        md.elem = -np.ones(md.xc.shape, dtype=np.int64)
+        md.nw = md.ns = md.nss = np.zeros((*md.xc.shape, 4))
+        md.chol = md.mband = md.cband = np.zeros((1, 0))
+        md.edofs = np.zeros((1, 4), dtype=np.int64)
     else:
         kb, mb, cb = bridge.matrices("flexural")
-        nb = kb.shape[0]
-        elem, nw, ns, nss = bridge.shape_functions(xc)
-        elem = elem.astype(np.int64)
-        edofs = bridge.element_dofs
+        md.nb = kb.shape[0]
+        elem, md.nw, md.ns, md.nss = bridge.shape_functions(md.xc)
+        md.elem = elem.astype(np.int64)
+        md.edofs = bridge.element_dofs
         p = _half_bandwidth(kb)
-        chol = cholesky_banded(_to_band(kb + coef[0] * mb + coef[1] * cb, p), lower=True)
-        mband, cband = _to_band(mb, p), _to_band(cb, p)
+        md.chol = cholesky_banded(_to_band(kb + coef[0] * mb + coef[1] * cb, p), lower=True)
+        md.mband, md.cband = _to_band(mb, p), _to_band(cb, p)
 
     # ---- vehicles: block-diagonal internal matrices, contact arrays
     nv = sum(v.n_dof for v in fleet)
     mv, cv, kv = (np.zeros((nv, nv)) for _ in range(3))
-    att = np.zeros((owner.size, nv))
-    start_dof = np.cumsum([0] + [v.n_dof for v in fleet])
+    att = np.zeros((md.owner.size, nv))
+    md.start_dof = np.cumsum([0] + [v.n_dof for v in fleet])
     row = 0
     for i, v in enumerate(fleet):
-        sl = slice(start_dof[i], start_dof[i + 1])
+        sl = slice(md.start_dof[i], md.start_dof[i + 1])
         m_i, c_i, k_i = v.internal_matrices()
         mv[sl, sl], cv[sl, sl], kv[sl, sl] = m_i, c_i, k_i
         att[row:row + v.n_contacts, sl] = v.contact_attachment
         row += v.n_contacts
-    kc = np.concatenate([v.contact_stiffness for v in fleet])
-    cc = np.concatenate([v.contact_damping for v in fleet])
-    wc = np.concatenate([v.static_contact_loads(g) for v in fleet])
-    kappa = kc + coef[1] * cc
+    md.mv, md.cv, md.kv, md.att = mv, cv, kv, att
+    md.kc = np.concatenate([v.contact_stiffness for v in fleet])
+    md.cc = np.concatenate([v.contact_damping for v in fleet])
+    md.wc = np.concatenate([v.static_contact_loads(g) for v in fleet])
+    kappa = md.kc + coef[1] * md.cc
     avv = kv + coef[0] * mv + coef[1] * cv + (att.T * kappa) @ att
-    avv_inv = np.linalg.inv(avv)
-    z = avv_inv @ att.T
-    dmat = kappa[:, None] * (att @ z)
-
-    # ---- initial state
-    u = np.zeros(nb + nv)
-    ud = np.zeros(nb + nv)
-    if start == "approach":
-        ktot = kv + (att.T * kc) @ att
-        u[nb:] = np.linalg.solve(ktot, att.T @ (kc * rr[:, 0]))
-    udd = _initial_acceleration(bridge, nb, rigid_bridge, u, ud, mv, cv, kv, att, kc, cc, wc,
-                                elem[:, 0], nw[:, 0], rr[:, 0], rp[:, 0], vel[0])
-
-    keep = store_bridge and nb > 0
-    out_ub = np.zeros((nt if keep else 0, nb))
-    out_ab = np.zeros((nt if keep else 0, nb))
-    out_q, out_qd, out_qdd = (np.zeros((nt, nv)) for _ in range(3))
-    out_uc, out_vc, out_ac, out_f = (np.zeros((owner.size, nt)) for _ in range(4))
-    _kernel.integrate(coef, chol, mband, cband, edofs, elem, nw, ns, nss,
-                      mv, cv, avv_inv, att, z, dmat, kc, cc, wc, vel, acc, rr, rp, rpp,
-                      u, ud, udd, out_ub, out_ab, out_q, out_qd, out_qdd,
-                      out_uc, out_vc, out_ac, out_f)
-
-    per_vehicle = tuple(
-        (out_q[:, a:b].T.copy(), out_qd[:, a:b].T.copy(), out_qdd[:, a:b].T.copy())
-        for a, b in zip(start_dof[:-1], start_dof[1:], strict=True)
-    )
-    return SimulationResult(
-        time=time, bridge=bridge, vehicles=fleet, offsets=off, road=road, speed=profile,
-        start=start, dt=step, rigid_bridge=rigid_bridge, time_step_rule=rule,
-        contact_vehicle=owner, contact_positions=xc, contact_force=out_f,
-        contact_displacement=out_uc, contact_velocity=out_vc, contact_acceleration=out_ac,
-        road_elevation=rr, vehicle_states=per_vehicle,
-        bridge_dof_displacement=out_ub if keep else None,
-        bridge_dof_acceleration=out_ab if keep else None,
-        gravity=g, approach_length=approach, exit_length=exit_,
-    )
+    md.avv_inv = np.linalg.inv(avv)
+    md.z = md.avv_inv @ att.T
+    md.dmat = kappa[:, None] * (att @ md.z)
+    return md
 
 
 def _offsets(offsets, n: int) -> np.ndarray:
