@@ -166,6 +166,11 @@ def _chunk(lo, hi, coef, chol, mband, cband, edofs, elem, nw, ns, mv, cv, avv_in
     piv = np.zeros(nc, dtype=np.int64)
     on = np.zeros(nc, dtype=np.bool_)
     pj = np.zeros((nc, 4))
+    damped_bridge = False
+    for i in range(cband.shape[0]):
+        for j in range(cband.shape[1]):
+            if cband[i, j] != 0.0:
+                damped_bridge = True
     for k in range(body.size):
         for r in range(nr):
             out_acc[lo + r, k, 0] = udd[nb + body[k], r]
@@ -179,7 +184,8 @@ def _chunk(lo, hi, coef, chol, mband, cband, edofs, elem, nw, ns, mv, cv, avv_in
                 hc[i, r] = a1 * u[i, r] + a4 * ud[i, r] + a5 * udd[i, r]
         rb[:, :] = 0.0
         _band_matvec_cols(mband, hm[:nb], rb)
-        _band_matvec_cols(cband, hc[:nb], rb)
+        if damped_bridge:
+            _band_matvec_cols(cband, hc[:nb], rb)
         for k in range(nv):
             for r in range(nr):
                 s = 0.0

@@ -26,6 +26,7 @@ of cosines to about 1e-5 of the profile's amplitude.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -130,61 +131,48 @@ class _HarmonicGrid:
         need = [p for p in orders if p not in self.s]
         if need:
             batch = np.stack([self.spectrum(p) for p in need])
-            grids = scipy.fft.ifft(batch, axis=1, workers=-1) * self.n
+            grids = scipy.fft.ifft(batch, axis=1) * self.n
             self.s.update(zip(need, grids, strict=True))
 
     def evaluate(self, x: np.ndarray, derivatives) -> list[np.ndarray]:
         """r^(d)(x) for each d in ``derivatives``."""
+        from ._road_kernel import evaluate
+
         derivatives = tuple(derivatives)
         top = max(derivatives)
-        self.ensure(range(top + 2))
-        u = np.mod(x, self.period) / self.dx
-        i0 = np.floor(u).astype(np.intp)
-        t = u - i0
-        i0 %= self.n
-        i1 = (i0 + 1) % self.n
-        h = self.dx
-        h00 = (1 + 2 * t) * (1 - t) ** 2
-        h10 = h * t * (1 - t) ** 2
-        h01 = t**2 * (3 - 2 * t)
-        h11 = h * t**2 * (t - 1)
-        interp = []
-        for p in range(top + 1):
-            s, ds = self.s[p], self.s[p + 1]
-            interp.append(h00 * s[i0] + h10 * ds[i0] + h01 * s[i1] + h11 * ds[i1])
-        phase = np.exp(1j * self.k0 * x)
-        ik0 = 1j * self.k0
-        out = []
-        for d in derivatives:
-            # Leibniz rule for d^d/dx^d [exp(i k0 x) S(x)]
-            total = sum(math.comb(d, q) * ik0 ** (d - q) * interp[q] for q in range(d + 1))
-            out.append(np.real(phase * total))
-        return out
+        xa = np.ascontiguousarray(x, dtype=float)
+        out = np.empty((top + 1, *xa.shape))
+        lo, hi = (float(xa.min()), float(xa.max())) if xa.size else (0.0, 0.0)
+        if xa.size > 64 and hi - lo < 0.25 * self.period:
+            # a local grid over [lo, hi] only: a chirp-z transform of length ~M + points
+            # instead of an FFT over the whole period
+            origin = lo - self.dx
+            grids = self.local_grids(origin, int(np.ceil((hi - lo) / self.dx)) + 3, top + 2)
+            evaluate(grids, xa, origin, np.inf, self.dx, self.k0, top, out)
+        else:
+            self.ensure(range(top + 2))
+            grids = np.stack([self.s[p] for p in range(top + 2)])
+            evaluate(grids, xa, 0.0, self.period, self.dx, self.k0, top, out)
+        return [out[d] for d in derivatives]
+
+    def local_grids(self, origin: float, points: int, orders: int) -> np.ndarray:
+        """S^(p)(origin + j dx), j < points, p < orders, by chirp-z transforms."""
+        i = np.arange(self.m)
+        shifted = self.coef * np.exp(1j * self.dk * origin * i)
+        transform = _czt(self.m, points, self.dk * self.dx)
+        return np.stack([transform(shifted * (1j * self.dk * i) ** p) for p in range(orders)])
 
     def __call__(self, x: np.ndarray, derivative: int) -> np.ndarray:
         return self.evaluate(x, (derivative,))[0]
 
 
-def prepare_grids(roads, derivatives=(0, 1, 2)) -> None:
-    """Compute the evaluation grids of many harmonic profiles at once (batched FFTs on
-    all cores): for Monte Carlo batches of roads."""
-    import scipy.fft
+@functools.lru_cache(maxsize=32)
+def _czt(n: int, m: int, step: float):
+    """A reusable chirp-z transform X_j = sum_k x_k exp(i step k j), j < m (scipy's CZT
+    with w = exp(i step), a = 1); its set-up costs more than applying it."""
+    from scipy.signal import CZT
 
-    orders = range(max(derivatives) + 2)
-    groups: dict[tuple, list] = {}
-    for road in roads:
-        g = road._grid
-        if g is not None:
-            groups.setdefault((g.n, g.m, g.dk), []).append(g)
-    for grids in groups.values():
-        for p in orders:
-            todo = [g for g in grids if p not in g.s]
-            for start in range(0, len(todo), 32):
-                chunk = todo[start:start + 32]
-                out = scipy.fft.ifft(np.stack([g.spectrum(p) for g in chunk]), axis=1,
-                                     workers=-1) * chunk[0].n
-                for g, row in zip(chunk, out, strict=True):
-                    g.s[p] = row
+    return CZT(n, m, np.exp(1j * step), 1.0)
 
 
 def _fast_len(n: int) -> int:

@@ -1,0 +1,62 @@
+"""simulate_batch against simulate (the same equations, many right-hand sides)."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import driveby as db
+
+
+@pytest.fixture(scope="module")
+def setting():
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 12, damping_ratio=0.01)
+    cars = [db.SprungMass(1000.0, 170e3, 2e3),
+            db.QuarterCar(500.0, 60.0, 90e3, 1e3, 8e5, 50.0)]
+    roads = [db.RoadProfile.iso8608("C", seed=s) for s in range(5)]
+    roads.append(db.RoadProfile.smooth())
+    return bridge, cars, roads
+
+
+@pytest.mark.parametrize("start", ["on-bridge", "approach"])
+def test_batch_equals_single_runs(setting, start):
+    bridge, cars, roads = setting
+    kw = dict(offsets=[0.0, 4.0], start=start)
+    if start == "approach":
+        kw["approach_length"] = 2.0
+    batch = db.simulate_batch(bridge, cars, 4.0, roads=roads, chunk_size=4,
+                              keep=("vehicle_acceleration", "vehicle_displacement"), **kw)
+    assert batch.vehicle_acceleration.shape == (len(roads), 2, batch.time.size)
+    for k in (0, 3, 5):
+        single = db.simulate(bridge, cars, 4.0, road=roads[k], **kw)
+        assert np.array_equal(single.time, batch.time)
+        for name in ("vehicle_acceleration", "vehicle_displacement"):
+            a, b = getattr(batch, name)[k], getattr(single, name)
+            # same algebra, different operation order: round-off (measured ~1e-11)
+            assert np.max(np.abs(a - b)) < 1e-8 * np.max(np.abs(b)), name
+        np.testing.assert_allclose(batch.contact_position, single.contact_position)
+
+
+def test_reduce_streams_without_keeping(setting):
+    bridge, cars, roads = setting
+    peaks = db.simulate_batch(bridge, cars, 4.0, offsets=[0.0, 4.0], roads=roads, keep=(),
+                              chunk_size=2,
+                              reduce=lambda c: (c.start, np.max(np.abs(c.vehicle_acceleration),
+                                                                axis=2)))
+    assert peaks.vehicle_acceleration is None
+    assert [start for start, _ in peaks.reduced] == [0, 2, 4]
+    stacked = np.concatenate([m for _, m in peaks.reduced])
+    full = db.simulate_batch(bridge, cars, 4.0, offsets=[0.0, 4.0], roads=roads)
+    np.testing.assert_allclose(stacked, np.max(np.abs(full.vehicle_acceleration), axis=2))
+
+
+def test_batch_bad_input(setting):
+    bridge, cars, _ = setting
+    with pytest.raises(db.InputError, match="roads"):
+        db.simulate_batch(bridge, cars[0], 2.0, roads=[])
+    with pytest.raises(db.InputError, match="keep"):
+        db.simulate_batch(bridge, cars[0], 2.0, roads=[db.RoadProfile.smooth()], keep=("x",))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", db.TimeStepWarning)
+        with pytest.raises(db.TimeStepWarning):
+            db.simulate_batch(bridge, cars[0], 2.0, roads=[db.RoadProfile.smooth()], dt=0.05)
