@@ -70,6 +70,38 @@ def main() -> None:
     for k in (4, 16):
         t, _ = best_of(lambda k=k: run_driveby(dt=1e-3 / k), 3)
         print(f"| 20 elements, {15000 * k} steps | {t:.4f} | {t / ref:.2f} |")
+    monte_carlo(t_db)
+
+
+def run_batch(n, **kwargs):
+    bridge = db.Bridge.simply_supported(n_elements=20, **BRIDGE)
+    roads = [db.RoadProfile.iso8608("C", seed=s) for s in range(n)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", db.TimeStepWarning)
+        return db.simulate_batch(bridge, db.SprungMass(1000.0, 170e3), 2.0, roads=roads,
+                                 dt=1e-3, **kwargs)
+
+
+def monte_carlo(t_single: float) -> None:
+    import tracemalloc
+
+    run_batch(2)  # load the compiled kernels
+    print("\n| Monte Carlo (roads synthesised and evaluated inside) | time (s) | per realization "
+          "(s) | per realization / single run |")
+    print("|---|---|---|---|")
+    for n in (1, 10, 100, 1000):
+        t, _ = best_of(lambda n=n: run_batch(n), 1 if n == 1000 else 3)
+        print(f"| {n} | {t:.3f} | {t / n:.4f} | {t / n / t_single:.3f} |")
+    print("\n| 1000 realizations, memory | peak traced (MB) |")
+    print("|---|---|")
+    for label, kw in (("keep vehicle_acceleration (120 MB of results)", {}),
+                      ("keep nothing, reduce to peak |a| per chunk", dict(
+                          keep=(), reduce=lambda c: np.abs(c.vehicle_acceleration).max(axis=2)))):
+        tracemalloc.start()
+        run_batch(1000, **kw)
+        peak = tracemalloc.get_traced_memory()[1] / 1e6
+        tracemalloc.stop()
+        print(f"| {label} | {peak:.0f} |")
 
 
 if __name__ == "__main__":

@@ -65,9 +65,12 @@ def _band_matvec_cols(band, x, out):
 
 
 @njit(cache=True)
-def _chol_solve_vec(chol, b, out):
+def _chol_solve_vec(chol, b, out, first):
+    """Solve L L^T out = b for one vector with b[:first] == 0."""
     p1, n = chol.shape
-    for i in range(n):
+    for i in range(first):
+        out[i] = 0.0
+    for i in range(first, n):
         s = b[i]
         for d in range(1, p1):
             k = i - d
@@ -236,12 +239,14 @@ def _chunk(lo, hi, coef, chol, mband, cband, edofs, elem, nw, ns, mv, cv, avv_in
             if on[j]:
                 phi[:] = 0.0
                 e = elem[j, m]
+                first = nb
                 for q in range(4):
                     d = edofs[e, q]
                     if d >= 0:
                         phi[d] = nw[j, m, q]
                         pj[j, q] = kappa[j] * nw[j, m, q] + cc[j] * vs * ns[j, m, q]
-                _chol_solve_vec(chol, phi, ymat[j])
+                        first = min(first, d)
+                _chol_solve_vec(chol, phi, ymat[j], first)
         for j in range(nc):
             for l in range(nc):
                 py[j, l] = 0.0

@@ -43,10 +43,15 @@ def _band_matvec(band, x, out):
 
 
 @njit(cache=True)
-def _chol_solve(chol, b, out):
-    """Solve L L^T out = b with L in lower band storage (scipy's cholesky_banded)."""
+def _chol_solve(chol, b, out, first=0):
+    """Solve L L^T out = b with L in lower band storage (scipy's cholesky_banded).
+
+    ``first``: b[:first] == 0, so the forward sweep starts there.
+    """
     p1, n = chol.shape
-    for i in range(n):
+    for i in range(first):
+        out[i] = 0.0
+    for i in range(first, n):
         s = b[i]
         for d in range(1, p1):
             k = i - d
@@ -176,6 +181,7 @@ def integrate(coef, chol, mband, cband, edofs, elem, nw, ns, nss,
     fvec = np.zeros(nc)
     xnew = np.zeros(ntot)
     on = np.zeros(nc, dtype=np.bool_)
+    damped_bridge = np.any(cband != 0.0)
 
     _record(0, keep_bridge, nb, u, ud, udd, out_ub, out_ab, out_q, out_qd, out_qdd)
     _contact_outputs(0, nb, u, ud, udd, elem, edofs, nw, ns, nss, att, kc, cc, wc,
@@ -189,7 +195,8 @@ def integrate(coef, chol, mband, cband, edofs, elem, nw, ns, nss,
         # ---- right-hand side: inertia and damping history, loads (Eq. 4 RHS)
         rb[:] = 0.0
         _band_matvec(mband, hm[:nb], rb)
-        _band_matvec(cband, hc[:nb], rb)
+        if damped_bridge:
+            _band_matvec(cband, hc[:nb], rb)
         for k in range(nv):
             s = 0.0
             for l in range(nv):
@@ -230,11 +237,13 @@ def integrate(coef, chol, mband, cband, edofs, elem, nw, ns, nss,
             if on[j]:
                 phi[:] = 0.0
                 e = elem[j, m]
+                first = nb
                 for q in range(4):
                     d = edofs[e, q]
                     if d >= 0:
                         phi[d] = nw[j, m, q]
-                _chol_solve(chol, phi, ymat[j])
+                        first = min(first, d)
+                _chol_solve(chol, phi, ymat[j], first)
         # P_j x = kappa_j N_j^T x + c_j v N'_j^T x
         for j in range(nc):
             srhs[j] = 0.0
