@@ -1,4 +1,4 @@
-"""Command line: ``driveby demo --out DIR``.
+"""Command line: ``driveby demo``, ``driveby sweep``, ``driveby report``.
 
 Bad input prints one line and exits with status 2, without a traceback. Outputs are
 written into a temporary directory beside the target and moved into place at the end,
@@ -14,8 +14,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-EXAMPLES = """example:
-  driveby demo --out out        # the paper's Case 1 on classes A, B, C into ./out
+EXAMPLES = """examples:
+  driveby demo --out out                    # the paper's Case 1 on classes A, B, C into ./out
+  driveby example-sweep > sweep.toml        # a sweep file to start from
+  driveby sweep sweep.toml --out runs/s1    # run (or resume) it on a local Dask cluster
+  driveby report runs/s1                    # identifiability maps -> runs/s1/report.html
 """
 
 
@@ -37,6 +40,20 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", type=Path, default=Path("out"), help="output directory")
     demo.add_argument("--force", action="store_true", help="replace an existing directory")
     demo.add_argument("--quiet", action="store_true", help="print nothing on success")
+    sw = sub.add_parser("sweep", help="simulate and identify every point of a sweep file",
+                        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sw.add_argument("spec", type=Path, help="sweep file (TOML)")
+    sw.add_argument("--out", type=Path, required=True, help="output directory (resumed if it "
+                    "holds the same sweep)")
+    sw.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
+    sw.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
+    sw.add_argument("--force", action="store_true", help="discard an existing different sweep")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp = sub.add_parser("report", help="render a sweep's identifiability maps as HTML",
+                        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    rp.add_argument("sweep_dir", type=Path, help="directory written by driveby sweep")
+    sub.add_parser("example-sweep", help="print a commented sweep file", epilog=EXAMPLES,
+                   formatter_class=argparse.RawDescriptionHelpFormatter)
     return p
 
 
@@ -47,6 +64,18 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "demo":
             return _demo(args)
+        if args.command == "sweep":
+            return _sweep(args)
+        if args.command == "report":
+            from .report import write_report
+
+            print(f"wrote {write_report(args.sweep_dir)}")
+            return 0
+        if args.command == "example-sweep":
+            from .sweep import EXAMPLE
+
+            print(EXAMPLE, end="")
+            return 0
     except InputError as exc:
         print(f"driveby: error: {exc}", file=sys.stderr)
         return 2
@@ -83,6 +112,42 @@ def _demo(args) -> int:
     if say:
         print((out / "summary.txt").read_text(), end="")
         print(f"wrote {out}/")
+    return 0
+
+
+def _sweep(args) -> int:
+    import json
+
+    from . import sweep
+
+    spec = sweep.load_spec(args.spec)
+    out: Path = args.out
+    meta = out / "sweep.json"
+    if out.exists() and any(out.iterdir()):
+        same = meta.is_file() and json.loads(meta.read_text()) == json.loads(sweep._spec_json(spec))
+        if not same and not args.force:
+            print(f"driveby: error: --out {out} holds another sweep or other files; use --force "
+                  "to replace it.", file=sys.stderr)
+            return 2
+        if not same:
+            shutil.rmtree(out)
+    workers = args.workers or max(1, __import__("os").cpu_count() or 1)
+    if args.quiet:
+        ran = sweep.run_sweep(spec, out, scheduler=args.scheduler, n_workers=workers)
+    else:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+        with Progress("[progress.description]{task.description}", BarColumn(),
+                      MofNCompleteColumn(), TimeRemainingColumn()) as bar:
+            task = bar.add_task("sweep points", total=len(spec.points()))
+
+            def progress(done, total):
+                bar.update(task, completed=done, total=total)
+
+            ran = sweep.run_sweep(spec, out, scheduler=args.scheduler, n_workers=workers,
+                                  progress=progress)
+        print(f"ran {ran} points; {len(sweep.read_rows(out))} of {len(spec.points())} recorded "
+              f"in {out}/")
     return 0
 
 

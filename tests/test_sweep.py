@@ -1,0 +1,91 @@
+"""Sweeps on a local Dask cluster: kill halfway, resume, every point exactly once."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from driveby import cli, sweep
+
+SPEC = """
+[vehicle]
+mass = 1000.0
+stiffness = 170e3
+
+[run]
+convention = "paper"
+reading = "literal"
+
+[grid]
+road_class = ["A", "C"]
+speed = [2.0, 4.0]
+seed = [1, 2, 3, 4]
+"""
+
+
+@pytest.mark.slow
+def test_killed_sweep_resumes_and_records_every_point_once(tmp_path):
+    spec_file = tmp_path / "s.toml"
+    spec_file.write_text(SPEC)
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "driveby.cli", "sweep", str(spec_file), "--out", str(out),
+           "--workers", "2", "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(out.glob("part-*.nc")):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the CLI and its Dask workers
+    proc.wait()
+    total = len(sweep.load_spec(spec_file).points())
+    halfway = len(sweep.read_rows(out))
+    assert 0 < halfway < total  # killed halfway, with rows already on disk
+    # resume
+    assert subprocess.run(cmd, capture_output=True, timeout=300).returncode == 0
+    rows = sweep.read_rows(out)
+    assert sorted(rows["point"].astype(int)) == list(range(total))  # once each, none missing
+    # a third call finds nothing to do
+    assert sweep.run_sweep(sweep.load_spec(spec_file), out) == 0
+    page = out / "report.html"
+    assert cli.main(["report", str(out)]) == 0 and page.is_file()
+    assert page.read_text().count("data:image/png;base64,") == 2
+
+
+def test_wilson_interval_known_values():
+    assert sweep.wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert sweep.wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    lo, hi = sweep.wilson_interval(10, 10)
+    assert hi == 1.0 and lo == pytest.approx(0.7225, abs=1e-4)
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("[grid]\nspeed = [2.0]\nwheels = [4]\n", "unknown key 'wheels'"),
+        ("[grid]\nspeed = 2.0\n", "must be a non-empty list"),
+        ("[grid]\nseed = [1.5]\n", "seed entries must be int"),
+        ("[vehicle]\nmass = -1.0\n", "mass"),
+        ("[bogus]\n", "unknown section"),
+        ("[grid\n", "not valid TOML"),
+    ],
+)
+def test_bad_sweep_files(tmp_path, text, match, capsys):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(sweep.InputError, match=match):
+        sweep.load_spec(f)
+    assert cli.main(["sweep", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_point_row_has_every_method_and_mode():
+    spec = sweep.parse_spec({"grid": {"road_class": ["A"], "noise_rms": [1e-4],
+                                      "sampling_rate": [200.0]}})
+    row = sweep.evaluate_point(spec, spec.points()[0])
+    for method in sweep.METHODS:
+        for k in (1, 2, 3):
+            assert f"{method}_visibility_{k}" in row and f"{method}_identified_{k}" in row
+    assert row["pair_identified_1"] == 1  # class A (ISO), s = 3 m: the pair sees mode 1
