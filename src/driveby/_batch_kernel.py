@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ._kernel import _chol_solve
+
 
 @njit(cache=True)
 def _chol_solve_cols(chol, b, out):
@@ -62,30 +64,6 @@ def _band_matvec_cols(band, x, out):
             for r in range(nr):
                 out[i, r] += a * x[j, r]
                 out[j, r] += a * x[i, r]
-
-
-@njit(cache=True)
-def _chol_solve_vec(chol, b, out, first):
-    """Solve L L^T out = b for one vector with b[:first] == 0."""
-    p1, n = chol.shape
-    for i in range(first):
-        out[i] = 0.0
-    for i in range(first, n):
-        s = b[i]
-        for d in range(1, p1):
-            k = i - d
-            if k < 0:
-                break
-            s -= chol[d, k] * out[k]
-        out[i] = s / chol[0, i]
-    for i in range(n - 1, -1, -1):
-        s = out[i]
-        for d in range(1, p1):
-            k = i + d
-            if k >= n:
-                break
-            s -= chol[d, i] * out[k]
-        out[i] = s / chol[0, i]
 
 
 @njit(cache=True)
@@ -246,7 +224,7 @@ def _chunk(lo, hi, coef, chol, mband, cband, edofs, elem, nw, ns, mv, cv, avv_in
                         phi[d] = nw[j, m, q]
                         pj[j, q] = kappa[j] * nw[j, m, q] + cc[j] * vs * ns[j, m, q]
                         first = min(first, d)
-                _chol_solve_vec(chol, phi, ymat[j], first)
+                _chol_solve(chol, phi, ymat[j], first)
         for j in range(nc):
             for l in range(nc):
                 py[j, l] = 0.0
