@@ -89,3 +89,11 @@ def test_point_row_has_every_method_and_mode():
         for k in (1, 2, 3):
             assert f"{method}_visibility_{k}" in row and f"{method}_identified_{k}" in row
     assert row["pair_identified_1"] == 1  # class A (ISO), s = 3 m: the pair sees mode 1
+
+
+def test_example_sweep_is_a_valid_file(tmp_path, capsys):
+    assert cli.main(["example-sweep"]) == 0
+    f = tmp_path / "ex.toml"
+    f.write_text(capsys.readouterr().out)
+    spec = sweep.load_spec(f)
+    assert len(spec.points()) == 3 * 3 * 5
