@@ -37,7 +37,7 @@ def map_figure(rows, by: tuple[str, str], n_modes: int = 3):
             for _, r in tab.iterrows():
                 a, b = ys.index(r[by[0]]), xs.index(r[by[1]])
                 grid[a, b] = r["p"]
-                ax.text(b, a, f"{r['p']:.2f}\n[{r['low']:.2f}, {r['high']:.2f}]\nn={r['n']}",
+                ax.text(b, a, f"{r['p']:.2f}\n[{r['low']:.2f}, {r['high']:.2f}]\nn={int(r['n'])}",
                         ha="center", va="center", fontsize=7)
             ax.imshow(grid, vmin=0, vmax=1, cmap="RdYlGn", origin="lower", aspect="auto")
             ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
