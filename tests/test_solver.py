@@ -181,9 +181,12 @@ def test_approach_start_begins_at_rest_on_the_road():
     x_front = res.contact_position[1, 0]
     assert x_front == pytest.approx(-4.0)
     assert res.contact_position[0, 0] == pytest.approx(-10.0)
-    # static equilibrium on the road: both DOFs displaced by the road's elevation
+    # static equilibrium on the road: both DOFs displaced by the road's elevation (the
+    # solver evaluates the road on a local grid, this call on the full one: they agree to
+    # the interpolation error, ~1e-5 of the rms at worst)
     r0 = road.elevation(np.array([-10.0, -4.0]))
-    assert_allclose(res.vehicle(0).displacement[:, 0], [r0[0], r0[0]], rtol=1e-12)
+    assert_allclose(res.vehicle(0).displacement[:, 0], [r0[0], r0[0]], rtol=1e-4)
+    assert_allclose(res.vehicle(0).displacement[:, 0], res.road_elevation[0, 0], rtol=1e-12)
     assert_allclose(res.vehicle(1).velocity[:, 0], 0.0)
     # ends when the rear vehicle has left the bridge plus the exit length
     assert res.contact_position[0, -1] == pytest.approx(L + 1.0, abs=5.0 * res.dt)
