@@ -19,6 +19,9 @@ EXAMPLES = """examples:
   driveby example-sweep > sweep.toml        # a sweep file to start from
   driveby sweep sweep.toml --out runs/s1    # run (or resume) it on a local Dask cluster
   driveby report runs/s1                    # identifiability maps -> runs/s1/report.html
+  driveby example-scenario > case.toml      # a scenario file to start from
+  driveby simulate case.toml --out runs/c1  # one simulation: NetCDF, plots, summary
+  driveby identify rec.csv --bridge-length 30 --speed 2 --expected 3.83,15.3,34.5
 """
 
 
@@ -54,6 +57,30 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("sweep_dir", type=Path, help="directory written by driveby sweep")
     sub.add_parser("example-sweep", help="print a commented sweep file", epilog=EXAMPLES,
                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub.add_parser("example-scenario", help="print a commented scenario file", epilog=EXAMPLES,
+                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    si = sub.add_parser("simulate", help="run one scenario file", epilog=EXAMPLES,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    si.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    si.add_argument("--out", type=Path, required=True, help="output directory")
+    si.add_argument("--force", action="store_true", help="replace an existing directory")
+    si.add_argument("--quiet", action="store_true", help="print nothing on success")
+    ide = sub.add_parser("identify", help="identify bridge frequencies in a record (CSV/NetCDF)",
+                         epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ide.add_argument("record", type=Path, help="CSV (time, acceleration[, position] or "
+                     "acceleration_0/1, position_0/1) or NetCDF")
+    ide.add_argument("--bridge-length", type=float, required=True, help="span L (m)")
+    ide.add_argument("--speed", type=float, required=True, help="vehicle speed v (m/s)")
+    ide.add_argument("--expected", default=None, help="comma-separated bridge frequencies (Hz)")
+    ide.add_argument("--vehicle-frequency", type=float, default=None, help="f_v (Hz)")
+    ide.add_argument("--spacing", type=float, default=None, help="two vehicles: spacing s (m), "
+                     "used when the record has no positions")
+    ide.add_argument("--mass", type=float, default=None, help="contact point: vehicle mass (kg)")
+    ide.add_argument("--stiffness", type=float, default=None, help="contact point: k (N/m)")
+    ide.add_argument("--damping", type=float, default=0.0, help="contact point: c (N s/m)")
+    ide.add_argument("--false-alarm", type=float, default=0.01, help="per mode")
+    ide.add_argument("--out", type=Path, default=None, help="write spectrum.png, summary.json/.csv")
+    ide.add_argument("--force", action="store_true", help="replace an existing directory")
     return p
 
 
@@ -71,6 +98,15 @@ def main(argv: list[str] | None = None) -> int:
 
             print(f"wrote {write_report(args.sweep_dir)}")
             return 0
+        if args.command == "example-scenario":
+            from .scenario import EXAMPLE as SCENARIO
+
+            print(SCENARIO, end="")
+            return 0
+        if args.command == "simulate":
+            return _simulate(args)
+        if args.command == "identify":
+            return _identify(args)
         if args.command == "example-sweep":
             from .sweep import EXAMPLE
 
@@ -113,6 +149,156 @@ def _demo(args) -> int:
         print((out / "summary.txt").read_text(), end="")
         print(f"wrote {out}/")
     return 0
+
+
+def _fresh_dir(out: Path, force: bool):
+    """A temporary directory beside ``out`` (None and a message if ``out`` is in the way)."""
+    if out.exists() and not out.is_dir():
+        print(f"driveby: error: --out {out} exists and is not a directory.", file=sys.stderr)
+        return None
+    if out.is_dir() and any(out.iterdir()) and not force:
+        print(f"driveby: error: --out {out} exists and is not empty; use --force to replace it.",
+              file=sys.stderr)
+        return None
+    from ._io import make_public_dir
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    make_public_dir(tmp)
+    return tmp
+
+
+def _commit_dir(tmp: Path, out: Path) -> None:
+    if out.exists():
+        shutil.rmtree(out)
+    tmp.rename(out)
+
+
+def _simulate(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .scenario import load_scenario, run_scenario
+
+    scenario = load_scenario(args.scenario)  # validate before touching the output
+    tmp = _fresh_dir(args.out, args.force)
+    if tmp is None:
+        return 2
+    try:
+        summary = run_scenario(scenario, tmp)
+        _commit_dir(tmp, args.out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if not args.quiet:
+        peaks = ", ".join(f"{a:.3g}" for a in summary["max_abs_vehicle_acceleration_m_per_s2"])
+        print(f"{summary['n_steps']} steps of {summary['dt_s']:.3g} s; max |vehicle "
+              f"acceleration| {peaks} m/s²")
+        print(f"wrote {args.out}/")
+    return 0
+
+
+def _identify(args) -> int:
+    import json
+
+    import numpy as np
+
+    from ._validation import InputError
+    from .identification import identify
+    from .records import read_record
+
+    rec = read_record(args.record)
+    expected = None
+    if args.expected:
+        try:
+            expected = [float(x) for x in args.expected.split(",")]
+        except ValueError:
+            raise InputError(f"--expected must be comma-separated numbers, got {args.expected!r}.") from None
+    t, acc = rec.time, rec.acceleration
+    label = "single"
+    if acc.shape[0] == 2:
+        from .pair import subtract_records
+
+        if rec.position is not None:
+            xr, xf = rec.position
+        elif args.spacing is not None:
+            xr, xf = args.speed * (t - t[0]), args.speed * (t - t[0]) + args.spacing
+        else:
+            raise InputError("two vehicles: the record needs position_0/1 columns or --spacing.")
+        pair = subtract_records(t, xr, acc[0], t, xf, acc[1])
+        t, a, label = pair.time, pair.acceleration, "subtracted pair"
+    else:
+        a = acc[0]
+    if args.mass is not None or args.stiffness is not None:
+        if args.mass is None or args.stiffness is None:
+            raise InputError("the contact-point response needs both --mass and --stiffness.")
+        from .contact import contact_point_acceleration
+        from .vehicles import SprungMass
+
+        a = contact_point_acceleration(t, a, SprungMass(args.mass, args.stiffness, args.damping))
+        label += ", contact point"
+    idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency,
+                   false_alarm=args.false_alarm)
+    rows = [{"mode": k + 1, "expected_hz": expected[k], "frequency_hz": float(idn.frequencies[k]),
+             "peak_hz": float(idn.peak_frequencies[k]), "kind": idn.kind[k],
+             "uncertainty_hz": float(idn.uncertainty[k]), "visibility_db": float(idn.visibility[k]),
+             "threshold_db": float(idn.threshold[k]), "identified": bool(idn.identified[k])}
+            for k in range(len(expected or []))]
+    print(f"{label}: {t.size} samples, {t[-1] - t[0]:.3g} s, resolution {idn.resolution:.3g} Hz")
+    print(f"{'mode':>4} {'expected':>9} {'found':>9} {'vis dB':>7} {'thr dB':>7}  identified")
+    for r in rows:
+        print(f"{r['mode']:>4} {r['expected_hz']:9.3f} {r['frequency_hz']:9.3f} "
+              f"{r['visibility_db']:7.1f} {r['threshold_db']:7.1f}  {'yes' if r['identified'] else 'no'}")
+    if np.isfinite(idn.vehicle_frequency):
+        print(f"vehicle frequency: {idn.vehicle_frequency:.3f} Hz")
+    print("blind candidates (Hz): " + (", ".join(f"{f:.3f}" for f in idn.candidates[:8]) or "none"))
+    if args.out is not None:
+        tmp = _fresh_dir(args.out, args.force)
+        if tmp is None:
+            return 2
+        try:
+            from ._io import write_text
+
+            summary = {"record": str(args.record), "response": label, "modes": rows,
+                       "vehicle_frequency_hz": float(idn.vehicle_frequency),
+                       "candidates_hz": idn.candidates.tolist(),
+                       "false_alarm": idn.false_alarm, "resolution_hz": idn.resolution}
+            write_text(tmp / "summary.json", json.dumps(summary, indent=2))
+            head = list(rows[0]) if rows else ["mode"]
+            write_text(tmp / "summary.csv", "\n".join(
+                [",".join(head)] + [",".join(str(r[h]) for h in head) for r in rows]) + "\n")
+            _spectrum_plot(idn, expected, tmp / "spectrum.png", label)
+            _commit_dir(tmp, args.out)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+    return 0
+
+
+def _spectrum_plot(idn, expected, path: Path, label: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plotting import save
+
+    spec = idn.spectrum
+    top = min(spec.frequency[-1], 1.3 * max(expected) if expected else 50.0)
+    sel = (spec.frequency > 0) & (spec.frequency <= top)
+    fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
+    ax.semilogy(spec.frequency[sel], spec.amplitude[sel], lw=0.8)
+    for k, f in enumerate(expected or []):
+        ax.axvline(f, color="C2", ls="--", lw=0.8)
+        mark = idn.frequencies[k]
+        text = f"f_b,{k + 1}: {mark:.3f} Hz" if idn.identified[k] else f"f_b,{k + 1}: not identified"
+        ax.annotate(text, (f, spec.amplitude[sel].max()), rotation=90, va="top", fontsize=8,
+                    xytext=(3, 0), textcoords="offset points", color="C2")
+    ax.set_xlabel("frequency f (Hz)")
+    ax.set_ylabel("amplitude (m/s²)")
+    ax.set_title(f"{label} (Hann window)")
+    ax.grid(alpha=0.3)
+    save(fig, path)
 
 
 def _sweep(args) -> int:

@@ -53,7 +53,7 @@ def contact_point_acceleration(time, acceleration, vehicle: Vehicle, *, axle_acc
         raise InputError(f"`time` and `acceleration` must have one length >= 8, got {t.size}, "
                          f"{a.size}.")
     dt = np.diff(t)
-    if np.ptp(dt) > 1e-6 * dt.mean():
+    if np.ptp(dt) > 1e-3 * dt.mean():
         raise InputError("`time` must be uniformly sampled.")
     fs = 1.0 / dt.mean()
     fc = min(0.4 * fs, DEFAULT_CUTOFF) if cutoff is None else positive("cutoff", cutoff)

@@ -84,7 +84,7 @@ class Identification:
     vehicle_frequency : float
         Peak near the given vehicle frequency (NaN if none was given).
     candidates : ndarray
-        Blind search: candidate bridge frequencies, strongest first.
+        Blind search: candidate bridge frequencies, strongest first, at least 2/T apart.
     candidate_visibility : ndarray
         Their visibilities (dB).
     peaks : tuple of Peak
@@ -144,7 +144,8 @@ def check_record(time, acceleration, *, resample: bool = False) -> tuple[np.ndar
     dt = np.diff(t)
     if np.any(dt <= 0):
         raise InputError("`time` must increase strictly.")
-    if np.ptp(dt) > 1e-6 * np.median(dt):
+    # uniform up to the jitter of text-formatted stamps (1e-3 of a step)
+    if np.ptp(dt) > 1e-3 * np.median(dt):
         if not resample:
             raise InputError("`time` stamps are not uniform (spread of the step "
                              f"{np.ptp(dt):.3g} s); pass resample=True to interpolate onto a "
@@ -310,6 +311,13 @@ def identify(time, acceleration, speed: float | None = None, bridge_length: floa
     cand = [(p.frequency, p.visibility) for p in peaks
             if not any(lo <= p.frequency <= hi for lo, hi in excluded)]
     cand.sort(key=lambda c: -c[1])
+    # one candidate per line: drop peaks within 2/T of a stronger one (side lobes, the
+    # other line of a shifted pair)
+    kept: list[tuple[float, float]] = []
+    for c in cand:
+        if all(abs(c[0] - k[0]) > 2 * res for k in kept):
+            kept.append(c)
+    cand = kept
     return Identification(
         frequencies=est, peak_frequencies=peak_f, kind=tuple(kinds), visibility=vis,
         threshold=thr, identified=identified, uncertainty=unc, resolution=res,

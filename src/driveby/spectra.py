@@ -73,7 +73,7 @@ def amplitude_spectrum(time, signal, *, window: str | None = None, zero_pad: int
     if t.size != y.size or t.size < 4:
         raise InputError(f"`time` and `signal` must have one length >= 4, got {t.size}, {y.size}.")
     dt = np.diff(t)
-    if np.any(dt <= 0) or np.ptp(dt) > 1e-6 * dt.mean():
+    if np.any(dt <= 0) or np.ptp(dt) > 1e-3 * dt.mean():
         raise InputError("`time` must be uniformly sampled and increasing.")
     pad = positive_int("zero_pad", zero_pad)
     step = float(dt.mean())

@@ -1,0 +1,101 @@
+"""Measured (or exported) acceleration records in and out: CSV and NetCDF.
+
+CSV: a header line, then columns ``time`` (s) and ``acceleration`` (m/s^2) for one
+vehicle, or ``acceleration_0``, ``acceleration_1`` for two (rear first), optionally with
+``position`` / ``position_0``, ``position_1`` (m). NetCDF: the same variables, or a file
+written by ``SimulationResult.to_netcdf`` (vehicle_acceleration, contact_position).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._validation import InputError
+
+
+@dataclass(frozen=True, eq=False)
+class Record:
+    """time (nt,), acceleration (n_vehicles, nt), position (n_vehicles, nt) or None."""
+
+    time: np.ndarray
+    acceleration: np.ndarray
+    position: np.ndarray | None
+
+
+def read_record(path) -> Record:
+    """Read a record from CSV or NetCDF (by suffix), validating shapes and values."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"record {str(p)!r} does not exist.")
+    if p.suffix.lower() in (".nc", ".cdf", ".netcdf"):
+        cols = _netcdf_columns(p)
+    else:
+        cols = _csv_columns(p)
+    if "time" not in cols:
+        raise InputError(f"{str(p)!r} has no 'time' column/variable; it has {sorted(cols)}.")
+    if "vehicle_acceleration" in cols:
+        acc = np.atleast_2d(cols["vehicle_acceleration"])
+        pos = cols.get("contact_position")
+    elif "acceleration" in cols:
+        acc = np.atleast_2d(cols["acceleration"])
+        pos = np.atleast_2d(cols["position"]) if "position" in cols else None
+    elif "acceleration_0" in cols:
+        n = 2 if "acceleration_1" in cols else 1
+        acc = np.stack([cols[f"acceleration_{i}"] for i in range(n)])
+        pos = (np.stack([cols[f"position_{i}"] for i in range(n)])
+               if all(f"position_{i}" in cols for i in range(n)) else None)
+    else:
+        raise InputError(f"{str(p)!r} has no 'acceleration' (or acceleration_0/1) column; it has "
+                         f"{sorted(cols)}.")
+    t = np.asarray(cols["time"], dtype=float)
+    for name, arr in (("time", t), ("acceleration", acc)) + ((("position", pos),) if pos is not None else ()):
+        if arr.shape[-1] != t.size:
+            raise InputError(f"{str(p)!r}: {name} has {arr.shape[-1]} samples, time has {t.size}.")
+        bad = np.flatnonzero(~np.isfinite(np.asarray(arr, dtype=float).reshape(-1, t.size)).all(axis=0))
+        if bad.size:
+            raise InputError(f"{str(p)!r}: {name} has NaN or inf at sample {bad[0]} "
+                             f"({bad.size} samples): a gap in the record.")
+    return Record(t, acc.astype(float), None if pos is None else np.asarray(pos, dtype=float))
+
+
+def _csv_columns(p: Path) -> dict[str, np.ndarray]:
+    lines = p.read_text().splitlines()
+    if not lines:
+        raise InputError(f"{str(p)!r} is empty.")
+    header = [h.strip() for h in lines[0].split(",")]
+    rows = []
+    for k, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        parts = line.split(",")
+        if len(parts) != len(header):
+            raise InputError(f"{str(p)!r} line {k}: {len(parts)} fields, the header has "
+                             f"{len(header)}: malformed CSV.")
+        try:
+            rows.append([float(x) for x in parts])
+        except ValueError:
+            raise InputError(f"{str(p)!r} line {k}: a field is not a number: {line[:60]!r}.") from None
+    if not rows:
+        raise InputError(f"{str(p)!r} has a header but no data.")
+    data = np.array(rows)
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def _netcdf_columns(p: Path) -> dict[str, np.ndarray]:
+    import xarray as xr
+
+    try:
+        ds = xr.open_dataset(p, engine="scipy")
+    except Exception as exc:
+        raise InputError(f"{str(p)!r} is not a readable NetCDF file ({type(exc).__name__}).") from None
+    with ds:
+        out = {name: np.asarray(ds[name].values) for name in ds.variables
+               if np.issubdtype(ds[name].dtype, np.number)}
+    if "contact_position" in out and "contact_vehicle" in out:
+        owner = out["contact_vehicle"].astype(int)
+        front = [int(np.flatnonzero(owner == i)[0]) for i in range(owner.max() + 1)]
+        out["contact_position"] = out["contact_position"][front]
+    return out

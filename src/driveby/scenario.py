@@ -1,0 +1,295 @@
+"""Scenario files (TOML) for ``driveby simulate``: one run described without Python.
+
+Errors name the key (``[vehicles][1] mass``) and say what is expected. The example printed
+by ``driveby example-scenario`` is :data:`EXAMPLE`.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._validation import InputError
+
+EXAMPLE = """\
+# driveby scenario: one simulation. SI units; see docs/conventions.md.
+[bridge]
+type = "simply_supported"   # or "continuous" (then give spans = [25.0, 25.0])
+length = 30.0               # m
+E = 27.5e9                  # Pa
+I = 0.175                   # m^4
+mass_per_length = 1000.0    # kg/m
+area = 2.0                  # m^2
+n_elements = 20             # per span
+damping_ratio = 0.0         # Rayleigh, modes 1 and 2
+
+[[vehicles]]                # rear vehicle first
+type = "sprung_mass"        # sprung_mass | quarter_car | half_car
+mass = 1000.0               # kg
+stiffness = 170e3           # N/m
+damping = 0.0               # N s/m
+offset = 0.0                # m ahead of the rear vehicle
+
+[[vehicles]]
+type = "sprung_mass"
+mass = 1000.0
+stiffness = 170e3
+offset = 3.0
+
+[road]
+type = "iso8608"            # iso8608 | smooth | samples (file = "profile.csv", columns x,r)
+class = "B"
+seed = 1
+convention = "iso"          # "iso" or "paper"
+reading = "standard"        # "standard" (2 pi) or "literal" (Eq. 3 as printed)
+tyre_envelope = 0.0         # m (moving average), 0 = none
+
+[motion]
+speed = 2.0                 # m/s at t = 0
+acceleration = 0.0          # m/s^2 (constant)
+start = "on-bridge"         # or "approach"
+approach_length = 0.0       # m (approach only)
+exit_length = 0.0           # m (approach only)
+
+[solver]
+dt = 0.0                    # s; 0 = driveby's accuracy rule
+rigid_bridge = false
+
+[output]
+netcdf = true
+csv = false
+plots = true
+"""
+
+SCHEMA: dict[str, dict[str, type | tuple]] = {
+    "bridge": {"type": str, "length": float, "spans": list, "E": float, "I": float,
+               "mass_per_length": float, "area": float, "n_elements": int,
+               "damping_ratio": float},
+    "road": {"type": str, "class": str, "seed": int, "convention": str, "reading": str,
+             "tyre_envelope": float, "file": str},
+    "motion": {"speed": float, "acceleration": float, "start": str, "approach_length": float,
+               "exit_length": float},
+    "solver": {"dt": float, "rigid_bridge": bool},
+    "output": {"netcdf": bool, "csv": bool, "plots": bool},
+}
+VEHICLE_SCHEMA = {
+    "sprung_mass": {"mass": float, "stiffness": float, "damping": float},
+    "quarter_car": {"body_mass": float, "axle_mass": float, "suspension_stiffness": float,
+                    "suspension_damping": float, "tyre_stiffness": float, "tyre_damping": float},
+    "half_car": {"body_mass": float, "pitch_inertia": float, "axle_mass": (float, list),
+                 "front_distance": float, "rear_distance": float,
+                 "suspension_stiffness": (float, list), "suspension_damping": (float, list),
+                 "tyre_stiffness": (float, list), "tyre_damping": (float, list)},
+}
+
+
+def _typed(where: str, value: Any, kind) -> Any:
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    for k in kinds:
+        if k is float and isinstance(value, int | float) and not isinstance(value, bool):
+            return float(value)
+        if k is int and isinstance(value, int) and not isinstance(value, bool):
+            return value
+        if k in (str, bool, list) and isinstance(value, k):
+            return value
+    names = " or ".join({"float": "a number", "int": "an integer", "str": "a string",
+                         "bool": "true or false", "list": "a list"}[k.__name__] for k in kinds)
+    raise InputError(f"{where} must be {names}, got {value!r}.")
+
+
+def _section(data: dict, name: str) -> dict:
+    table = data.get(name, {})
+    if not isinstance(table, dict):
+        raise InputError(f"[{name}] must be a table.")
+    out = {}
+    for key, value in table.items():
+        if key not in SCHEMA[name]:
+            raise InputError(f"[{name}] {key}: unknown key; accepted: {sorted(SCHEMA[name])}.")
+        out[key] = _typed(f"[{name}] {key}", value, SCHEMA[name][key])
+    return out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: the model objects and the run's keyword arguments."""
+
+    bridge: Any
+    vehicles: tuple
+    offsets: tuple[float, ...]
+    road: Any
+    speed: Any
+    options: dict
+    output: dict
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"scenario file {str(p)!r} does not exist.")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"scenario file {str(p)!r} is not valid TOML: {exc}.") from None
+    return parse_scenario(data, base=p.parent)
+
+
+def _wrap(where: str, make):
+    try:
+        return make()
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
+    """Build a Scenario from a parsed TOML dict (see :data:`EXAMPLE`)."""
+    from . import Bridge, ConstantAcceleration, ConstantSpeed, HalfCar, QuarterCar, RoadProfile, SprungMass
+
+    for key in data:
+        if key not in (*SCHEMA, "vehicles"):
+            raise InputError(f"unknown section [{key}]; accepted: {sorted([*SCHEMA, 'vehicles'])}.")
+    b = _section(data, "bridge")
+    kind = b.pop("type", "simply_supported")
+    common = dict(E=b.get("E", 27.5e9), I=b.get("I", 0.175),
+                  mass_per_length=b.get("mass_per_length", 1000.0), area=b.get("area", 2.0))
+    ne = b.get("n_elements", 20)
+    damping = b.get("damping_ratio", 0.0)
+    if kind == "simply_supported":
+        bridge = _wrap("[bridge]", lambda: Bridge.simply_supported(
+            b.get("length", 30.0), n_elements=ne, damping_ratio=damping, **common))
+    elif kind == "continuous":
+        if "spans" not in b:
+            raise InputError("[bridge] spans: required for type = \"continuous\".")
+        bridge = _wrap("[bridge]", lambda: Bridge.continuous(
+            b["spans"], elements_per_span=ne, damping_ratio=damping, **common))
+    else:
+        raise InputError(f"[bridge] type must be \"simply_supported\" or \"continuous\", got {kind!r}.")
+
+    raw = data.get("vehicles", [{"type": "sprung_mass", "mass": 1000.0, "stiffness": 170e3}])
+    if not isinstance(raw, list) or not raw:
+        raise InputError("[[vehicles]] must be one or more tables.")
+    vehicles, offsets = [], []
+    makers = {"sprung_mass": SprungMass, "quarter_car": QuarterCar, "half_car": HalfCar}
+    for i, v in enumerate(raw):
+        where = f"[vehicles][{i}]"
+        if not isinstance(v, dict):
+            raise InputError(f"{where} must be a table.")
+        vtype = v.get("type", "sprung_mass")
+        if vtype not in VEHICLE_SCHEMA:
+            raise InputError(f"{where} type must be one of {sorted(VEHICLE_SCHEMA)}, got {vtype!r}.")
+        schema = VEHICLE_SCHEMA[vtype]
+        args = {}
+        for key, value in v.items():
+            if key in ("type", "offset"):
+                continue
+            if key not in schema:
+                raise InputError(f"{where} {key}: unknown key for {vtype}; accepted: "
+                                 f"{sorted(schema)} and offset.")
+            args[key] = _typed(f"{where} {key}", value, schema[key])
+        vehicles.append(_wrap(where, lambda a=args, m=makers[vtype]: m(**a)))
+        offsets.append(_typed(f"{where} offset", v.get("offset", 0.0), float))
+
+    r = _section(data, "road")
+    rtype = r.get("type", "smooth")
+    if rtype == "smooth":
+        road = RoadProfile.smooth()
+    elif rtype == "iso8608":
+        road = _wrap("[road]", lambda: RoadProfile.iso8608(
+            r.get("class", "A"), seed=r.get("seed", 1), convention=r.get("convention", "iso"),
+            reading=r.get("reading", "standard")))
+    elif rtype == "samples":
+        if "file" not in r:
+            raise InputError("[road] file: required for type = \"samples\" (CSV with x, r).")
+        x, z = read_csv_columns(base / r["file"], ("x", "r"))
+        road = _wrap("[road]", lambda: RoadProfile.from_samples(x, z))
+    else:
+        raise InputError(f"[road] type must be \"iso8608\", \"smooth\" or \"samples\", got {rtype!r}.")
+    if r.get("tyre_envelope", 0.0):
+        road = _wrap("[road] tyre_envelope", lambda: road.with_tyre_envelope(r["tyre_envelope"]))
+
+    m = _section(data, "motion")
+    v0, acc = m.get("speed", 2.0), m.get("acceleration", 0.0)
+    speed = _wrap("[motion]", lambda: ConstantSpeed(v0) if acc == 0.0
+                  else ConstantAcceleration(v0, acc))
+    s = _section(data, "solver")
+    options = {"start": m.get("start", "on-bridge"),
+               "approach_length": m.get("approach_length", 0.0),
+               "exit_length": m.get("exit_length", 0.0),
+               "dt": s.get("dt") or None, "rigid_bridge": s.get("rigid_bridge", False)}
+    output = {"netcdf": True, "csv": False, "plots": True} | _section(data, "output")
+    return Scenario(bridge, tuple(vehicles), tuple(offsets), road, speed, options, output)
+
+
+def read_csv_columns(path, names) -> tuple[np.ndarray, ...]:
+    """Named columns of a CSV file with a header line, as float arrays (clear errors)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"file {str(p)!r} does not exist.")
+    try:
+        table = np.genfromtxt(p, delimiter=",", names=True, dtype=float, encoding="utf-8",
+                              invalid_raise=True)
+    except ValueError as exc:
+        raise InputError(f"{str(p)!r} is not a well-formed CSV table: {exc}".rstrip(".") + ".") from None
+    have = table.dtype.names or ()
+    missing = [n for n in names if n not in have]
+    if missing:
+        raise InputError(f"{str(p)!r} lacks the column(s) {missing}; it has {list(have)}.")
+    return tuple(np.atleast_1d(table[n]).astype(float) for n in names)
+
+
+def run_scenario(sc: Scenario, out_dir: Path) -> dict:
+    """Simulate a scenario and write its outputs into ``out_dir``; returns a summary."""
+    import json
+
+    from ._io import write_text
+    from .solver import simulate
+
+    res = simulate(sc.bridge, list(sc.vehicles), sc.speed, offsets=list(sc.offsets),
+                   road=sc.road, **sc.options)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if sc.output["netcdf"]:
+        res.to_netcdf(out_dir / "result.nc")
+    if sc.output["csv"]:
+        cols = ["time"] + [f"acceleration_{i}" for i in range(res.n_vehicles)] + [
+            f"position_{i}" for i in range(res.n_vehicles)]
+        data = np.column_stack([res.time, *res.vehicle_acceleration, *res.contact_position])
+        lines = [",".join(cols)] + [",".join(f"{v:.10g}" for v in row) for row in data]
+        write_text(out_dir / "result.csv", "\n".join(lines) + "\n")
+    if sc.output["plots"]:
+        _plots(res, out_dir)
+    summary = {"n_steps": int(res.time.size), "dt_s": res.dt,
+               "max_abs_vehicle_acceleration_m_per_s2":
+                   np.max(np.abs(res.vehicle_acceleration), axis=1).tolist(),
+               "bridge_frequencies_hz": sc.bridge.frequencies(3).tolist(),
+               "lift_off": bool(res.lift_off.any())}
+    if not res.rigid_bridge:
+        summary["min_midspan_displacement_m"] = res.midspan_displacement.min(axis=1).tolist()
+    write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+    return summary
+
+
+def _plots(res, out_dir: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    from .plotting import response_figure, save
+    from .spectra import expected_frequencies
+
+    v = float(res.speed.speed(0.0))
+    for i in range(res.n_vehicles):
+        exp = expected_frequencies(res.bridge, res.vehicles[i], v, res.road)
+        fig = response_figure(res, res.spectrum(i, window="hann"), exp, vehicle=i,
+                              title=f"vehicle {i}")
+        save(fig, out_dir / f"vehicle_{i}.png")
+    if not res.rigid_bridge:
+        fig, ax = plt.subplots(figsize=(8, 3.5), constrained_layout=True)
+        for x, w in zip(res.bridge.midspans, res.midspan_displacement, strict=True):
+            ax.plot(res.time, w * 1e3, lw=0.8, label=f"x = {x:g} m")
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("bridge deflection (mm, up)")
+        ax.legend()
+        ax.grid(alpha=0.3)
+        save(fig, out_dir / "bridge_deflection.png")

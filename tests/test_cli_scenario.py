@@ -1,0 +1,109 @@
+"""driveby simulate / identify / example-scenario, and their bad-input paths."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import driveby as db
+from driveby import cli
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "docs" / "examples").glob("*.toml"))
+
+
+@pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
+def test_documented_scenarios_run(example, tmp_path):
+    out = tmp_path / "out"
+    assert cli.main(["simulate", str(example), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["n_steps"] > 100
+    assert (out / "result.nc").is_file() and (out / "vehicle_0.png").is_file()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]
+
+
+def test_example_scenario_is_the_documented_file(capsys):
+    assert cli.main(["example-scenario"]) == 0
+    assert capsys.readouterr().out == EXAMPLES[[p.stem for p in EXAMPLES].index(
+        "two_vehicles")].read_text()
+
+
+@pytest.fixture(scope="module")
+def records(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rec")
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
+    car = db.SprungMass(1000.0, 170e3)
+    res = db.simulate(bridge, [car, car], 2.0, offsets=[0.0, 3.0])
+    rows = np.column_stack([res.time, *res.vehicle_acceleration, *res.contact_position])
+    two = d / "two.csv"
+    two.write_text("time,acceleration_0,acceleration_1,position_0,position_1\n" + "\n".join(
+        ",".join(f"{v:.12g}" for v in r) for r in rows) + "\n")
+    on = res.on_bridge(0)
+    one = d / "one.csv"
+    one.write_text("time,acceleration\n" + "\n".join(
+        f"{t:.12g},{a:.12g}" for t, a in zip(res.time[on], res.vehicle_acceleration[0][on],
+                                             strict=True)) + "\n")
+    nc = d / "run.nc"
+    res.to_netcdf(nc)
+    return {"one": one, "two": two, "nc": nc, "dir": d}
+
+
+@pytest.mark.parametrize("name", ["one", "two", "nc"])
+def test_identify_records(records, name, tmp_path, capsys):
+    out = tmp_path / "id"
+    args = ["identify", str(records[name]), "--bridge-length", "30", "--speed", "2",
+            "--expected", "3.83,15.32,34.46", "--vehicle-frequency", "2.075", "--out", str(out)]
+    assert cli.main(args) == 0
+    text = capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    # smooth road: mode 1 is found within its uncertainty in every form of the record
+    m1 = summary["modes"][0]
+    assert m1["identified"] and abs(m1["frequency_hz"] - 3.829) <= m1["uncertainty_hz"]
+    assert ("subtracted pair" in text) == (name != "one")
+    assert (out / "spectrum.png").is_file() and (out / "summary.csv").is_file()
+
+
+def _one_error_line(capsys):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0]
+    return err[0]
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("[bridge]\nlenght = 30.0\n", "lenght: unknown key"),
+        ("[bridge]\nlength = \"long\"\n", "length must be a number"),
+        ("[[vehicles]]\ntype = \"sprung_mass\"\nmass = -1000.0\nstiffness = 1e5\n",
+         "vehicles][0]"),
+        ("[road]\ntype = \"iso8608\"\nclass = \"Z\"\n", "road_class"),
+        ("[motion\n", "not valid TOML"),
+    ],
+)
+def test_simulate_bad_scenarios(tmp_path, capsys, text, match):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    assert cli.main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 2
+    assert match in _one_error_line(capsys)
+    assert not (tmp_path / "o").exists()  # nothing half written
+
+
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        (None, "does not exist"),
+        ("time,acceleration\n0,1\n0.1,2,3\n", "malformed CSV"),
+        ("time,acceleration\n" + "\n".join(f"{i * 0.01},{'nan' if i == 50 else 0.1}"
+                                          for i in range(3000)) + "\n", "NaN"),
+        ("time,acceleration\n" + "\n".join(f"{i * 0.01},{np.sin(i)}" for i in range(40)) + "\n",
+         "too short"),
+        ("time,accel\n0,1\n", "no 'acceleration'"),
+    ],
+)
+def test_identify_bad_records(tmp_path, capsys, content, match):
+    f = tmp_path / "rec.csv"
+    if content is not None:
+        f.write_text(content)
+    args = ["identify", str(f), "--bridge-length", "30", "--speed", "2", "--expected", "3.83,15.3"]
+    assert cli.main(args) == 2
+    assert match in _one_error_line(capsys)
