@@ -15,7 +15,7 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 	touch $@
 
 demo: $(VENV)/.installed
-	$(BIN)/driveby demo --out $(OUT) --force
+	$(BIN)/driveby reproduce --out $(OUT) --force
 
 test: $(VENV)/.installed
 	$(BIN)/python -m ruff check src tests bench

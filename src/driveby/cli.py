@@ -16,6 +16,7 @@ from pathlib import Path
 
 EXAMPLES = """examples:
   driveby demo --out out                    # the paper's Case 1 on classes A, B, C into ./out
+  driveby reproduce --out out               # every figure and table of the paper, report.html
   driveby example-sweep > sweep.toml        # a sweep file to start from
   driveby sweep sweep.toml --out runs/s1    # run (or resume) it on a local Dask cluster
   driveby report runs/s1                    # identifiability maps -> runs/s1/report.html
@@ -57,6 +58,11 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("sweep_dir", type=Path, help="directory written by driveby sweep")
     sub.add_parser("example-sweep", help="print a commented sweep file", epilog=EXAMPLES,
                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    rep = sub.add_parser("reproduce", help="the paper's figures and tables, beside the paper",
+                         epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    rep.add_argument("--out", type=Path, default=Path("out"), help="output directory")
+    rep.add_argument("--force", action="store_true", help="replace an existing directory")
+    rep.add_argument("--quiet", action="store_true", help="print nothing on success")
     sub.add_parser("example-scenario", help="print a commented scenario file", epilog=EXAMPLES,
                    formatter_class=argparse.RawDescriptionHelpFormatter)
     si = sub.add_parser("simulate", help="run one scenario file", epilog=EXAMPLES,
@@ -103,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
 
             print(SCENARIO, end="")
             return 0
+        if args.command == "reproduce":
+            return _reproduce(args)
         if args.command == "simulate":
             return _simulate(args)
         if args.command == "identify":
@@ -172,6 +180,30 @@ def _commit_dir(tmp: Path, out: Path) -> None:
     if out.exists():
         shutil.rmtree(out)
     tmp.rename(out)
+
+
+def _reproduce(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from . import reproduce
+
+    tmp = _fresh_dir(args.out, args.force)
+    if tmp is None:
+        return 2
+    say = None if args.quiet else (lambda msg: print(msg, flush=True))
+    try:
+        summary = reproduce.write(reproduce.build(progress=say), tmp)
+        _commit_dir(tmp, args.out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if say:
+        for sec in summary.values():
+            for v in sec["verdicts"]:
+                print(f"  {v['verdict']:>13}: {v['claim']} ({v['numbers']})")
+        print(f"wrote {args.out}/report.html")
+    return 0
 
 
 def _simulate(args) -> int:

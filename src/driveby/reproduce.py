@@ -1,0 +1,307 @@
+"""``driveby reproduce``: the paper's figures and tables from seeded runs, beside the paper.
+
+Conventions (stated again in the report): paper bridge (20 elements) and vehicles, paper
+road preset with the literal reading of Eq. (3), seed 1 for single figures, start
+"on-bridge", driveby's time-step rule, Hann-windowed spectra over the time on the bridge,
+identification at a false-alarm probability of 0.01 per mode.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import json
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .bridge import Bridge
+from .identification import identify
+from .pair import PairWarning, spacing_factor, subtract_pair
+from .road import RoadProfile
+from .solver import simulate
+from .sources import separate_sources
+from .vehicles import SprungMass
+
+V = 2.0
+SEED = 1
+BRIDGE = dict(length=30.0, E=27.5e9, I=0.175, mass_per_length=1000.0, area=2.0)
+CASE1 = dict(mass=1000.0, stiffness=170e3)
+CASE2 = dict(mass=1000.0, stiffness=3.947e6)
+TABLE2 = {3: (3.83, 15.37, 34.53, 2.07), 6: (3.80, 15.37, 34.37, 2.07),
+          9: (3.77, 15.37, 34.33, 2.07), 12: (3.90, 15.30, 34.33, 2.07),
+          15: (3.90, 15.30, 34.33, 2.07)}
+
+
+@dataclass
+class Section:
+    """One figure or table of the report."""
+
+    key: str
+    title: str
+    paper: str
+    images: list[str] = field(default_factory=list)
+    numbers: dict = field(default_factory=dict)
+    verdicts: list[tuple[str, str, str]] = field(default_factory=list)  # claim, verdict, why
+    table: list[list[str]] | None = None
+
+
+def _road(c: str, seed: int = SEED) -> RoadProfile:
+    return RoadProfile.iso8608(c, seed=seed, convention="paper", reading="literal")
+
+
+def _png(fig) -> str:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def _ident(t, a, bridge, fv):
+    return identify(t, a, V, bridge.length, bridge.frequencies(3), fv)
+
+
+def _numbers(idn) -> dict:
+    return {"frequencies_hz": [None if np.isnan(f) else round(float(f), 4) for f in idn.frequencies],
+            "visibility_db": [round(float(x), 2) for x in idn.visibility],
+            "identified": [bool(x) for x in idn.identified],
+            "vehicle_frequency_hz": round(float(idn.vehicle_frequency), 4)}
+
+
+def _spectrum_axes(ax, idn, bridge, fv, title):
+    spec = idn.spectrum
+    sel = (spec.frequency > 0) & (spec.frequency <= 40)
+    ax.semilogy(spec.frequency[sel], spec.amplitude[sel], lw=0.7)
+    top = spec.amplitude[sel].max()
+    ax.set_ylim(top * 1e-5, top * 3)
+    for k, f in enumerate(bridge.frequencies(3)):
+        ax.axvline(f, color="C2", ls="--", lw=0.7)
+        ax.annotate(f"f_b,{k + 1} {f:.2f} Hz, {idn.visibility[k]:.0f} dB", (f, top),
+                    rotation=90, va="top", fontsize=7, color="C2", xytext=(2, 0),
+                    textcoords="offset points")
+    ax.axvline(fv, color="C3", ls="--", lw=0.7)
+    ax.annotate(f"f_v {fv:.2f} Hz", (fv, top), rotation=90, va="top", fontsize=7, color="C3",
+                xytext=(2, 0), textcoords="offset points")
+    ax.set_xlabel("frequency f (Hz)")
+    ax.set_ylabel("amplitude (m/s²)")
+    ax.set_title(title, fontsize=9)
+
+
+def _case(bridge, vehicle: dict, key: str, title: str, paper: str) -> Section:
+    import matplotlib.pyplot as plt
+
+    sec = Section(key, title, paper)
+    car = SprungMass(**vehicle)
+    fig, axes = plt.subplots(3, 2, figsize=(10, 8), constrained_layout=True)
+    for row, c in enumerate("ABC"):
+        res = simulate(bridge, car, V, road=_road(c))
+        idn = _ident(res.time, res.vehicle_acceleration[0], bridge, car.frequency)
+        sec.numbers[c] = _numbers(idn)
+        axes[row, 0].plot(res.time, res.vehicle_acceleration[0], lw=0.5)
+        axes[row, 0].set_xlabel("time t (s)")
+        axes[row, 0].set_ylabel("acceleration (m/s²)")
+        axes[row, 0].set_title(f"class {c}", fontsize=9)
+        _spectrum_axes(axes[row, 1], idn, bridge, car.frequency, f"class {c}: spectrum")
+    sec.images.append(_png(fig))
+    return sec
+
+
+def fig2() -> Section:
+    import matplotlib.pyplot as plt
+
+    sec = Section("fig2", "Fig. 2: road profile segments, classes A-C",
+                  "A segment of the generated profile for each class.")
+    fig, ax = plt.subplots(figsize=(9, 3.5), constrained_layout=True)
+    x = np.linspace(0, 30, 3001)
+    for c in "ABC":
+        road = _road(c)
+        ax.plot(x, road.elevation(x) * 1e3, lw=0.7, label=f"class {c}")
+        sec.numbers[c] = {"std_mm": round(float(np.sqrt(road.variance()) * 1e3), 4)}
+    ax.set_xlabel("position x (m)")
+    ax.set_ylabel("elevation r (mm)")
+    ax.legend()
+    sec.images.append(_png(fig))
+    return sec
+
+
+def fig5(bridge) -> Section:
+    import matplotlib.pyplot as plt
+
+    sec = Section("fig5", "Fig. 5: the two excitation sources apart (class C)",
+                  "The vehicle is excited much more by the roughness than by the bridge.")
+    car = SprungMass(**CASE1)
+    sep = separate_sources(bridge, car, V, _road("C"))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.5), constrained_layout=True)
+    for res, spec, label in ((sep.road_only, sep.road_spectrum, "rough road, rigid bridge"),
+                             (sep.bridge_only, sep.bridge_spectrum, "smooth road, bridge")):
+        a1.plot(res.time, res.vehicle_acceleration[0], lw=0.5, label=label)
+        sel = spec.frequency <= 40
+        a2.semilogy(spec.frequency[sel], spec.amplitude[sel], lw=0.7, label=label)
+    for a, xl, yl in ((a1, "time t (s)", "acceleration (m/s²)"),
+                      (a2, "frequency f (Hz)", "amplitude (m/s²)")):
+        a.set_xlabel(xl)
+        a.set_ylabel(yl)
+        a.legend(fontsize=7)
+    ratio = float(np.max(np.abs(sep.road_only.vehicle_acceleration))
+                  / np.max(np.abs(sep.bridge_only.vehicle_acceleration)))
+    sec.numbers = {"peak_ratio_road_over_bridge": round(ratio, 2)}
+    sec.verdicts.append(("roughness excites the vehicle more than the bridge",
+                         "holds" if ratio > 1 else "does not hold",
+                         f"peak acceleration ratio {ratio:.0f}"))
+    sec.images.append(_png(fig))
+    return sec
+
+
+def _pair_figure(bridge, cars, c, key, title, paper, seeds=range(1, 11)) -> Section:
+    import matplotlib.pyplot as plt
+
+    sec = Section(key, title, paper)
+    gains, found = [], []
+    for seed in seeds:
+        res = simulate(bridge, cars, V, offsets=[0.0, 3.0], road=_road(c, seed))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PairWarning)
+            pair = subtract_pair(res)
+        on = res.on_bridge(0)
+        single = _ident(res.time[on], res.vehicle_acceleration[0][on], bridge, 2.075)
+        sub = _ident(pair.time, pair.acceleration, bridge, 2.075)
+        gains.append(sub.visibility[0] - single.visibility[0])
+        found.append((single.identified.tolist(), sub.identified.tolist()))
+        if seed == seeds[0]:
+            fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.5), constrained_layout=True)
+            _spectrum_axes(a1, single, bridge, 2.075, "(a) original, rear vehicle")
+            _spectrum_axes(a2, sub, bridge, 2.075, "(b) subtracted")
+            sec.images.append(_png(fig))
+            sec.numbers["seed_1"] = {"original": _numbers(single), "subtracted": _numbers(sub)}
+    raised = int(sum(g > 0 for g in gains))
+    sec.numbers["seeds"] = len(gains)
+    sec.numbers["f_b1_visibility_raised"] = raised
+    sec.numbers["all_three_identified_after"] = int(sum(all(s) for _, s in found))
+    sec.verdicts.append(("subtraction raises the visibility of f_b,1",
+                         "holds" if raised > len(gains) / 2 else "does not hold",
+                         f"raised in {raised} of {len(gains)} seeds"))
+    return sec
+
+
+def example4(bridge) -> Section:
+    import matplotlib.pyplot as plt
+
+    sec = Section("fig11", "Fig. 11 and Tables 1-2: Example 4, spacing 3-15 m (class A)",
+                  "Spacing is not a key parameter; Table 2 lists the frequencies identified.")
+    car = SprungMass(**CASE1)
+    fb = bridge.frequencies(3)
+    fig, axes = plt.subplots(1, 5, figsize=(15, 3.2), constrained_layout=True)
+    rows = [["case", "s (m)", "s/L (%)", "T (s)", "spacing factor f_b,1..3",
+             "driveby f_b,1..3 (Hz)", "Table 2 f_b,1..3 (Hz)", "driveby f_v", "Table 2 f_v"]]
+    for i, s in enumerate(sorted(TABLE2)):
+        res = simulate(bridge, [car, car], V, offsets=[0.0, float(s)], road=_road("A"))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PairWarning)
+            pair = subtract_pair(res)
+        idn = _ident(pair.time, pair.acceleration, bridge, car.frequency)
+        _spectrum_axes(axes[i], idn, bridge, car.frequency, f"case {i + 1}: s = {s} m")
+        factor = spacing_factor(fb, s, V)
+        found = ", ".join("–" if np.isnan(f) else f"{f:.3f}" for f in idn.frequencies)
+        rows.append([str(i + 1), str(s), str(round(100 * s / 30)),
+                     f"{pair.time[-1] - pair.time[0]:.1f}",
+                     ", ".join(f"{x:.2f}" for x in factor), found,
+                     ", ".join(f"{x:.2f}" for x in TABLE2[s][:3]),
+                     f"{idn.vehicle_frequency:.3f}", f"{TABLE2[s][3]:.2f}"])
+        sec.numbers[str(s)] = _numbers(idn) | {"spacing_factor": factor.round(3).tolist()}
+    sec.table = rows
+    sec.images.append(_png(fig))
+    return sec
+
+
+def build(progress=None) -> list[Section]:
+    """Every section of the report (runs the simulations)."""
+    bridge = Bridge.simply_supported(n_elements=20, **BRIDGE)
+    steps = [
+        ("Fig. 2", fig2),
+        ("Fig. 3", lambda: _case(bridge, CASE1, "fig3", "Fig. 3: Case 1 (f_v = 2.07 Hz < f_b,1)",
+                                 "A: f_v and f_b,1..3 identified; B: f_v and f_b,1; C: f_v only.")),
+        ("Fig. 4", lambda: _case(bridge, CASE2, "fig4", "Fig. 4: Case 2 (f_v = 10 Hz > f_b,1)",
+                                 "f_b,1 and f_b,2 visible for all classes; f_b,3 hidden for B, C.")),
+        ("Fig. 5", lambda: fig5(bridge)),
+        ("Fig. 8", lambda: _pair_figure(bridge, [SprungMass(**CASE1)] * 2, "A", "fig8",
+                                        "Fig. 8: Example 1 (class A, s = 3 m)",
+                                        "(a) only f_v; (b) f_b,1 and f_b,2 after subtraction.")),
+        ("Fig. 9", lambda: _pair_figure(bridge, [SprungMass(**CASE1)] * 2, "C", "fig9",
+                                        "Fig. 9: Example 2 (class C, s = 3 m)",
+                                        "f_b,1..3 clearly identified after subtraction.")),
+        ("Fig. 10", lambda: _pair_figure(bridge, [SprungMass(**CASE1), SprungMass(100.0, 17e3)],
+                                         "C", "fig10", "Fig. 10: Example 3 (mixed pair, class C)",
+                                         "Roughness largely reduced by subtraction.")),
+        ("Fig. 11", lambda: example4(bridge)),
+    ]
+    out = []
+    for label, make in steps:
+        if progress:
+            progress(label)
+        out.append(make())
+    _case_verdicts(out)
+    return out
+
+
+def _case_verdicts(sections: list[Section]) -> None:
+    by = {s.key: s for s in sections}
+    c1, c2 = by["fig3"].numbers, by["fig4"].numbers
+    claims = [
+        (c1, "A", [0, 1, 2], "Case 1 class A: f_b,1..3 identified"),
+        (c1, "B", [0], "Case 1 class B: f_b,1 identified"),
+        (c2, "A", [0, 1], "Case 2 class A: f_b,1 and f_b,2 identified"),
+        (c2, "B", [0, 1], "Case 2 class B: f_b,1 and f_b,2 identified"),
+        (c2, "C", [0, 1], "Case 2 class C: f_b,1 and f_b,2 identified"),
+    ]
+    for nums, c, modes, claim in claims:
+        got = [nums[c]["identified"][m] for m in modes]
+        vis = ", ".join(f"{nums[c]['visibility_db'][m]:.1f}" for m in modes)
+        sec = by["fig3"] if nums is c1 else by["fig4"]
+        sec.verdicts.append((claim, "holds" if all(got) else "does not hold",
+                             f"visibility {vis} dB (threshold ~11 dB)"))
+    hidden = not any(c1["C"]["identified"])
+    why = "" if hidden else (" — in the literal reading the roughness band ends at "
+                             "100 rad/m x v / 2 pi = 31.8 Hz, below f_b,3 = 34.5 Hz")
+    by["fig3"].verdicts.append(("Case 1 class C: all bridge frequencies hidden",
+                                "holds" if hidden else "does not hold",
+                                f"identified: {c1['C']['identified']}{why}"))
+
+
+def write(sections: list[Section], out_dir: Path) -> dict:
+    """report.html, summary.json and table2.csv into ``out_dir``."""
+    from ._io import atomic_path, write_text
+
+    summary = {s.key: {"title": s.title, "numbers": s.numbers,
+                       "verdicts": [{"claim": c, "verdict": v, "numbers": w}
+                                    for c, v, w in s.verdicts]} for s in sections}
+    write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+    table = next(s.table for s in sections if s.table)
+    with atomic_path(out_dir / "table2.csv") as tmp, open(tmp, "w", newline="") as fh:
+        csv.writer(fh).writerows(table)
+    parts = [f"<h1>driveby: the paper reproduced</h1><p>{html.escape(__doc__.split(chr(10) * 2)[1])}"
+             "</p><p>Conventions and every decision about the paper's ambiguities: "
+             "docs/conventions.md and docs/identification.md.</p>"]
+    for s in sections:
+        parts.append(f"<h2>{html.escape(s.title)}</h2><p><b>Paper:</b> {html.escape(s.paper)}</p>")
+        for img in s.images:
+            parts.append(f"<img alt='{html.escape(s.title)}' src='data:image/png;base64,{img}'>")
+        if s.verdicts:
+            parts.append("<table><tr><th>claim</th><th>driveby</th><th>numbers</th></tr>" + "".join(
+                f"<tr><td>{html.escape(c)}</td><td>{v}</td><td>{html.escape(w)}</td></tr>"
+                for c, v, w in s.verdicts) + "</table>")
+        if s.table:
+            parts.append("<table>" + "".join(
+                "<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in row) + "</tr>"
+                for row in s.table) + "</table>")
+    page = ("<!doctype html><html><head><meta charset='utf-8'><title>driveby reproduction"
+            "</title><style>body{font-family:sans-serif;max-width:1200px;margin:auto}img{max-width:100%}"
+            "td,th{border:1px solid #bbb;padding:3px 6px}table{border-collapse:collapse;margin:8px 0}"
+            "</style></head><body>" + "".join(parts) + "</body></html>")
+    write_text(out_dir / "report.html", page)
+    return summary

@@ -1,0 +1,47 @@
+"""driveby reproduce: every listed figure and table, numbers recomputed from the library."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+import driveby as db
+from driveby import cli, reproduce
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rep") / "out"
+    assert cli.main(["reproduce", "--out", str(d), "--quiet"]) == 0
+    return d
+
+
+@pytest.mark.slow
+def test_report_has_every_figure_and_table(out):
+    page = (out / "report.html").read_text()
+    for title in ("Fig. 2", "Fig. 3", "Fig. 4", "Fig. 5", "Fig. 8", "Fig. 9", "Fig. 10",
+                  "Fig. 11 and Tables 1-2"):
+        assert title in page
+    assert page.count("data:image/png;base64,") == 1 + 1 + 1 + 1 + 3 + 1
+    rows = list(csv.reader((out / "table2.csv").open()))
+    assert [r[1] for r in rows[1:]] == ["3", "6", "9", "12", "15"]
+
+
+@pytest.mark.slow
+def test_summary_numbers_are_the_library_numbers(out):
+    summary = json.loads((out / "summary.json").read_text())
+    bridge = db.Bridge.simply_supported(n_elements=20, **reproduce.BRIDGE)
+    car = db.SprungMass(**reproduce.CASE1)
+    res = db.simulate(bridge, car, 2.0, road=db.RoadProfile.iso8608(
+        "B", seed=1, convention="paper", reading="literal"))
+    idn = db.identify(res.time, res.vehicle_acceleration[0], 2.0, 30.0, bridge.frequencies(3),
+                      car.frequency)
+    got = summary["fig3"]["numbers"]["B"]
+    assert got["visibility_db"] == pytest.approx(np.round(idn.visibility, 2).tolist(), abs=1e-9)
+    assert got["identified"] == idn.identified.tolist()
+    verdicts = {v["claim"]: v["verdict"] for v in summary["fig3"]["verdicts"]}
+    assert verdicts["Case 1 class B: f_b,1 identified"] == (
+        "holds" if idn.identified[0] else "does not hold")
+    factor = summary["fig11"]["numbers"]["12"]["spacing_factor"]
+    assert factor[0] == pytest.approx(0.17, abs=0.01)  # benchmarks.md 7
