@@ -19,3 +19,13 @@ def paper_bridge():
 @pytest.fixture(scope="session")
 def case1_vehicle():
     return db.SprungMass(mass=1000.0, stiffness=170e3)
+
+
+@pytest.fixture(scope="session")
+def reproduce_out(tmp_path_factory):
+    """``driveby reproduce`` run once for the session."""
+    from driveby import cli
+
+    d = tmp_path_factory.mktemp("rep") / "out"
+    assert cli.main(["reproduce", "--out", str(d), "--quiet"]) == 0
+    return d

@@ -7,14 +7,12 @@ import numpy as np
 import pytest
 
 import driveby as db
-from driveby import cli, reproduce
+from driveby import reproduce
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    d = tmp_path_factory.mktemp("rep") / "out"
-    assert cli.main(["reproduce", "--out", str(d), "--quiet"]) == 0
-    return d
+def out(reproduce_out):
+    return reproduce_out
 
 
 @pytest.mark.slow
