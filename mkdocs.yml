@@ -1,0 +1,27 @@
+site_name: driveby
+site_description: Drive-by bridge monitoring - VBI simulation and identification of bridge frequencies
+docs_dir: docs
+site_dir: build/site
+strict: true
+nav:
+  - Home: index.md
+  - Conventions and deviations: conventions.md
+  - Theory (equations to functions): theory.md
+  - Identification and the two-vehicle method: identification.md
+  - Sweeps and Monte Carlo: sweeps.md
+  - Verification: verification.md
+  - API reference: api.md
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            heading_level: 2
+exclude_docs: |
+  sweep-paper-preset/
+  examples/

@@ -1,0 +1,17 @@
+"""The documentation (mkdocs + mkdocstrings API reference) builds without a warning."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_docs_build_strictly(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir",
+                           str(tmp_path / "site")], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    api = (tmp_path / "site" / "api" / "index.html").read_text()
+    # the reference is generated from the docstrings, not hand-written
+    assert "Simulate vehicles crossing a bridge" in api and "simulate_batch" in api
