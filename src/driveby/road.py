@@ -322,7 +322,8 @@ class RoadProfile:
         cls, x, r, *, interpolation: Literal["linear", "cubic"] = "linear",
         description: str = "sampled profile",
     ) -> RoadProfile:
-        """Profile from samples (x_i, r_i), e.g. a measured profile.
+        """Profile from samples (x_i, r_i), e.g. a measured profile, defined on
+        [x[0], x[-1]] only.
 
         Parameters
         ----------
@@ -333,8 +334,8 @@ class RoadProfile:
         interpolation : {"linear", "cubic"}
             ``"linear"``: piecewise linear, slope piecewise constant (right-hand slope at a
             sample point), exact for ramps. ``"cubic"``: a not-a-knot cubic spline.
-
-        The profile is defined on [x[0], x[-1]] only.
+        description : str
+            Text for reports.
         """
         xs = finite_array("x", x, ndim=1)
         rs = finite_array("r", r, ndim=1)
