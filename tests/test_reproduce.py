@@ -41,5 +41,8 @@ def test_summary_numbers_are_the_library_numbers(out):
     verdicts = {v["claim"]: v["verdict"] for v in summary["fig3"]["verdicts"]}
     assert verdicts["Case 1 class B: f_b,1 identified"] == (
         "holds" if idn.identified[0] else "does not hold")
+    # the readings of Section 8's class A, each with a verdict, and the realistic variant
+    assert len(summary["readings"]["verdicts"]) == len(reproduce.READINGS)
+    assert set(summary["realistic"]["numbers"]) == {"A", "C"}
     factor = summary["fig11"]["numbers"]["12"]["spacing_factor"]
     assert factor[0] == pytest.approx(0.17, abs=0.01)  # benchmarks.md 7

@@ -219,6 +219,97 @@ def example4(bridge) -> Section:
     return sec
 
 
+READINGS = [
+    # (label, hypothesis stated before running, road kwargs, start kwargs)
+    ("as run above: paper value 0.001e-6, literal reading, start (a)",
+     "baseline: the reading used for Figs. 3 and 8 here", {}, {}),
+    ("(i) ISO class A geometric mean 16e-6",
+     "if Section 8 used ISO's class A value, Example 1's original spectrum hides f_b,1..3 as in "
+     "Fig. 8(a), and subtraction reveals them", {"gd0": 16e-6}, {}),
+    ("(i') its square root, 4e-6",
+     "the square-root rule applied to class A: the same, to a lesser degree", {"gd0": 4e-6}, {}),
+    ("(ii) standard 2 pi reading of Eq. (3)",
+     "roughness spread over 2-200 Hz instead of 0.3-32 Hz: fewer harmonics under each bridge line; "
+     "does not by itself hide them at 0.001e-6", {"reading": "standard"}, {}),
+    ("(iii) approach start (b), 10 m",
+     "no sudden weight on the bridge at t = 0: the bridge rings less, its lines are weaker; "
+     "with 0.001e-6 they may sink toward the floor", {}, {"start": "approach", "approach_length": 10.0}),
+]
+
+
+def readings(bridge, seeds=range(1, 6)) -> Section:
+    """The readings that might explain Fig. 8(a) (Example 1's hidden peaks)."""
+    sec = Section("readings", "Section 8's class A: the readings tested",
+                  "Fig. 8(a) (Example 1, class A) shows only f_v, whereas Fig. 3(a) (Case 1, class A) "
+                  "shows f_b,1..3. Each reading is stated before it is run; nothing else is changed.")
+    car = SprungMass(**CASE1)
+    rows = [["reading", "stated expectation",
+             "original: f_b,1 / f_b,2 / f_b,3 identified (of 5 seeds)",
+             "subtracted: f_b,1 / f_b,2 / f_b,3 identified",
+             "mean visibility f_b,1 original -> subtracted (dB)"]]
+    for label, hypothesis, road_kw, start_kw in READINGS:
+        orig, sub, vis0, vis1 = np.zeros(3, int), np.zeros(3, int), [], []
+        for seed in seeds:
+            kw = dict(convention="paper", reading="literal") | road_kw
+            road = RoadProfile.iso8608("A", seed=seed, **kw)
+            res = simulate(bridge, [car, car], V, offsets=[0.0, 3.0], road=road, **start_kw)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PairWarning)
+                pair = subtract_pair(res)
+            on = res.on_bridge(0)
+            a = _ident(res.time[on], res.vehicle_acceleration[0][on], bridge, car.frequency)
+            b = _ident(pair.time, pair.acceleration, bridge, car.frequency)
+            orig += a.identified
+            sub += b.identified
+            vis0.append(a.visibility[0])
+            vis1.append(b.visibility[0])
+        rows.append([label, hypothesis, " / ".join(map(str, orig)), " / ".join(map(str, sub)),
+                     f"{np.mean(vis0):.1f} -> {np.mean(vis1):.1f}"])
+        sec.numbers[label] = {"original_identified": orig.tolist(),
+                              "subtracted_identified": sub.tolist(),
+                              "visibility_f_b1_original_db": round(float(np.mean(vis0)), 2),
+                              "visibility_f_b1_subtracted_db": round(float(np.mean(vis1)), 2)}
+        hides = orig.sum() == 0
+        sec.verdicts.append((f"{label}: original spectrum hides f_b,1..3 (Fig. 8a)",
+                             "holds" if hides else "does not hold",
+                             f"identified in the original {orig.tolist()} of {len(seeds)} seeds"))
+    sec.table = rows
+    return sec
+
+
+def realistic(bridge, seeds=range(1, 6)) -> Section:
+    """Examples 1-2 off the idealisation: approach start, vehicle damping, sensor noise."""
+    from .sensor import Sensor
+
+    sec = Section("realistic", "Examples 1-2, realistic variant",
+                  "Not in the paper: approach start (10 m), suspension damping 5 kN s/m (about 6 %), "
+                  "a 200 Hz accelerometer with 1e-3 m/s^2 rms noise, s = 3 m.")
+    car = SprungMass(1000.0, 170e3, 5e3)
+    sensor = Sensor(sampling_rate=200.0, noise_rms=1e-3)
+    rows = [["class", "original identified f_b,1..3 (of 5)", "subtracted identified f_b,1..3",
+             "spacing factor f_b,1..3 (s = 3 m)"]]
+    for c in "AC":
+        orig, sub = np.zeros(3, int), np.zeros(3, int)
+        for seed in seeds:
+            res = simulate(bridge, [car, car], V, offsets=[0.0, 3.0], road=_road(c, seed),
+                           start="approach", approach_length=10.0)
+            rng = np.random.default_rng(seed)
+            rec = [sensor.record(res.time, res.vehicle_acceleration[i], seed=rng) for i in (0, 1)]
+            xs = [np.interp(rec[i][0], res.time, res.contact_position[i]) for i in (0, 1)]
+            from .pair import subtract_records
+
+            pair = subtract_records(rec[0][0], xs[0], rec[0][1], rec[1][0], xs[1], rec[1][1],
+                                    window=(0.0, bridge.length))
+            on = (xs[0] >= 0) & (xs[0] <= bridge.length)
+            orig += _ident(rec[0][0][on], rec[0][1][on], bridge, car.frequency).identified
+            sub += _ident(pair.time, pair.acceleration, bridge, car.frequency).identified
+        rows.append([c, " / ".join(map(str, orig)), " / ".join(map(str, sub)),
+                     ", ".join(f"{x:.2f}" for x in spacing_factor(bridge.frequencies(3), 3.0, V))])
+        sec.numbers[c] = {"original_identified": orig.tolist(), "subtracted_identified": sub.tolist()}
+    sec.table = rows
+    return sec
+
+
 def build(progress=None) -> list[Section]:
     """Every section of the report (runs the simulations)."""
     bridge = Bridge.simply_supported(n_elements=20, **BRIDGE)
@@ -239,6 +330,8 @@ def build(progress=None) -> list[Section]:
                                          "C", "fig10", "Fig. 10: Example 3 (mixed pair, class C)",
                                          "Roughness largely reduced by subtraction.")),
         ("Fig. 11", lambda: example4(bridge)),
+        ("readings", lambda: readings(bridge)),
+        ("realistic variant", lambda: realistic(bridge)),
     ]
     out = []
     for label, make in steps:
@@ -281,7 +374,7 @@ def write(sections: list[Section], out_dir: Path) -> dict:
                        "verdicts": [{"claim": c, "verdict": v, "numbers": w}
                                     for c, v, w in s.verdicts]} for s in sections}
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
-    table = next(s.table for s in sections if s.table)
+    table = next(s.table for s in sections if s.key == "fig11")
     with atomic_path(out_dir / "table2.csv") as tmp, open(tmp, "w", newline="") as fh:
         csv.writer(fh).writerows(table)
     parts = [f"<h1>driveby: the paper reproduced</h1><p>{html.escape(__doc__.split(chr(10) * 2)[1])}"
