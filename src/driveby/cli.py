@@ -191,14 +191,25 @@ def _reproduce(args) -> int:
     tmp = _fresh_dir(args.out, args.force)
     if tmp is None:
         return 2
-    say = None if args.quiet else (lambda msg: print(msg, flush=True))
     try:
-        summary = reproduce.write(reproduce.build(progress=say), tmp)
+        if args.quiet:
+            summary = reproduce.write(reproduce.build(), tmp)
+        else:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+            with Progress("[progress.description]{task.description}", BarColumn(),
+                          MofNCompleteColumn(), TimeElapsedColumn()) as bar:
+                task = bar.add_task("reproducing", total=11)
+
+                def say(label):
+                    bar.update(task, description=f"reproducing {label}", advance=1)
+
+                summary = reproduce.write(reproduce.build(progress=say), tmp)
         _commit_dir(tmp, args.out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    if say:
+    if not args.quiet:
         for sec in summary.values():
             for v in sec["verdicts"]:
                 print(f"  {v['verdict']:>13}: {v['claim']} ({v['numbers']})")

@@ -216,6 +216,12 @@ def example4(bridge) -> Section:
         sec.numbers[str(s)] = _numbers(idn) | {"spacing_factor": factor.round(3).tolist()}
     sec.table = rows
     sec.images.append(_png(fig))
+    f1 = [sec.numbers[str(s)]["identified"][0] for s in sorted(TABLE2)]
+    sec.verdicts.append(("spacing is not a key parameter (Example 4)",
+                         "holds" if all(f1) else "does not hold",
+                         f"f_b,1 identified at every spacing: {f1}; but the spacing factor of "
+                         "f_b,1 is 0.17 at s = 12 m, which matters once there is sensor noise "
+                         "(realistic variant)"))
     return sec
 
 
@@ -310,6 +316,75 @@ def realistic(bridge, seeds=range(1, 6)) -> Section:
     return sec
 
 
+CONVENTIONS = [
+    "Roughness: ISO 8608 form G_d(n) = G_d(n0) (n/n0)^-2, n0 = 0.1 cycle/m, the paper's values "
+    "G_d*(n0) = 0.001e-6 (A), 8e-6 (B), 16e-6 (C) m^3, band 1-100 cycle/m, dn = 0.04, harmonics at "
+    "bin centres, amplitudes sqrt(2 G_d dn), Eq. (3) read literally (cos(n x + theta)); seed 1 "
+    "unless a seed count is given.",
+    "Bridge: 20 Euler-Bernoulli frame elements (3 DOF per node), consistent mass, pin + roller, "
+    "undamped; L = 30 m, E = 27.5 GPa, I = 0.175 m^4, 1000 kg/m, A = 2 m^2.",
+    "Vehicles: sprung masses, undamped (Case 1: 1000 kg, 170 kN/m; Case 2: 3.947 MN/m), v = 2 m/s.",
+    "Start (a) 'on-bridge': at t = 0 the rear vehicle at x = 0, the bridge at rest, vehicles at "
+    "flat-road equilibrium (road at t = 0 not compensated). Time step: driveby's rule "
+    "(0.1 % period error on mode 3: 0.506 ms).",
+    "Spectra: Hann window over the time on the bridge, zero padding x8 (resolution 1/T); "
+    "identification at a false-alarm probability of 0.01 per mode (threshold ~11 dB).",
+]
+AMBIGUITIES = [
+    "Eq. (3) lacks the 2 pi of the standard form: the literal reading is used; the standard "
+    "reading is tested below (readings).",
+    "Eq. (4)'s bridge-row damping term lacks v: restored (-c_v v r' N).",
+    "Eqs. (21)-(24): driving frequencies are 0 and 2 n pi v / L, not (n -+ 1) pi v / L; A_3,n from "
+    "the zero initial conditions; Eq. (21)'s denominator is w_v^2 - (n v)^2.",
+    "Section 8's class A hides the bridge in Fig. 8(a) but not in Fig. 3(a): three readings tested "
+    "below, none reproduces it.",
+    "Table 2's values are multiples of 1/30 Hz (30 s records or zero padding); driveby's subtracted "
+    "records span (L - s)/v.",
+    "The square-root rule of Section 2 is extended to classes D-H (not used here).",
+]
+
+
+def identifiability(seeds=range(1, 5)) -> Section:
+    """A small study: single / pair / contact over classes, vehicle frequency and seeds."""
+    from .report import map_figure
+    from .sweep import evaluate_point, parse_spec
+
+    sec = Section("study", "A small identifiability study (48 seeded runs)",
+                  "The paper's advice: use a vehicle with a frequency above f_b,1, and two vehicles "
+                  "on rough roads. Full maps: driveby sweep + driveby report.")
+    spec = parse_spec({"vehicle": dict(CASE1), "run": {"convention": "paper", "reading": "literal"},
+                       "grid": {"road_class": ["A", "B", "C"], "vehicle_frequency": [2.07, 6.0],
+                                "speed": [V], "seed": list(seeds)}})
+    import pandas as pd
+
+    rows = pd.DataFrame([evaluate_point(spec, p) for p in spec.points()])
+    sec.images.append(_png(map_figure(rows, ("road_class", "frequency_ratio"))))
+    rough = rows[rows.road_class != "A"]
+    low = rough[rough.vehicle_frequency < 3].single_identified_1.mean()
+    high = rough[rough.vehicle_frequency > 3].single_identified_1.mean()
+    pair = rough.pair_identified_1.mean()
+    sec.numbers = {"classes_BC_single_f_b1_low_fv": float(low),
+                   "classes_BC_single_f_b1_high_fv": float(high),
+                   "classes_BC_pair_f_b1": float(pair), "runs": len(rows)}
+    from .sweep import wilson_interval
+
+    n_low = int((rough.vehicle_frequency < 3).sum())
+    n_high = int((rough.vehicle_frequency > 3).sum())
+    ci_low = wilson_interval(round(low * n_low), n_low)
+    ci_high = wilson_interval(round(high * n_high), n_high)
+    sec.verdicts += [
+        ("a vehicle frequency above f_b,1 identifies f_b,1 more often (classes B, C)",
+         "holds" if high > low else "does not hold",
+         f"{high:.2f} [{ci_high[0]:.2f}, {ci_high[1]:.2f}] (n = {n_high}) vs {low:.2f} "
+         f"[{ci_low[0]:.2f}, {ci_low[1]:.2f}] (n = {n_low}): a small sample; the 288-point sweep "
+         "(docs/sweeps.md, 8 seeds, 3 speeds) gives 0.38 vs 0.12 at this speed"),
+        ("two vehicles identify f_b,1 more often on rough roads (classes B, C)",
+         "holds" if pair > rough.single_identified_1.mean() else "does not hold",
+         f"pair {pair:.2f} vs single {rough.single_identified_1.mean():.2f} of runs"),
+    ]
+    return sec
+
+
 def build(progress=None) -> list[Section]:
     """Every section of the report (runs the simulations)."""
     bridge = Bridge.simply_supported(n_elements=20, **BRIDGE)
@@ -332,6 +407,7 @@ def build(progress=None) -> list[Section]:
         ("Fig. 11", lambda: example4(bridge)),
         ("readings", lambda: readings(bridge)),
         ("realistic variant", lambda: realistic(bridge)),
+        ("identifiability study", identifiability),
     ]
     out = []
     for label, make in steps:
@@ -377,9 +453,11 @@ def write(sections: list[Section], out_dir: Path) -> dict:
     table = next(s.table for s in sections if s.key == "fig11")
     with atomic_path(out_dir / "table2.csv") as tmp, open(tmp, "w", newline="") as fh:
         csv.writer(fh).writerows(table)
-    parts = [f"<h1>driveby: the paper reproduced</h1><p>{html.escape(__doc__.split(chr(10) * 2)[1])}"
-             "</p><p>Conventions and every decision about the paper's ambiguities: "
-             "docs/conventions.md and docs/identification.md.</p>"]
+    parts = ["<h1>driveby: the paper reproduced</h1><h2>Conventions</h2><ul>"
+             + "".join(f"<li>{html.escape(c)}</li>" for c in CONVENTIONS)
+             + "</ul><h2>The paper's ambiguities and the choices made</h2><ul>"
+             + "".join(f"<li>{html.escape(c)}</li>" for c in AMBIGUITIES)
+             + "</ul><p>Details: docs/conventions.md and docs/identification.md.</p>"]
     for s in sections:
         parts.append(f"<h2>{html.escape(s.title)}</h2><p><b>Paper:</b> {html.escape(s.paper)}</p>")
         for img in s.images:
