@@ -19,9 +19,10 @@ def out(reproduce_out):
 def test_report_has_every_figure_and_table(out):
     page = (out / "report.html").read_text()
     for title in ("Fig. 2", "Fig. 3", "Fig. 4", "Fig. 5", "Fig. 8", "Fig. 9", "Fig. 10",
-                  "Fig. 11 and Tables 1-2"):
+                  "Fig. 11 and Tables 1-2", "readings tested", "realistic variant",
+                  "identifiability study", "Conventions", "ambiguities"):
         assert title in page
-    assert page.count("data:image/png;base64,") == 1 + 1 + 1 + 1 + 3 + 1
+    assert page.count("data:image/png;base64,") == 1 + 1 + 1 + 1 + 3 + 1 + 1  # + the study
     rows = list(csv.reader((out / "table2.csv").open()))
     assert [r[1] for r in rows[1:]] == ["3", "6", "9", "12", "15"]
 
