@@ -146,7 +146,13 @@ def _demo(args) -> int:
     say = None if args.quiet else (lambda msg: print(msg, flush=True))
     try:
         make_public_dir(tmp)
-        demo.run(tmp, progress=say)
+        if say is None:
+            demo.run(tmp)
+        else:
+            from rich.console import Console
+
+            with Console(stderr=True).status("Case 1") as status:
+                demo.run(tmp, progress=lambda msg: status.update(msg))
         if out.exists():
             shutil.rmtree(out)
         tmp.rename(out)
@@ -228,7 +234,13 @@ def _simulate(args) -> int:
     if tmp is None:
         return 2
     try:
-        summary = run_scenario(scenario, tmp)
+        if args.quiet:
+            summary = run_scenario(scenario, tmp)
+        else:
+            from rich.console import Console
+
+            with Console(stderr=True).status("simulating and writing the outputs"):
+                summary = run_scenario(scenario, tmp)
         _commit_dir(tmp, args.out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -432,8 +432,11 @@ def _case_verdicts(sections: list[Section]) -> None:
         got = [nums[c]["identified"][m] for m in modes]
         vis = ", ".join(f"{nums[c]['visibility_db'][m]:.1f}" for m in modes)
         sec = by["fig3"] if nums is c1 else by["fig4"]
+        why = "" if all(got) else (": the roughness spectrum near the mode stands within the "
+                                   "detection threshold of the bridge line (seed 1; over seeds "
+                                   "see the identifiability study and docs/sweeps.md)")
         sec.verdicts.append((claim, "holds" if all(got) else "does not hold",
-                             f"visibility {vis} dB (threshold ~11 dB)"))
+                             f"visibility {vis} dB (threshold ~11 dB){why}"))
     hidden = not any(c1["C"]["identified"])
     why = "" if hidden else (" — in the literal reading the roughness band ends at "
                              "100 rad/m x v / 2 pi = 31.8 Hz, below f_b,3 = 34.5 Hz")
