@@ -44,6 +44,7 @@ def test_summary_numbers_are_the_library_numbers(out):
         "holds" if idn.identified[0] else "does not hold")
     # the readings of Section 8's class A, each with a verdict, and the realistic variant
     assert len(summary["readings"]["verdicts"]) == len(reproduce.READINGS)
-    assert set(summary["realistic"]["numbers"]) == {"A", "C"}
+    assert set(summary["realistic"]["numbers"]) == {"A, c = 0", "A, c = 5000", "C, c = 0",
+                                                    "C, c = 5000"}
     factor = summary["fig11"]["numbers"]["12"]["spacing_factor"]
     assert factor[0] == pytest.approx(0.17, abs=0.01)  # benchmarks.md 7

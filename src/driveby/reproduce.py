@@ -284,34 +284,38 @@ def readings(bridge, seeds=range(1, 6)) -> Section:
 
 
 def realistic(bridge, seeds=range(1, 6)) -> Section:
-    """Examples 1-2 off the idealisation: approach start, vehicle damping, sensor noise."""
+    """Examples 1-2 off the idealisation: approach start, with and without suspension
+    damping, sensor noise."""
+    from .pair import subtract_records
     from .sensor import Sensor
 
     sec = Section("realistic", "Examples 1-2, realistic variant",
-                  "Not in the paper: approach start (10 m), suspension damping 5 kN s/m (about 6 %), "
-                  "a 200 Hz accelerometer with 1e-3 m/s^2 rms noise, s = 3 m.")
-    car = SprungMass(1000.0, 170e3, 5e3)
+                  "Not in the paper: approach start (10 m), suspension damping 0 or 5 kN s/m "
+                  "(about 6 %), a 200 Hz accelerometer with 1e-3 m/s^2 rms noise, s = 3 m.")
     sensor = Sensor(sampling_rate=200.0, noise_rms=1e-3)
-    rows = [["class", "original identified f_b,1..3 (of 5)", "subtracted identified f_b,1..3",
-             "spacing factor f_b,1..3 (s = 3 m)"]]
+    factor = ", ".join(f"{x:.2f}" for x in spacing_factor(bridge.frequencies(3), 3.0, V))
+    rows = [["class", "damping (N s/m)", "original identified f_b,1..3 (of 5)",
+             "subtracted identified f_b,1..3", "spacing factor f_b,1..3 (s = 3 m)"]]
     for c in "AC":
-        orig, sub = np.zeros(3, int), np.zeros(3, int)
-        for seed in seeds:
-            res = simulate(bridge, [car, car], V, offsets=[0.0, 3.0], road=_road(c, seed),
-                           start="approach", approach_length=10.0)
-            rng = np.random.default_rng(seed)
-            rec = [sensor.record(res.time, res.vehicle_acceleration[i], seed=rng) for i in (0, 1)]
-            xs = [np.interp(rec[i][0], res.time, res.contact_position[i]) for i in (0, 1)]
-            from .pair import subtract_records
-
-            pair = subtract_records(rec[0][0], xs[0], rec[0][1], rec[1][0], xs[1], rec[1][1],
-                                    window=(0.0, bridge.length))
-            on = (xs[0] >= 0) & (xs[0] <= bridge.length)
-            orig += _ident(rec[0][0][on], rec[0][1][on], bridge, car.frequency).identified
-            sub += _ident(pair.time, pair.acceleration, bridge, car.frequency).identified
-        rows.append([c, " / ".join(map(str, orig)), " / ".join(map(str, sub)),
-                     ", ".join(f"{x:.2f}" for x in spacing_factor(bridge.frequencies(3), 3.0, V))])
-        sec.numbers[c] = {"original_identified": orig.tolist(), "subtracted_identified": sub.tolist()}
+        for damping in (0.0, 5e3):
+            car = SprungMass(1000.0, 170e3, damping)
+            orig, sub = np.zeros(3, int), np.zeros(3, int)
+            for seed in seeds:
+                res = simulate(bridge, [car, car], V, offsets=[0.0, 3.0], road=_road(c, seed),
+                               start="approach", approach_length=10.0)
+                rng = np.random.default_rng(seed)
+                rec = [sensor.record(res.time, res.vehicle_acceleration[i], seed=rng)
+                       for i in (0, 1)]
+                xs = [np.interp(rec[i][0], res.time, res.contact_position[i]) for i in (0, 1)]
+                pair = subtract_records(rec[0][0], xs[0], rec[0][1], rec[1][0], xs[1], rec[1][1],
+                                        window=(0.0, bridge.length))
+                on = (xs[0] >= 0) & (xs[0] <= bridge.length)
+                orig += _ident(rec[0][0][on], rec[0][1][on], bridge, car.frequency).identified
+                sub += _ident(pair.time, pair.acceleration, bridge, car.frequency).identified
+            rows.append([c, f"{damping:g}", " / ".join(map(str, orig)),
+                         " / ".join(map(str, sub)), factor])
+            sec.numbers[f"{c}, c = {damping:g}"] = {"original_identified": orig.tolist(),
+                                                    "subtracted_identified": sub.tolist()}
     sec.table = rows
     return sec
 
