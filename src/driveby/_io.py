@@ -44,3 +44,18 @@ def write_text(target: str | os.PathLike, text: str) -> None:
 def make_public_dir(path: Path) -> None:
     """Give a directory made by mkdtemp (0700) the usual permissions."""
     os.chmod(path, 0o777 & ~_umask())
+
+
+def read_toml(path, what: str) -> dict:
+    """Parse a TOML file, with one-line errors naming ``what`` it is (e.g. "sweep file")."""
+    import tomllib
+
+    from ._validation import InputError
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{what} {str(p)!r} does not exist.")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{what} {str(p)!r} is not valid TOML: {exc}.") from None

@@ -6,7 +6,6 @@ by ``driveby example-scenario`` is :data:`EXAMPLE`.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -128,13 +127,10 @@ class Scenario:
 
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario file."""
+    from ._io import read_toml
+
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"scenario file {str(p)!r} does not exist.")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"scenario file {str(p)!r} is not valid TOML: {exc}.") from None
+    data = read_toml(p, "scenario file")
     return parse_scenario(data, base=p.parent)
 
 

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import tomllib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,13 +124,10 @@ def _check_section(name: str, table: Any, allowed: set[str]) -> dict:
 
 def load_spec(path) -> SweepSpec:
     """Read and validate a sweep file (errors name the key and what is expected)."""
+    from ._io import read_toml
+
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"sweep file {str(p)!r} does not exist.")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"sweep file {str(p)!r} is not valid TOML: {exc}.") from None
+    data = read_toml(p, "sweep file")
     return parse_spec(data)
 
 
