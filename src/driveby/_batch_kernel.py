@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._kernel import _chol_solve
+from ._kernel import _contact_column
 
 
 @njit(cache=True)
@@ -215,16 +215,11 @@ def _chunk(lo, hi, coef, chol, mband, cband, edofs, elem, nw, ns, mv, cv, avv_in
             for q in range(4):
                 pj[j, q] = 0.0
             if on[j]:
-                phi[:] = 0.0
                 e = elem[j, m]
-                first = nb
                 for q in range(4):
-                    d = edofs[e, q]
-                    if d >= 0:
-                        phi[d] = nw[j, m, q]
+                    if edofs[e, q] >= 0:
                         pj[j, q] = kappa[j] * nw[j, m, q] + cc[j] * vs * ns[j, m, q]
-                        first = min(first, d)
-                _chol_solve(chol, phi, ymat[j], first)
+                _contact_column(chol, edofs, e, nw[j, m], phi, ymat[j])
         for j in range(nc):
             for l in range(nc):
                 py[j, l] = 0.0

@@ -70,6 +70,19 @@ def _chol_solve(chol, b, out, first=0):
 
 
 @njit(cache=True)
+def _contact_column(chol, edofs, e, nwq, phi, out):
+    """out = A_b^-1 N for a contact on element e with shape-function values nwq (4)."""
+    phi[:] = 0.0
+    first = phi.size
+    for q in range(4):
+        d = edofs[e, q]
+        if d >= 0:
+            phi[d] = nwq[q]
+            first = min(first, d)
+    _chol_solve(chol, phi, out, first)
+
+
+@njit(cache=True)
 def _small_solve(a, b, out):
     """Solve the small dense system a out = b (Gauss, partial pivoting; a, b overwritten)."""
     n = b.size
@@ -235,15 +248,7 @@ def integrate(coef, chol, mband, cband, edofs, elem, nw, ns, nss,
                 s += att[j, k] * yv[k]
             h[j] = kappa[j] * s
             if on[j]:
-                phi[:] = 0.0
-                e = elem[j, m]
-                first = nb
-                for q in range(4):
-                    d = edofs[e, q]
-                    if d >= 0:
-                        phi[d] = nw[j, m, q]
-                        first = min(first, d)
-                _chol_solve(chol, phi, ymat[j], first)
+                _contact_column(chol, edofs, elem[j, m], nw[j, m], phi, ymat[j])
         # P_j x = kappa_j N_j^T x + c_j v N'_j^T x
         for j in range(nc):
             srhs[j] = 0.0

@@ -162,9 +162,6 @@ class _HarmonicGrid:
         transform = _czt(self.m, points, self.dk * self.dx)
         return np.stack([transform(shifted * (1j * self.dk * i) ** p) for p in range(orders)])
 
-    def __call__(self, x: np.ndarray, derivative: int) -> np.ndarray:
-        return self.evaluate(x, (derivative,))[0]
-
 
 @functools.lru_cache(maxsize=32)
 def _czt(n: int, m: int, step: float):
