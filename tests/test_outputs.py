@@ -153,7 +153,7 @@ def test_symlink_file_parent_and_long_names_are_one_line_errors(workdir, monkeyp
     assert cli.main(["simulate", "case.toml", "--out", "keep.txt"]) == 2
     assert "not a directory" in _one_line(capsys)
     assert cli.main(["simulate", "case.toml", "--out", "n" * 250]) == 2
-    assert "characters long" in _one_line(capsys)
+    assert "bytes long" in _one_line(capsys)
     assert cli.main(["sweep", "sweep.toml", "--out", "keep.txt"]) == 2
     assert "not a directory" in _one_line(capsys)
 
@@ -173,16 +173,18 @@ def test_force_replaces_drivebys_own_output_atomically(workdir):
     assert cli.main(["simulate", "case.toml", "--out", "o", "--quiet"]) == 0
     manifest = json.loads((workdir / "o" / outputs.MANIFEST).read_text())
     assert manifest["written_by"] == "driveby" and manifest["command"] == "simulate"
-    (workdir / "o" / "marker").write_text("old")
+    old_summary = (workdir / "o" / "summary.json").stat().st_ino
     assert cli.main(["simulate", "case.toml", "--out", "o", "--force", "--quiet"]) == 0
-    assert not (workdir / "o" / "marker").exists()
-    assert (workdir / "o" / "summary.json").is_file()
+    assert (workdir / "o" / "summary.json").stat().st_ino != old_summary  # a new output
+    assert outputs.written_by_driveby(workdir / "o")
     assert not [p for p in workdir.iterdir() if p.name.startswith(".driveby")]
 
 
 def _prepare_old_output(workdir) -> Path:
+    """A driveby output with one more file that driveby lists as its own."""
     assert cli.main(["simulate", "case.toml", "--out", "o", "--quiet"]) == 0
     (workdir / "o" / "marker").write_text("old")
+    outputs.record_files(workdir / "o", ["marker"])
     return workdir / "o"
 
 
@@ -234,16 +236,18 @@ def test_remove_tree_refuses_what_driveby_did_not_write(tmp_path, monkeypatch):
 
 
 def test_sweep_force_replaces_only_a_driveby_sweep(workdir, monkeypatch, capsys):
-    # a different driveby sweep is moved aside and removed, the new one marked
+    # a different driveby sweep is removed (by its list), the new one marked
     old = workdir / "runs"
     old.mkdir()
-    (old / "sweep.json").write_text("{}")
     outputs.write_manifest(old, "sweep")
-    same = outputs.sweep_dir("runs", same_sweep=lambda p: False, force=True)
-    assert same == old.resolve() and not (old / "sweep.json").exists()
+    (old / "sweep.json").write_text("{}")
+    outputs.record_files(old, ["sweep.json"])
+    with outputs.sweep_dir("runs", same_sweep=lambda p: False, force=True) as same:
+        assert same == old.resolve() and not (old / "sweep.json").exists()
     assert outputs.written_by_driveby(old)
     # the same sweep is resumed: nothing removed
     (old / "part-000000.nc").write_text("row")
     _forbid_deletion(monkeypatch)
-    outputs.sweep_dir("runs", same_sweep=lambda p: True, force=True)
+    with outputs.sweep_dir("runs", same_sweep=lambda p: True, force=True):
+        pass
     assert (old / "part-000000.nc").read_text() == "row"

@@ -237,7 +237,7 @@ def _simulate(args) -> int:
 
     scenario = load_scenario(args.scenario)  # validate before touching the output
     with output_dir(args.out, force=args.force, command="simulate",
-                    inputs=[args.scenario]) as tmp:
+                    inputs=scenario.inputs) as tmp:
         if args.quiet:
             summary = run_scenario(scenario, tmp)
         else:
@@ -360,56 +360,55 @@ def _spectrum_plot(idn, expected, path: Path, label: str) -> None:
 
 
 def _sweep(args) -> int:
+    import contextlib
     import json
+    import os
 
     from ..validation import InputError
     from . import sweep
     from .outputs import sweep_dir
 
-    spec = sweep.load_spec(args.spec)
+    spec = sweep.load_spec(args.spec)  # every check that can fail, before any file is touched
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}.")
-    out: Path = args.out
+    workers = args.workers or max(1, os.cpu_count() or 1)
+    text = sweep.spec_json(spec)
 
     def same_sweep(path: Path) -> bool:
         meta = path / "sweep.json"
-        if not meta.exists():
-            return False
         try:
-            stored = json.loads(meta.read_text())
-        except (OSError, ValueError):
-            if args.force:
-                return False
-            raise InputError(f"{str(meta)!r} is unreadable (truncated?), so the rows in "
-                             f"{str(path)!r} cannot be matched to this sweep; use --force to "
-                             "start it again.") from None
-        return stored == json.loads(sweep.spec_json(spec))
+            return json.loads(meta.read_text(encoding="utf-8")) == json.loads(text)
+        except (OSError, ValueError, UnicodeDecodeError):
+            pass
+        # sweep.json missing or damaged: the parts tell whose they are (it is rebuilt)
+        from .sweep.storage import read_parts, sweep_id
 
-    fresh = not out.exists()
-    sweep_dir(out, same_sweep=same_sweep, force=args.force, inputs=[args.spec])
-    try:
-        return _run_sweep(args, spec, out)
-    except InputError:
-        if fresh and not sweep.read_parts(out)[0].size:  # nothing recorded: leave nothing
-            from .outputs import remove_tree
+        rows, bad = read_parts(path, expected_id=sweep_id(text), n_points=len(spec.points()))
+        if len(rows) or not meta.exists():
+            return len(rows) > 0
+        raise InputError(f"{str(meta)!r} is unreadable (truncated?) and no part in "
+                         f"{str(path)!r} belongs to this sweep; use --force to replace it.")
 
-            remove_tree(out)
-        raise
+    with contextlib.ExitStack() as stack:
+        clients: list = []
+
+        def connect() -> None:  # before an old sweep is replaced: it may fail
+            clients.append(stack.enter_context(sweep.connect(args.scheduler, workers)))
+
+        out = stack.enter_context(sweep_dir(args.out, same_sweep=same_sweep, force=args.force,
+                                            inputs=[args.spec], before_replace=connect))
+        return _run_sweep(args, spec, out, clients[0] if clients else None, workers)
 
 
-def _run_sweep(args, spec, out: Path) -> int:
-    import os
-
+def _run_sweep(args, spec, out: Path, client, workers: int) -> int:
     from . import sweep
-
-    workers = args.workers or max(1, os.cpu_count() or 1)
 
     def notice(message: str) -> None:
         print(f"driveby: {message}", file=sys.stderr)
 
-    kw = dict(scheduler=args.scheduler, n_workers=workers, notice=notice)
+    kw = dict(scheduler=args.scheduler, n_workers=workers, notice=notice, client=client)
     if args.quiet:
-        ran = sweep.run_sweep(spec, out, **kw)
+        sweep.run_sweep(spec, out, **kw)
     else:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
@@ -422,7 +421,7 @@ def _run_sweep(args, spec, out: Path) -> int:
 
             ran = sweep.run_sweep(spec, out, progress=progress, **kw)
         print(f"ran {ran} points; {len(sweep.read_rows(out))} of {len(spec.points())} recorded "
-              f"in {out}/")
+              f"in {args.out}/")
     return 0
 
 

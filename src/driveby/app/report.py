@@ -216,5 +216,26 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
             "</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
             "td,th{border:1px solid #bbb;padding:3px 8px}table{border-collapse:collapse}"
             "</style></head><body>" + "".join(parts) + "</body></html>")
-    write_text(target, page)
+    if out_file:
+        write_text(target, page)
+        return target
+    _write_in_sweep(Path(sweep_dir), target, page)
     return target
+
+
+def _write_in_sweep(sweep_dir: Path, target: Path, page: str) -> None:
+    """Write the report into its sweep's directory and list it in the manifest; a
+    ``report.html`` driveby did not write there is never overwritten, and a sweep that
+    another run is writing is left alone."""
+    from ..files import write_text
+    from .outputs import listed_unchanged, locked, record_files
+
+    with locked(sweep_dir, "sweep directory"):
+        if target.exists() and not listed_unchanged(sweep_dir, target.name):
+            raise InputError(f"{str(target)!r} was not written by driveby (or was changed "
+                             "since); move it away, or write the report elsewhere.")
+        try:
+            write_text(target, page)
+        except OSError as exc:
+            raise InputError(f"cannot write {str(target)!r}: {exc.strerror}.") from None
+        record_files(sweep_dir, [target.name])

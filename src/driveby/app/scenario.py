@@ -7,7 +7,7 @@ by ``driveby example-scenario`` is `EXAMPLE`.
 from __future__ import annotations
 
 import inspect
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -130,6 +130,9 @@ class Scenario:
     speed: Any
     options: dict
     output: dict
+    #: Every file the scenario reads (the scenario file itself, a road profile's samples):
+    #: an output directory may not hold any of them.
+    inputs: tuple[Path, ...] = ()
 
 
 def load_scenario(path) -> Scenario:
@@ -138,7 +141,8 @@ def load_scenario(path) -> Scenario:
 
     p = Path(path)
     data = read_toml(p, "scenario file")
-    return parse_scenario(data, base=p.parent)
+    sc = parse_scenario(data, base=p.parent)
+    return replace(sc, inputs=(p, *sc.inputs))
 
 
 def _construct(where: str, cls, args: dict, what: str = ""):
@@ -211,6 +215,7 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
         offsets.append(_typed(f"{where} offset", v.get("offset", 0.0), float))
 
     r = _section(data, "road")
+    inputs: list[Path] = []
     iso_keys = {"class", "seed", "convention", "reading"} & set(r)
     if "type" in r:
         rtype = r["type"]
@@ -235,6 +240,7 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
     elif rtype == "samples":
         if "file" not in r:
             raise InputError("[road] file: required for type = \"samples\" (CSV with x, r).")
+        inputs.append(base / r["file"])
         x, z = read_csv_columns(base / r["file"], ("x", "r"))
         road = _wrap("[road]", lambda: RoadProfile.from_samples(x, z))
     else:
@@ -255,7 +261,8 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
 
     _wrap("[motion]/[solver]", lambda: RunOptions(**options))  # every option checked now
     output = {"netcdf": True, "csv": False, "plots": True} | _section(data, "output")
-    return Scenario(bridge, tuple(vehicles), tuple(offsets), road, speed, options, output)
+    return Scenario(bridge, tuple(vehicles), tuple(offsets), road, speed, options, output,
+                    tuple(inputs))
 
 
 #: Keys of a truck's part tables (driveby.trucks), each typed.

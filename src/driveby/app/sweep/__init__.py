@@ -34,7 +34,7 @@ Example file (``driveby example-sweep`` prints it)::
     seed = [1, 2, 3]
 """
 
-from .run import evaluate_point, evaluate_points, run_sweep
+from .run import connect, evaluate_point, evaluate_points, run_sweep
 from .spec import (
     BRIDGE_KEYS,
     DEFAULTS,
@@ -52,6 +52,6 @@ from .statistics import error_table, identification_table, wilson_interval
 from .storage import read_parts, read_rows, write_part
 
 __all__ = ["BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "METHODS", "RUN_KEYS",
-           "VEHICLE_KEYS", "SweepSpec", "error_table", "evaluate_point", "evaluate_points",
+           "VEHICLE_KEYS", "SweepSpec", "connect", "error_table", "evaluate_point", "evaluate_points",
            "identification_table", "load_spec", "parse_spec", "read_parts", "read_rows",
            "run_sweep", "spec_json", "wilson_interval", "write_part"]

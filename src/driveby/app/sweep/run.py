@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import math
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,10 +15,10 @@ import numpy as np
 
 from ...validation import InputError
 from .spec import GRID_KEYS, METHODS, SweepSpec, base_bridge, point_vehicle, spec_json
-from .storage import next_part_index, read_parts, set_aside, write_part
+from .storage import next_part_index, read_parts, set_aside, sweep_id, write_part
 
-__all__ = ["SCHEDULER_TIMEOUT", "SEEDS_PER_TASK", "evaluate_point", "evaluate_points", "run_sweep",
-           "tasks"]
+__all__ = ["SCHEDULER_TIMEOUT", "SEEDS_PER_TASK", "connect", "evaluate_point", "evaluate_points",
+           "run_sweep", "tasks"]
 
 #: Seconds to wait for an existing Dask scheduler to answer.
 SCHEDULER_TIMEOUT = 10
@@ -377,37 +379,16 @@ def tasks(points: list[dict], n_workers: int = 1) -> list[list[dict]]:
         per = max(1, per // 2)
 
 
-def run_sweep(spec: SweepSpec, out_dir, *, scheduler: str | None = None, n_workers: int = 2,
-              progress=None, limit: int | None = None, notice=None) -> int:
-    """Run the points not yet recorded in ``out_dir``; returns how many were run.
+@contextmanager
+def connect(scheduler: str | None = None, n_workers: int = 2):
+    """A Dask client for a sweep: a local cluster of ``n_workers`` single-threaded worker
+    processes (their scratch space in the system's temporary directory, removed at the
+    end), or the scheduler at ``scheduler`` (refused in one line if none answers within
+    `SCHEDULER_TIMEOUT` seconds, whatever is listening there)."""
+    import tempfile
 
-    The points run as [tasks][driveby.app.sweep.run.tasks] of batched points
-    ([evaluate_points][driveby.app.sweep.run.evaluate_points]); each finished task is
-    one part on disk, so an interrupted sweep resumes per task. ``progress(done, total)``
-    is called as tasks finish. ``limit`` stops after that many points (for tests and
-    trial runs). ``notice(message)`` is told of unreadable parts, which are set aside and
-    whose points are run again.
-    """
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, LocalCluster
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "sweep.json").write_text(spec_json(spec))
-    done_rows, bad = read_parts(out)
-    for part in bad:
-        set_aside(part)
-        if notice is not None:
-            notice(f"sweep part {part.name} is unreadable (truncated?); set aside as "
-                   f"{part.name}.unreadable, its points run again.")
-    done = set(done_rows["point"].astype(int)) if len(done_rows) else set()
-    todo = [p for p in spec.points() if p["point"] not in done]
-    if limit is not None:
-        todo = todo[:limit]
-    total = len(spec.points())
-    if not todo:
-        return 0
-    index = next_part_index(out)
-    cluster = None
     if scheduler is None:
         import dask
 
@@ -420,40 +401,122 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler: str | None = None, n_worke
         environ = {k: v for k, v in
                    dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
                    if k != "MALLOC_TRIM_THRESHOLD_"}
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, local_directory=str(out / ".dask"),
-                                   silence_logs=logging.CRITICAL)
-        client = Client(cluster)
-    else:
+        with tempfile.TemporaryDirectory(prefix="driveby-dask-") as scratch, \
+                dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), \
+                LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                             dashboard_address=None, local_directory=scratch,
+                             silence_logs=logging.CRITICAL) as cluster, \
+                Client(cluster) as client:
+            _register_plugin(client)
+            yield client
+        return
+    client = _remote_client(scheduler)
+    try:
+        _register_plugin(client)
+        yield client
+    finally:
+        client.close()
+
+
+def _remote_client(scheduler: str):
+    import queue
+    import threading
+
+    from distributed import Client
+
+    def failed(why: str) -> InputError:
+        return InputError(f"--scheduler {scheduler!r}: no Dask scheduler answered within "
+                          f"{SCHEDULER_TIMEOUT} s ({why}); start one with `dask scheduler` or "
+                          "leave --scheduler out for a local cluster.")
+
+    # Client(timeout=...) bounds the connection, not the handshake with something that is
+    # not a scheduler (an HTTP server keeps the socket open and never answers): the whole
+    # start is bounded here, in a daemon thread that cannot keep the process alive
+    answer: queue.Queue = queue.Queue()
+
+    def start() -> None:
         try:
-            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
-        except (OSError, TimeoutError, ValueError, TypeError) as exc:
-            raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answered within "
-                             f"{SCHEDULER_TIMEOUT} s ({type(exc).__name__}); start one with "
-                             "`dask scheduler` or leave --scheduler out for a local cluster."
-                             ) from None
+            answer.put(Client(scheduler, timeout=SCHEDULER_TIMEOUT))
+        except BaseException as exc:  # handed to the caller
+            answer.put(exc)
+
+    threading.Thread(target=start, daemon=True, name="driveby-connect").start()
+    try:
+        got = answer.get(timeout=SCHEDULER_TIMEOUT + 2)
+    except queue.Empty:
+        raise failed("no answer") from None
+    if isinstance(got, OSError | TimeoutError | ValueError | TypeError):
+        raise failed(type(got).__name__) from None
+    if isinstance(got, BaseException):
+        raise got
+    return got
+
+
+def _register_plugin(client) -> None:
     from distributed.diagnostics.plugin import WorkerPlugin
 
     class _Plugin(_SingleThreadedPlugin, WorkerPlugin):
         pass
 
     client.register_plugin(_Plugin())
-    finished = len(done)
-    try:
-        futures = [client.submit(evaluate_points, spec, chunk, pure=False)
-                   for chunk in tasks(todo, n_workers)]
-        for fut in as_completed(futures):
-            rows = fut.result()
-            write_part(out, rows, index)
-            index += 1
-            finished += len(rows)
-            if progress:
-                progress(finished, total)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+
+
+def run_sweep(spec: SweepSpec, out_dir, *, scheduler: str | None = None, n_workers: int = 2,
+              progress=None, limit: int | None = None, notice=None, client=None) -> int:
+    """Run the points not yet recorded in ``out_dir``; returns how many were run.
+
+    The points run as [tasks][driveby.app.sweep.run.tasks] of batched points
+    ([evaluate_points][driveby.app.sweep.run.evaluate_points]); each finished task is
+    one part on disk, so an interrupted sweep resumes per task. The directory is locked
+    for the run: another run into it is refused. ``progress(done, total)`` is called as
+    tasks finish. ``limit`` stops after that many points (for tests and trial runs).
+    ``notice(message)`` is told of parts that are not used (unreadable, damaged, of another
+    sweep, duplicates: see [driveby.app.sweep.storage][]), which are set aside and whose
+    points are run again. ``client``: a Dask client to use (from
+    [connect][driveby.app.sweep.run.connect]); without one, ``scheduler`` and
+    ``n_workers`` make one.
+    """
+    from distributed import as_completed
+
+    from ...files import write_text
+    from ..outputs import locked, read_manifest, record_files, write_manifest
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with locked(out, "--out"):
+        if read_manifest(out) is None:
+            write_manifest(out, "sweep")
+        text = spec_json(spec)
+        meta = out / "sweep.json"
+        if not meta.is_file() or meta.read_bytes() != text.encode():  # (re)built from the spec
+            write_text(meta, text)
+            record_files(out, ["sweep.json"])
+        sid = sweep_id(text)
+        points = spec.points()
+        done_rows, bad = read_parts(out, expected_id=sid, n_points=len(points))
+        for part in bad:
+            dest = set_aside(part)
+            if notice is not None:
+                notice(f"sweep part {part.path.name} {part.reason}; set aside as {dest.name}, "
+                       "its points run again.")
+        done = set(done_rows["point"].astype(int)) if len(done_rows) else set()
+        todo = [p for p in points if p["point"] not in done]
+        if limit is not None:
+            todo = todo[:limit]
+        if not todo:
+            return 0
+        index = next_part_index(out)
+        finished = len(done)
+        with contextlib.ExitStack() as stack:
+            if client is None:
+                client = stack.enter_context(connect(scheduler, n_workers))
+            futures = [client.submit(evaluate_points, spec, chunk, pure=False)
+                       for chunk in tasks(todo, n_workers)]
+            for fut in as_completed(futures):
+                rows = fut.result()
+                write_part(out, rows, index, sweep=sid)
+                index += 1
+                finished += len(rows)
+                if progress:
+                    progress(finished, len(points))
     return len(todo)
-
-
