@@ -47,3 +47,19 @@ def test_the_identified_frequency_is_the_coupled_one():
     # two vehicles 3 m apart shift it further (the pair's subtracted record identifies it)
     pair = db.expected_identified_frequencies(bridge, [car, car], [0.0, 3.0])
     assert pair[0] > expected[0] > bare[0]
+
+
+def test_the_sparse_path_of_a_large_mesh_equals_the_dense_one(monkeypatch):
+    # a mesh above DENSE_EIGEN_LIMIT takes shift-invert Lanczos on sparse matrices; forced
+    # here on a small mesh, it must give the dense eigensolver's frequencies to round-off
+    # (both solve the same eigenproblem to machine precision: 1e-9 relative is ample)
+    from driveby import coupled
+
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
+    fleet = [db.SprungMass(1000.0, 170e3), db.Truck.preset("vbi2d-2A3-A01")]
+    positions = np.array([[5.0, 15.0, 25.0], [18.0, 28.0, 29.0]])
+    dense = db.coupled_frequencies(bridge, fleet, positions, n_modes=3)
+    monkeypatch.setattr(coupled, "DENSE_EIGEN_LIMIT", 0)
+    large = db.coupled_frequencies(bridge, fleet, positions, n_modes=3)
+    np.testing.assert_allclose(large, dense, rtol=1e-9)
+    assert np.all(np.diff(large, axis=1) > 0)  # three distinct bridge-like modes

@@ -25,7 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .bridge import Bridge
+from .bridge import DENSE_EIGEN_LIMIT, Bridge
 from .validation import InputError, finite_array, positive_int
 from .vehicles import Vehicle
 
@@ -64,7 +64,7 @@ def coupled_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], p
     >>> round(float(db.coupled_frequencies(bridge, light, [15.0])[0]), 3)
     3.829
     """
-    from scipy.linalg import eigh
+    from scipy import sparse
 
     fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
     n = positive_int("n_modes", n_modes)
@@ -74,27 +74,41 @@ def coupled_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], p
     if xs.shape[0] != len(fleet):
         raise InputError(f"`positions` must hold one row per vehicle ({len(fleet)}), got shape "
                          f"{np.shape(positions)}.")
-    kb, mb, _ = bridge.matrices("flexural")
+    kb, mb, _ = bridge.matrices("flexural", sparse=True)
     nb = kb.shape[0]
-    # bare modes as flexural DOF vectors, for the mode matching
-    _, phi = eigh(kb, mb, subset_by_index=[0, n - 1])
     nv = sum(v.n_dof for v in fleet)
-    mass = np.zeros((nb + nv, nb + nv))
-    mass[:nb, :nb] = mb
-    stiff0 = np.zeros_like(mass)
-    stiff0[:nb, :nb] = kb
+    # a large mesh takes the sparse path: the lowest modes by shift-invert Lanczos
+    large = nb + nv > DENSE_EIGEN_LIMIT
+    n_eig = min(n + nv + 2, nb + nv - 1)  # the n bridge-like modes lie among these
+    if large:
+        from scipy.sparse.linalg import eigsh
+
+        def lowest(k, m, count):
+            lam, vec = eigsh(k.tocsc(), k=count, M=m.tocsc(), sigma=0.0, which="LM")
+            order = np.argsort(lam)
+            return lam[order], vec[:, order]
+    else:
+        from scipy.linalg import eigh
+
+        def lowest(k, m, count):
+            return eigh(k.toarray(), m.toarray())
+
+    # bare modes as flexural DOF vectors, for the mode matching
+    _, phi = lowest(kb, mb, n)
+    phi = phi[:, :n]
+    mass_blocks, stiff_blocks, blocks = [mb], [kb], []
     start = nb
-    blocks = []
     for v in fleet:
         m_v, _, k_v = v.internal_matrices()
-        sl = slice(start, start + v.n_dof)
-        mass[sl, sl] = m_v
-        stiff0[sl, sl] = k_v
-        blocks.append((sl, v))
+        mass_blocks.append(sparse.csr_matrix(m_v))
+        stiff_blocks.append(sparse.csr_matrix(k_v))
+        blocks.append((slice(start, start + v.n_dof), v))
         start += v.n_dof
+    mass = sparse.block_diag(mass_blocks, format="csr")
+    stiff0 = sparse.block_diag(stiff_blocks, format="csr")
     out = np.zeros((xs.shape[1], n))
     for p in range(xs.shape[1]):
-        stiff = stiff0.copy()
+        rows, cols, vals = [], [], []
         for (sl, v), x_front in zip(blocks, xs[:, p], strict=True):
             xc = x_front - v.contact_offsets
             elem, nw, _, _ = bridge.shape_functions(xc[:, None])
@@ -105,13 +119,20 @@ def coupled_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], p
                     dofs = bridge.element_dofs[elem[j, 0]]
                     ok = dofs >= 0
                     a[dofs[ok]] -= nw[j, 0][ok]
-                stiff += v.contact_stiffness[j] * np.outer(a, a)  # spring on (a q - N q_b)
-        lam, vec = eigh(stiff, mass)
+                idx = np.flatnonzero(a)  # spring on (a q - N q_b): k a a^T
+                rows.append(np.repeat(idx, idx.size))
+                cols.append(np.tile(idx, idx.size))
+                vals.append((v.contact_stiffness[j] * np.outer(a[idx], a[idx])).ravel())
+        springs = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                            np.concatenate(cols))),
+                                    shape=stiff0.shape)
+        lam, vec = lowest(stiff0 + springs, mass, n_eig)
         freq = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
         vb = vec[:nb]
         # modal assurance of each coupled mode's bridge part with each bare mode
-        num = (phi.T @ mb @ vb) ** 2
-        den = np.einsum("ij,ij->j", vb, mb @ vb)[None, :] * np.ones((n, 1))
+        mvb = mb @ vb
+        num = (phi.T @ mvb) ** 2
+        den = np.einsum("ij,ij->j", vb, mvb)[None, :] * np.ones((n, 1))
         mac = num / np.where(den > 0, den, np.inf)
         out[p] = freq[np.argmax(mac, axis=1)]
     return out[0] if single else out

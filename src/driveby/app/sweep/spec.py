@@ -151,9 +151,45 @@ def parse_spec(data: dict) -> SweepSpec:
         grid[key] = [kind(v) for v in values]
     if "vehicle_frequency" in grid and "stiffness" in grid:
         raise InputError("[grid] give vehicle_frequency or stiffness, not both.")
+    _refuse_ignored(vehicle, grid, models, grid_in)
     spec = SweepSpec(bridge, vehicle, run, grid, dict(models))
     check_values(spec)
     return spec
+
+
+#: Largest seed a sweep takes: rows are stored in NetCDF3, whose integers are 32-bit.
+MAX_SEED = 2**31 - 1
+
+
+def _refuse_ignored(vehicle: dict, grid: dict, models: dict, raw: dict) -> None:
+    """Keys that would be accepted and then dropped, and grid values listed twice (``raw``:
+    the grid as written): one-line errors naming them."""
+    for key, values in grid.items():
+        seen: dict = {}
+        for i, v in enumerate(values):
+            if v in seen:  # 5 and 5.0 alike: one point counted twice
+                raise InputError(f"[grid] {key}: {raw[key][seen[v]]!r} and {raw[key][i]!r} (entries "
+                                 f"{seen[v]} and {i}) are the same value; each point must be "
+                                 "listed once.")
+            seen[v] = i
+    if "stiffness" in vehicle and "frequency" in vehicle:
+        raise InputError("[vehicle] stiffness: has no effect with frequency (it sets the "
+                         "stiffness); give one of them.")
+    if "vehicle_model" in grid:
+        extra = sorted(vehicle)
+        if extra:
+            raise InputError(f"[vehicle] {', '.join(extra)}: has no effect with [grid] "
+                             "vehicle_model (give the parameters in the [models] tables).")
+    elif models:
+        raise InputError("[models]: has no effect without [grid] vehicle_model = [...] naming "
+                         f"them ({sorted(models)}).")
+    for gkey, vkeys in (("vehicle_frequency", ("stiffness", "frequency")),
+                        ("stiffness", ("stiffness", "frequency")),
+                        ("vehicle_damping", ("damping",))):
+        for vkey in vkeys:
+            if gkey in grid and vkey in vehicle:
+                raise InputError(f"[vehicle] {vkey}: has no effect with [grid] {gkey} (the "
+                                 "grid sets it at every point).")
 
 
 def check_values(spec: SweepSpec) -> None:
@@ -181,6 +217,13 @@ def check_values(spec: SweepSpec) -> None:
     if "dt" in run:
         at("[run] dt", lambda: positive("dt", run["dt"]))
     bridge = at("[bridge]", lambda: base_bridge(spec))
+    if spec.n_modes > bridge.flexural_dofs.size:
+        raise InputError(f"[run] n_modes = {spec.n_modes}: this mesh has "
+                         f"{bridge.flexural_dofs.size} flexural modes; give n_modes <= "
+                         f"{bridge.flexural_dofs.size} or more elements.")
+    z0 = float(spec.bridge.get("damping_ratio", 0.0))
+    if not z0 < 1.0:
+        raise InputError(f"[bridge] damping_ratio {z0}: a damping ratio must be < 1.")
     checks = {"speed": positive, "vehicle_frequency": positive, "stiffness": positive,
               "spacing": positive, "approach_length": non_negative,
               "vehicle_damping": non_negative, "noise_rms": non_negative,
@@ -197,6 +240,9 @@ def check_values(spec: SweepSpec) -> None:
                 at(where, lambda k=key, v=value: choice(k, v, choices[k]))
             elif key == "seed" and value < 0:
                 raise InputError(f"{where}: `seed` must be >= 0, got {value}.")
+            elif key == "seed" and value > MAX_SEED:
+                raise InputError(f"{where}: `seed` must be <= {MAX_SEED} (2**31 - 1: rows are "
+                                 f"stored as 32-bit integers), got {value}.")
     for name in spec.grid.get("vehicle_model", []):
         at(f"[grid] vehicle_model {name!r}",
            lambda n=name: point_vehicle(spec, spec.defaults | {"vehicle_model": n}))

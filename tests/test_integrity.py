@@ -1,0 +1,449 @@
+"""Never destroy what driveby did not write, never mix two sweeps.
+
+Each test drives one way a user's files could be lost, or two sweeps mixed, and checks
+that driveby refuses instead. Races are driven deterministically (a hook between the last
+check and the swap, a second process holding a lock, a process killed at a chosen
+rename), never by sleeps. Where a wrong answer would delete something, deletion and
+renaming are patched to raise.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from driveby.app import cli, outputs, sweep
+from driveby.app.sweep import run as sweep_run
+from driveby.app.sweep import storage
+
+from test_outputs import TINY, _forbid_deletion, _one_line
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    (tmp_path / "case.toml").write_text(TINY)
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def _leftovers(d: Path) -> list[str]:
+    return [p.name for p in d.iterdir() if p.name.startswith(".driveby")]
+
+
+def _simulate(*extra) -> int:
+    return cli.main(["simulate", "case.toml", "--quiet", *extra])
+
+
+# ---------------------------------------------------------------- 1. races at --out
+
+
+@pytest.mark.parametrize("force", [False, True])
+@pytest.mark.parametrize("empty_at_start", [False, True])
+def test_a_directory_made_at_out_during_the_run_is_never_deleted(workdir, monkeypatch, capsys,
+                                                                 force, empty_at_start):
+    if empty_at_start:
+        (workdir / "o").mkdir()
+
+    def someone_writes(target):  # between driveby's last check and its swap
+        target.mkdir(exist_ok=True)
+        (target / "note.txt").write_text("mine")
+
+    monkeypatch.setattr(outputs, "_before_swap", someone_writes)
+    assert _simulate("--out", "o", *(["--force"] if force else [])) == 2
+    line = _one_line(capsys)
+    assert "'o'" in line and ("appeared" in line or "not written by driveby" in line)
+    assert (workdir / "o" / "note.txt").read_text() == "mine"
+    assert sorted(p.name for p in (workdir / "o").iterdir()) == ["note.txt"]
+    assert _leftovers(workdir) == []
+
+
+def test_an_empty_directory_left_empty_is_written(workdir):
+    (workdir / "o").mkdir()
+    assert _simulate("--out", "o") == 0
+    assert outputs.written_by_driveby(workdir / "o")
+
+
+# ------------------------------------------------------- 2. --force: only driveby's own
+
+
+def _driveby_output(workdir) -> Path:
+    assert _simulate("--out", "o") == 0
+    return workdir / "o"
+
+
+def _note(o):
+    (o / "note.txt").write_text("mine")
+    return o, "note.txt"
+
+
+def _changed(o):
+    (o / "summary.json").write_text("{}")
+    return o, "summary.json (changed"
+
+
+def _subdirectory(o):
+    (o / "mine").mkdir()
+    return o, "mine/"
+
+
+def _copy(o):
+    shutil.copytree(o, o.parent / "figs")
+    return o.parent / "figs", "another directory"
+
+
+def _copy_with_a_figure(o):
+    shutil.copytree(o, o.parent / "figs")
+    (o.parent / "figs" / "fig.png").write_bytes(b"png")
+    return o.parent / "figs", "another directory"
+
+
+def _forged(o):
+    d = o.parent / "mine"
+    d.mkdir()
+    (d / "data.txt").write_text("mine")
+    (d / outputs.MANIFEST).write_text(json.dumps({"written_by": "driveby"}))
+    return d, "another directory"
+
+
+def _forged_and_bound(o):
+    d = o.parent / "mine"
+    d.mkdir()
+    (d / "data.txt").write_text("mine")
+    st = d.stat()
+    (d / outputs.MANIFEST).write_text(json.dumps(
+        {"written_by": "driveby", "directory": [st.st_dev, st.st_ino], "files": {}}))
+    return d, "data.txt"
+
+
+def _symlinked_manifest(o):
+    d = o.parent / "mine"
+    d.mkdir()
+    (d / "data.txt").write_text("mine")
+    (d / outputs.MANIFEST).symlink_to(o / outputs.MANIFEST)
+    return d, "not a regular file"
+
+
+@pytest.mark.parametrize("make", [_note, _changed, _subdirectory, _copy, _copy_with_a_figure,
+                                  _forged, _forged_and_bound, _symlinked_manifest])
+def test_force_refuses_anything_driveby_cannot_prove_it_wrote(workdir, monkeypatch, capsys,
+                                                              make):
+    target, named = make(_driveby_output(workdir))
+    before = {p: p.read_bytes() for p in target.rglob("*") if p.is_file()}
+    _forbid_deletion(monkeypatch)
+    assert _simulate("--out", str(target.relative_to(workdir)), "--force") == 2
+    line = _one_line(capsys)
+    assert named in line and "--force replaces only driveby's own" in line
+    assert {p: p.read_bytes() for p in target.rglob("*") if p.is_file()} == before
+
+
+def test_remove_tree_deletes_by_the_list_only(workdir, monkeypatch):
+    o = _driveby_output(workdir)
+    (o / "late.txt").write_text("mine")  # appears after the check: deletion stops at it
+    data = outputs.read_manifest(o)
+    outputs._delete_listed(o, data, keep_dir=True)
+    assert [p.name for p in o.iterdir() if p.name != outputs.MANIFEST] == ["late.txt"]
+    with pytest.raises(RuntimeError, match="late.txt"):
+        outputs.remove_tree(o)
+    assert (o / "late.txt").read_text() == "mine"
+
+
+# ---------------------------------------------------------- 3. every input is protected
+
+
+def test_force_never_deletes_a_road_file_inside_the_output(workdir, monkeypatch, capsys):
+    o = _driveby_output(workdir)
+    (o / "profile.csv").write_text("x,r\n0,0\n10,0.001\n20,0\n40,0\n")
+    outputs.record_files(o, ["profile.csv"])  # even listed as driveby's: it is an input now
+    (workdir / "road.toml").write_text(TINY + '[road]\nfile = "o/profile.csv"\n')
+    _forbid_deletion(monkeypatch)
+    assert cli.main(["simulate", "road.toml", "--out", "o", "--force", "--quiet"]) == 2
+    line = _one_line(capsys)
+    assert "holds an input" in line and "profile.csv" in line
+    assert (o / "profile.csv").is_file()
+
+
+# ------------------------------------------------- 4. a running sweep holds its directory
+
+SWEEP = """\
+[bridge]
+length = 10.0
+n_elements = 5
+[grid]
+speed = [10.0]
+seed = [1, 2, 3, 4, 5, 6]
+"""
+
+
+def _hold_lock(directory: Path) -> subprocess.Popen:
+    """Another process holding the directory's lock, as a running sweep does."""
+    code = textwrap.dedent(f"""
+        import fcntl, os, sys, time
+        fd = os.open({str(directory)!r}, os.O_RDONLY)
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        print("locked", flush=True)
+        sys.stdin.read()
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "locked"
+    return proc
+
+
+def _old_sweep(workdir) -> Path:
+    """A sweep directory as driveby leaves it: manifest, sweep.json, one listed part."""
+    spec = sweep.parse_spec({"bridge": {"length": 12.0, "n_elements": 5},
+                             "grid": {"seed": [1, 2]}})
+    d = workdir / "runs"
+    d.mkdir()
+    outputs.write_manifest(d, "sweep")
+    text = sweep.spec_json(spec)
+    (d / "sweep.json").write_text(text)
+    outputs.record_files(d, ["sweep.json"])
+    storage.write_part(d, [{"point": 0, "seed": 1}], 0, sweep=storage.sweep_id(text))
+    return d
+
+
+@pytest.mark.parametrize("force", [False, True])
+def test_a_second_run_into_a_running_sweep_is_refused(workdir, monkeypatch, capsys, force):
+    (workdir / "sweep.toml").write_text(SWEEP)
+    d = _old_sweep(workdir)
+    before = {p.name: p.read_bytes() for p in d.iterdir()}
+    proc = _hold_lock(d)
+    try:
+        _forbid_deletion(monkeypatch)
+        assert cli.main(["sweep", "sweep.toml", "--out", "runs", "--quiet",
+                         *(["--force"] if force else [])]) == 2
+        assert "in use by another driveby" in _one_line(capsys)
+        assert cli.main(["report", "runs"]) == 2  # the report waits for the sweep too
+        assert "in use by another driveby" in _one_line(capsys)
+        with pytest.raises(sweep_run.InputError, match="in use"):
+            sweep.run_sweep(sweep.parse_spec({"grid": {"seed": [1, 2]}}), d)
+    finally:
+        proc.stdin.close()
+        proc.wait(timeout=30)
+    assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+# ------------------------------------------- 5. parts of other sweeps, duplicates, damage
+
+SPEC6 = {"bridge": {"length": 10.0, "n_elements": 5},
+         "grid": {"speed": [10.0], "seed": [1, 2, 3, 4, 5, 6]}}
+
+
+def _fake_sweep(d: Path, n_parts: int = 2) -> str:
+    spec = sweep.parse_spec(SPEC6)
+    outputs.write_manifest(d, "sweep")
+    text = sweep.spec_json(spec)
+    (d / "sweep.json").write_text(text)
+    outputs.record_files(d, ["sweep.json"])
+    sid = storage.sweep_id(text)
+    for i in range(n_parts):
+        storage.write_part(d, [{"point": i, "seed": i + 1, "single_identified_1": 1}], i,
+                           sweep=sid)
+    return sid
+
+
+def _duplicate(d, sid):
+    shutil.copy(d / "part-000000.nc", d / "part-000007.nc")  # a copy under a new number
+    outputs.record_files(d, ["part-000007.nc"])  # even one the manifest lists
+    return "part-000007.nc", "duplicate"
+
+
+def _dropped_in(d, sid):
+    other = d.parent / "other"
+    other.mkdir()
+    storage.write_part(other, [{"point": 3, "seed": 4}], 0, sweep=sid)
+    shutil.copy(other / "part-000000.nc", d / "part-000005.nc")  # not in this manifest
+    return "part-000005.nc", "foreign"
+
+
+def _another_sweep(d, sid):
+    storage.write_part(d, [{"point": 3, "seed": 4}], 5, sweep="0" * 64)
+    return "part-000005.nc", "foreign"
+
+
+def _point_not_in_sweep(d, sid):
+    storage.write_part(d, [{"point": 17, "seed": 4}], 5, sweep=sid)
+    return "part-000005.nc", "foreign"
+
+
+def _bit_flip(d, sid):
+    p = d / "part-000001.nc"
+    data = bytearray(p.read_bytes())
+    data[-3] ^= 0x10  # in the last variable's values
+    p.write_bytes(bytes(data))
+    return "part-000001.nc", "unreadable"
+
+
+@pytest.mark.parametrize("make", [_duplicate, _dropped_in, _another_sweep, _point_not_in_sweep,
+                                  _bit_flip])
+def test_a_part_that_is_not_this_sweeps_is_never_read(tmp_path, capsys, make):
+    d = tmp_path / "runs"
+    d.mkdir()
+    sid = _fake_sweep(d)
+    name, kind = make(d, sid)
+    rows, bad = storage.read_parts(d)
+    assert [(b.path.name, b.kind) for b in bad] == [(name, kind)]
+    assert sorted(rows["point"].astype(int)) == [0, 1][:2 - (kind == "unreadable")]
+    assert cli.main(["report", str(d)]) == 2
+    assert name in _one_line(capsys)
+
+
+@pytest.mark.slow
+def test_a_resume_sets_bad_parts_aside_and_records_every_point_once(tmp_path, monkeypatch):
+    monkeypatch.setattr(sweep_run, "SEEDS_PER_TASK", 1)  # one point per task and part
+    spec = sweep.parse_spec(SPEC6)
+    d = tmp_path / "runs"
+    assert sweep.run_sweep(spec, d, n_workers=1, limit=3) == 3
+    sid = storage.sweep_id(sweep.spec_json(spec))
+    _duplicate(d, sid)
+    _bit_flip(d, sid)
+    storage.write_part(d, [{"point": 4, "seed": 5}], 9, sweep="0" * 64)  # another sweep's
+    notices: list[str] = []
+    assert sweep.run_sweep(spec, d, n_workers=1, notice=notices.append) == 4  # 1, 3, 4, 5
+    assert len(notices) == 3
+    rows = sweep.read_rows(d)
+    assert sorted(rows["point"].astype(int)) == list(range(6))  # every point exactly once
+    assert sorted(p.name for p in d.glob("part-*.nc.*")) == [
+        "part-000001.nc.unreadable", "part-000007.nc.duplicate", "part-000009.nc.foreign"]
+    # sweep.json deleted: rebuilt from the spec, the rows kept (not "use --force")
+    (d / "sweep.json").unlink()
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP)
+    assert cli.main(["sweep", str(f), "--out", str(d), "--quiet"]) == 0
+    assert (d / "sweep.json").is_file() and len(sweep.read_rows(d)) == 6
+
+
+# ------------------------------------------------- 6. keys accepted and then ignored
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[vehicle]\nstiffness = 1e5\nfrequency = 2.0\n", r"\[vehicle\] stiffness: has no effect"),
+    ("[vehicle]\nmass = 500.0\n[models.a]\ntype = \"sprung_mass\"\nmass = 1e3\nstiffness = 1e5\n"
+     "[grid]\nvehicle_model = [\"a\"]\n", r"\[vehicle\] mass: has no effect"),
+    ("[models.a]\ntype = \"sprung_mass\"\nmass = 1e3\nstiffness = 1e5\n",
+     r"\[models\]: has no effect"),
+    ("[vehicle]\nstiffness = 1e5\n[grid]\nvehicle_frequency = [2.0]\n",
+     r"\[vehicle\] stiffness: has no effect"),
+    ("[grid]\nspeed = [5, 5.0]\n", r"\[grid\] speed: 5 and 5.0"),
+    ("[grid]\nseed = [1, 1]\n", r"\[grid\] seed: 1 and 1"),
+])
+def test_keys_that_would_be_ignored_are_one_line_errors(tmp_path, capsys, text, match):
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    with pytest.raises(sweep_run.InputError, match=match):
+        sweep.load_spec(f)
+    assert cli.main(["sweep", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    _one_line(capsys)
+    assert not (tmp_path / "o").exists()
+
+
+# ---------------------------------- 7. every check before the old sweep is touched
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[bridge]\nn_elements = 4\n[run]\nn_modes = 40\n", "n_modes = 40"),
+    ("[grid]\nseed = [2147483648]\n", "must be <= 2147483647"),
+    ("[bridge]\ndamping_ratio = 5.0\n", "damping ratio must be < 1"),
+])
+def test_sweep_force_checks_the_new_sweep_before_removing_the_old(workdir, monkeypatch, capsys,
+                                                                  text, match):
+    d = _old_sweep(workdir)
+    before = {p.name: p.read_bytes() for p in d.iterdir()}
+    (workdir / "new.toml").write_text(text)
+    _forbid_deletion(monkeypatch)
+    assert cli.main(["sweep", "new.toml", "--out", "runs", "--force", "--quiet"]) == 2
+    assert match in _one_line(capsys)
+    assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+def test_sweep_force_reaches_the_scheduler_before_removing_the_old(workdir, monkeypatch,
+                                                                   capsys):
+    d = _old_sweep(workdir)
+    before = {p.name: p.read_bytes() for p in d.iterdir()}
+    (workdir / "new.toml").write_text(SWEEP)
+    monkeypatch.setattr(sweep_run, "SCHEDULER_TIMEOUT", 1)
+    _forbid_deletion(monkeypatch)
+    assert cli.main(["sweep", "new.toml", "--out", "runs", "--force", "--quiet",
+                     "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    assert "no Dask scheduler answered" in _one_line(capsys)
+    assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+# --------------------------------------- 12. a kill during the swap is finished next time
+
+KILLED = """
+import os, sys
+from driveby.app import outputs
+real, calls = os.rename, []
+
+def rename(a, b):
+    real(a, b)
+    calls.append(b)
+    if len(calls) == int(sys.argv[1]):
+        os._exit(9)  # killed right after this rename
+
+os.rename = rename
+with outputs.output_dir("o", force=True, command="test") as tmp:
+    (tmp / "new.txt").write_text("new")
+    if sys.argv[1] == "0":
+        os._exit(9)  # killed while building
+"""
+
+
+@pytest.mark.parametrize("killed_after", [0, 1, 2])
+def test_a_run_killed_during_its_swap_is_finished_by_the_next(workdir, killed_after):
+    with outputs.output_dir("o", force=False, command="test") as tmp:
+        (tmp / "old.txt").write_text("old")
+    script = workdir / "killed.py"
+    script.write_text(KILLED)
+    proc = subprocess.run([sys.executable, str(script), str(killed_after)], cwd=workdir,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 9, proc.stderr
+    assert _leftovers(workdir)  # what the kill left
+    if killed_after == 1:
+        assert not (workdir / "o").exists()  # old aside, new not yet in place
+    with outputs.output_dir("p", force=False, command="test"):
+        pass  # another target: its run leaves o's leftovers alone
+    assert _leftovers(workdir)
+    with outputs._parent_lock(workdir, "--out", "o"):
+        outputs._recover(workdir, "o")
+    assert _leftovers(workdir) == []
+    names = sorted(p.name for p in (workdir / "o").iterdir())
+    want = "old.txt" if killed_after == 0 else "new.txt"
+    assert names == [outputs.MANIFEST, want]
+    assert outputs.written_by_driveby(workdir / "o")
+
+
+def test_a_live_runs_temporary_directory_is_left_alone(workdir):
+    tmp = workdir / ".driveby-new-live"
+    tmp.mkdir()
+    outputs._write_manifest_data(tmp, outputs._new_manifest(tmp, "test", target="o",
+                                                            state="building"))
+    proc = _hold_lock(tmp)
+    try:
+        with outputs._parent_lock(workdir, "--out", "o"):
+            outputs._recover(workdir, "o")
+        assert tmp.is_dir()
+        with pytest.raises(RuntimeError, match="another run builds it"):
+            outputs.remove_tree(tmp)
+    finally:
+        proc.stdin.close()
+        proc.wait(timeout=30)
+    with outputs._parent_lock(workdir, "--out", "o"):
+        outputs._recover(workdir, "o")  # its builder has gone
+    assert not tmp.exists()
+
+
+def test_manifests_list_what_driveby_wrote(workdir):
+    o = _driveby_output(workdir)
+    data = outputs.read_manifest(o)
+    assert data["directory"] == [o.stat().st_dev, o.stat().st_ino]
+    assert set(data["files"]) == {p.name for p in o.iterdir() if p.name != outputs.MANIFEST}
+    assert all(len(e["sha256"]) == 64 for e in data["files"].values())
+    assert os.stat(o / outputs.MANIFEST).st_size > 0
