@@ -19,10 +19,13 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 demo: $(VENV)/.installed
 	$(BIN)/driveby reproduce --out $(OUT) --force
 
-# report.html is checked in headless Chromium (Debian's package)
+# report.html is checked in headless Chromium (Debian's package), installed where it can be
+# (as root); otherwise the browser test is skipped with a line saying how to enable it
 browser:
-	@command -v chromium >/dev/null 2>&1 || (apt-get update -qq && \
-		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null)
+	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ]; then apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	else echo "make test: Chromium is absent and installing it needs root; the browser test of report.html is skipped (sudo apt-get install chromium to run it)."; fi
 
 test: $(VENV)/.installed browser
 	$(BIN)/python -m ruff check src tests bench

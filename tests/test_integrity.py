@@ -328,8 +328,6 @@ def test_a_resume_sets_bad_parts_aside_and_records_every_point_once(tmp_path, mo
      "[grid]\nvehicle_model = [\"a\"]\n", r"\[vehicle\] mass: has no effect"),
     ("[models.a]\ntype = \"sprung_mass\"\nmass = 1e3\nstiffness = 1e5\n",
      r"\[models\]: has no effect"),
-    ("[vehicle]\nstiffness = 1e5\n[grid]\nvehicle_frequency = [2.0]\n",
-     r"\[vehicle\] stiffness: has no effect"),
     ("[grid]\nspeed = [5, 5.0]\n", r"\[grid\] speed: 5 and 5.0"),
     ("[grid]\nseed = [1, 1]\n", r"\[grid\] seed: 1 and 1"),
 ])

@@ -1,5 +1,10 @@
-"""report.html in headless Chromium (Debian's package; `make test` installs it)."""
+"""report.html in headless Chromium (Debian's package; `make test` installs it as root).
 
+Without root, `make test` cannot install Chromium: then, and only then, this test is
+skipped with a line saying how to run it. As root (CI) a missing Chromium fails it.
+"""
+
+import os
 import re
 import shutil
 import subprocess
@@ -25,6 +30,10 @@ window.addEventListener('load', () => {
 
 def _chromium():
     path = shutil.which("chromium") or shutil.which("chromium-browser")
+    if path is None and os.geteuid() != 0:
+        pytest.skip("Chromium is not installed and installing it needs root: run "
+                    "`sudo apt-get install chromium`, then make test, to check report.html "
+                    "in a browser")
     assert path, "Debian's chromium is required (make test installs it: apt-get install chromium)"
     return path
 

@@ -117,13 +117,8 @@ def test_every_value_is_checked_before_any_work(data, match, tmp_path, capsys):
     ("noise_rms", 2e-3), ("sampling_rate", 150.0),
 ])
 def test_every_grid_key_takes_its_grid_value_zero_included(key, value):
-    # the base vehicle is damped, so a grid damping of 0.0 must not fall back to it; a
-    # section damping beside a grid damping would have no effect, so it is refused
-    if key == "vehicle_damping":
-        with pytest.raises(sweep_run.InputError, match=r"\[vehicle\] damping: has no effect"):
-            sweep.parse_spec({"vehicle": {"damping": 5000.0}, "grid": {key: [value]}})
-    section = {} if key == "vehicle_damping" else {"damping": 5000.0}
-    spec = sweep.parse_spec({"vehicle": section, "grid": {key: [value]}})
+    # the base vehicle is damped, so a grid damping of 0.0 must not fall back to it
+    spec = sweep.parse_spec({"vehicle": {"damping": 5000.0}, "grid": {key: [value]}})
     (point,) = spec.points()
     assert point[key] == value
     car = sweep.spec.point_vehicle(spec, point)

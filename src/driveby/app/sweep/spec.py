@@ -183,13 +183,6 @@ def _refuse_ignored(vehicle: dict, grid: dict, models: dict, raw: dict) -> None:
     elif models:
         raise InputError("[models]: has no effect without [grid] vehicle_model = [...] naming "
                          f"them ({sorted(models)}).")
-    for gkey, vkeys in (("vehicle_frequency", ("stiffness", "frequency")),
-                        ("stiffness", ("stiffness", "frequency")),
-                        ("vehicle_damping", ("damping",))):
-        for vkey in vkeys:
-            if gkey in grid and vkey in vehicle:
-                raise InputError(f"[vehicle] {vkey}: has no effect with [grid] {gkey} (the "
-                                 "grid sets it at every point).")
 
 
 def check_values(spec: SweepSpec) -> None:
