@@ -16,12 +16,11 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from test_outputs import TINY, _forbid_deletion, _one_line
 
 from driveby.app import cli, outputs, sweep
 from driveby.app.sweep import run as sweep_run
 from driveby.app.sweep import storage
-
-from test_outputs import TINY, _forbid_deletion, _one_line
 
 
 @pytest.fixture
@@ -147,7 +146,7 @@ def test_remove_tree_deletes_by_the_list_only(workdir, monkeypatch):
     data = outputs.read_manifest(o)
     outputs._delete_listed(o, data, keep_dir=True)
     assert [p.name for p in o.iterdir() if p.name != outputs.MANIFEST] == ["late.txt"]
-    with pytest.raises(RuntimeError, match="late.txt"):
+    with pytest.raises(RuntimeError, match=r"late\.txt"):
         outputs.remove_tree(o)
     assert (o / "late.txt").read_text() == "mine"
 

@@ -10,6 +10,7 @@ import pytest
 
 import driveby as db
 from driveby.app import cli, sweep
+from driveby.methods import methods
 
 SPEC = """
 [vehicle]
@@ -54,7 +55,8 @@ def test_killed_sweep_resumes_and_records_every_point_once(tmp_path):
     assert sweep.run_sweep(sweep.load_spec(spec_file), out) == 0
     page = out / "report.html"
     assert cli.main(["report", str(out)]) == 0 and page.is_file()
-    assert page.read_text().count("data:image/png;base64,") == 3  # 2 maps, 1 curve set
+    # 2 maps, each with its map of misidentifications, and 1 curve set
+    assert page.read_text().count("data:image/png;base64,") == 5
 
 
 def test_wilson_interval_known_values():
@@ -88,7 +90,7 @@ def test_point_row_has_every_method_and_mode():
     spec = sweep.parse_spec({"grid": {"road_class": ["A"], "noise_rms": [1e-4],
                                       "sampling_rate": [200.0]}})
     row = sweep.evaluate_point(spec, spec.points()[0])
-    for method in sweep.METHODS:
+    for method in [m.name for m in methods()]:
         for k in (1, 2, 3):
             assert f"{method}_visibility_{k}" in row and f"{method}_identified_{k}" in row
     assert row["pair_identified_1"] == 1  # class A (ISO), s = 3 m: the pair sees mode 1

@@ -8,6 +8,7 @@ import pytest
 import driveby as db
 from driveby.app import cli, sweep
 from driveby.app.sweep import run as sweep_run
+from driveby.methods import methods
 
 # 6 cheap points: a 10 m span of 5 elements crossed at 10 m/s
 TINY = """
@@ -204,12 +205,16 @@ def _fake_sweep(tmp_path):
     for i, (c, v, s) in enumerate(itertools.product("AB", (2.0, 4.0), (1, 2, 3, 4))):
         r = {"point": i, "road_class": c, "speed": v, "seed": s, "spacing": 3.0,
              "frequency_ratio": 0.540639}
-        for m in sweep.METHODS:
-            r[f"{m}_status"] = "ok"
+        for m in methods():
+            r[m.column("status")] = "ok"
             for k in (1, 2, 3):
-                r[f"{m}_identified_{k}"] = int(rng.random() < 0.5)
-                r[f"{m}_error_{k}"] = float(rng.normal(0.04, 0.01))
-                r[f"{m}_coupled_error_{k}"] = float(rng.normal(0.0, 0.01))
+                got = ["identified", "misidentified", "hidden"][int(rng.integers(3))]
+                r[m.column("outcome", k)] = got
+                r[m.column("identified", k)] = int(got == "identified")
+                r[m.column("misidentified", k)] = int(got == "misidentified")
+                r[m.column("detected", k)] = int(got != "hidden")
+                r[m.column("error", k)] = float(rng.normal(0.04, 0.01))
+                r[m.column("coupled_error", k)] = float(rng.normal(0.0, 0.01))
         rows.append(r)
     out = tmp_path / "fake"
     out.mkdir()
@@ -223,9 +228,11 @@ def test_report_any_map_curves_and_where(tmp_path, capsys):
     out = _fake_sweep(tmp_path)
     page = report.write_report(out, x="speed", y="seed", curve="road_class",
                                where={"road_class": "A"}).read_text()
-    assert page.count("data:image/png;base64,") == 2  # the asked map and the curves
+    # the asked map, its map of misidentifications, and the curves
+    assert page.count("data:image/png;base64,") == 3
+    assert "within max(1/T, 2 % of f) of the coupled prediction" in page  # tolerance stated
     assert "road seed × speed v (m/s)" in page and "road_class = A only" in page
-    assert "Accuracy of the identified frequencies" in page
+    assert "Accuracy of the detected frequencies" in page
     assert report.tick(0.540639) == "0.541" and report.tick("B") == "B"
     assert report.label("frequency_ratio") == "f_v / f_b,1"
     assert cli.main(["report", str(out), "--where", "speed=3.0"]) == 2
@@ -282,11 +289,11 @@ def test_error_table_median_and_p90_against_bare_and_coupled():
     import pandas as pd
 
     rows = pd.DataFrame({"speed": [2.0] * 10 + [4.0] * 2, "seed": range(12),
-                         "single_identified_1": [1] * 9 + [0] + [1, 1],
+                         "single_detected_1": [1] * 9 + [0] + [1, 1],
                          "single_error_1": [0.01 * i for i in range(10)] + [0.5, -0.7],
                          "single_coupled_error_1": [-0.001 * i for i in range(10)] + [0.1, 0.3]})
     t = sweep.error_table(rows, ("speed",), "single", 1).set_index("speed")
-    # speed 2: the 9 identified errors 0..0.08 -> median 0.04, p90 0.072 (numpy linear)
+    # speed 2: the 9 detected errors 0..0.08 -> median 0.04, p90 0.072 (numpy linear)
     assert t.loc[2.0, "n"] == 9
     assert t.loc[2.0, "bare_median"] == pytest.approx(0.04)
     assert t.loc[2.0, "bare_p90"] == pytest.approx(0.072)

@@ -383,7 +383,7 @@ def _sweep(args) -> int:
         # sweep.json missing or damaged: the parts tell whose they are (it is rebuilt)
         from .sweep.storage import read_parts, sweep_id
 
-        rows, bad = read_parts(path, expected_id=sweep_id(text), n_points=len(spec.points()))
+        rows = read_parts(path, expected_id=sweep_id(text), n_points=len(spec.points()))[0]
         if len(rows) or not meta.exists():
             return len(rows) > 0
         raise InputError(f"{str(meta)!r} is unreadable (truncated?) and no part in "

@@ -51,8 +51,8 @@ __all__ = [
     "MANIFEST",
     "Terminated",
     "check_output_dir",
-    "forget_files",
     "foreign_contents",
+    "forget_files",
     "listed_sha256",
     "listed_unchanged",
     "locked",
@@ -114,6 +114,11 @@ def _version() -> str:
 def _identity(path: Path) -> list[int]:
     st = os.lstat(path)
     return [st.st_dev, st.st_ino]
+
+
+def _key(path: Path) -> tuple[int, int]:
+    st = os.lstat(path)
+    return (st.st_dev, st.st_ino)
 
 
 def _sha256(path: Path) -> str:
@@ -309,13 +314,13 @@ def _try_lock(directory: Path) -> int | None:
 def _hold(directory: Path) -> bool:
     """Lock ``directory`` for this process (kept until `_release`); False if another
     process holds it."""
-    key = tuple(_identity(directory))
+    key = _key(directory)
     if key in _HELD:
         return True
     fd = _try_lock(directory)
     if fd is None:
         return False
-    _HELD[key] = fd  # type: ignore[index]
+    _HELD[key] = fd
     return True
 
 
@@ -324,7 +329,7 @@ def locked(directory: str | os.PathLike, what: str) -> Iterator[None]:
     """Hold ``directory``'s lock for the block (kept if this process holds it already);
     refuse, naming ``what``, if another process holds it."""
     d = Path(directory)
-    mine = tuple(_identity(d)) in _HELD
+    mine = _key(d) in _HELD
     if not _hold(d):
         raise InputError(f"{what} {str(d)!r} is in use by another driveby run (it holds the "
                          "directory's lock); wait for it to finish or name another directory.")
@@ -337,14 +342,14 @@ def locked(directory: str | os.PathLike, what: str) -> Iterator[None]:
 
 def _release(directory: Path) -> None:
     with contextlib.suppress(OSError):
-        fd = _HELD.pop(tuple(_identity(directory)), None)  # type: ignore[call-overload]
+        fd = _HELD.pop(_key(directory), None)
         if fd is not None:
             os.close(fd)
 
 
 def _unlocked(directory: Path) -> bool:
     """True if no other process holds ``directory``'s lock (its writer is gone)."""
-    if tuple(_identity(directory)) in _HELD:
+    if _key(directory) in _HELD:
         return True
     fd = _try_lock(directory)
     if fd is None:

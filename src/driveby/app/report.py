@@ -14,14 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..methods import TOLERANCE_CELLS, TOLERANCE_RELATIVE, methods
 from ..validation import InputError
-from .sweep import METHODS, error_table, identification_table, read_rows
+from .sweep import error_table, identification_table, read_rows
 
-__all__ = ["LABELS", "LAYOUTS", "TITLES", "curve_figure", "label", "map_figure", "select",
+__all__ = ["LABELS", "LAYOUTS", "curve_figure", "label", "map_figure", "select",
            "tick", "write_report"]
 
 LAYOUTS = (("road_class", "speed"), ("frequency_ratio", "speed"))
-TITLES = {"single": "single vehicle", "pair": "subtracted pair", "contact": "contact point"}
 #: Axis words (with units) for the grid keys.
 LABELS = {"speed": "speed v (m/s)", "frequency_ratio": "f_v / f_b,1", "road_class": "road class",
           "vehicle_frequency": "f_v (Hz)", "stiffness": "suspension stiffness k (N/m)",
@@ -62,8 +62,8 @@ def select(rows, where: dict | None):
 
 
 def curve_figure(rows, key: str, n_modes: int = 3):
-    """P(identified) against one grid key, per method (colours) and mode (panels), with
-    95 % Wilson bands."""
+    """P(identified) (solid, with 95 % Wilson bands) and P(misidentified) (dashed) against
+    one grid key, per method (colours) and mode (panels)."""
     import matplotlib.pyplot as plt
 
     xs = sorted(rows[key].unique())
@@ -73,45 +73,51 @@ def curve_figure(rows, key: str, n_modes: int = 3):
     pos = np.asarray(xs, dtype=float) if numeric else np.arange(len(xs), dtype=float)
     for k in range(n_modes):
         ax = axes[0, k]
-        for c, method in enumerate(METHODS):
-            tab = identification_table(rows.assign(_all=0), (key, "_all"), method, k + 1)
+        for c, method in enumerate(methods()):
+            tab = identification_table(rows.assign(_all=0), (key, "_all"), method.name, k + 1)
             tab = tab.set_index(key).reindex(xs)
-            ax.plot(pos, tab["p"], "o-", color=f"C{c}", label=TITLES[method], ms=3)
+            ax.plot(pos, tab["p"], "o-", color=f"C{c}", label=method.title, ms=3)
             ax.fill_between(pos, tab["low"], tab["high"], color=f"C{c}", alpha=0.2, lw=0)
+            wrong = identification_table(rows.assign(_all=0), (key, "_all"), method.name,
+                                         k + 1, "misidentified").set_index(key).reindex(xs)
+            ax.plot(pos, wrong["p"], "x--", color=f"C{c}", lw=0.8, ms=3)
         ax.set_xticks(pos, [tick(x) for x in xs])
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel(label(key))
-        ax.set_ylabel("P(identified)")
+        ax.set_ylabel("P(identified) —, P(misidentified) --")
         ax.set_title(f"f_b,{k + 1}", fontsize=9)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     return fig
 
 
-def map_figure(rows, by: tuple[str, str], n_modes: int = 3):
-    """A grid of maps: rows = methods, columns = modes; P(identified) per cell."""
+def map_figure(rows, by: tuple[str, str], n_modes: int = 3, outcome: str = "identified"):
+    """A grid of maps: rows = methods, columns = modes; P(outcome) per cell (``outcome``
+    "identified" or "misidentified")."""
     import matplotlib.pyplot as plt
 
     ys = sorted(rows[by[0]].unique())
     xs = sorted(rows[by[1]].unique())
-    fig, axes = plt.subplots(len(METHODS), n_modes, figsize=(3.2 * n_modes, 2.6 * len(METHODS)),
+    ms = methods()
+    fig, axes = plt.subplots(len(ms), n_modes, figsize=(3.2 * n_modes, 2.6 * len(ms)),
                              constrained_layout=True, squeeze=False)
-    for i, method in enumerate(METHODS):
+    cmap = "RdYlGn" if outcome == "identified" else "RdYlGn_r"
+    for i, method in enumerate(ms):
         for k in range(n_modes):
             ax = axes[i, k]
-            tab = identification_table(rows, by, method, k + 1)
+            tab = identification_table(rows, by, method.name, k + 1, outcome)
             grid = np.full((len(ys), len(xs)), np.nan)
             for _, r in tab.iterrows():
                 a, b = ys.index(r[by[0]]), xs.index(r[by[1]])
                 grid[a, b] = r["p"]
                 ax.text(b, a, f"{r['p']:.2f}\n[{r['low']:.2f}, {r['high']:.2f}]\nn={int(r['n'])}",
                         ha="center", va="center", fontsize=7)
-            ax.imshow(grid, vmin=0, vmax=1, cmap="RdYlGn", origin="lower", aspect="auto")
+            ax.imshow(grid, vmin=0, vmax=1, cmap=cmap, origin="lower", aspect="auto")
             ax.set_xticks(range(len(xs)), [tick(x) for x in xs])
             ax.set_yticks(range(len(ys)), [tick(y) for y in ys])
             ax.set_xlabel(label(by[1]))
             ax.set_ylabel(label(by[0]))
-            ax.set_title(f"{TITLES[method]}: P(f_b,{k + 1} identified)", fontsize=9)
+            ax.set_title(f"{method.title}: P(f_b,{k + 1} {outcome})", fontsize=9)
     return fig
 
 
@@ -125,16 +131,16 @@ def _cell_order(key) -> tuple:
 def _accuracy_html(rows, by: tuple[str, str], n_modes: int) -> str:
     """Per cell: median / 90th percentile of |f - f_bare| and |f - f_coupled| (Hz)."""
     head = "".join(f"<th>{html.escape(label(b))}</th>" for b in by)
-    out = ["<h2>Accuracy of the identified frequencies</h2><p>Per cell, over the seeds in "
-           "which the mode was identified: median / 90th percentile of the error against the "
-           "bare bridge's frequency and against the coupled bridge-vehicle frequency averaged "
-           "over the crossing (what a drive-by test measures; docs/identification.md), in "
-           "Hz.</p>"]
-    for method in METHODS:
-        out.append(f"<h3>{html.escape(TITLES[method])}</h3><table><tr>{head}"
+    out = ["<h2>Accuracy of the detected frequencies</h2><p>Per cell, over the seeds in "
+           "which a peak was detected (identified or misidentified): median / 90th "
+           "percentile of the error against the bare bridge's frequency and against the "
+           "coupled bridge-vehicle frequency averaged over the crossing (what a drive-by "
+           "test measures; docs/identification.md), in Hz.</p>"]
+    for method in methods():
+        out.append(f"<h3>{html.escape(method.title)}</h3><table><tr>{head}"
                    + "".join(f"<th>f_b,{k + 1} bare</th><th>f_b,{k + 1} coupled</th><th>n</th>"
                              for k in range(n_modes)) + "</tr>")
-        tables = [error_table(rows, by, method, k + 1).set_index(list(by))
+        tables = [error_table(rows, by, method.name, k + 1).set_index(list(by))
                   for k in range(n_modes)]
         keys = sorted(set().union(*(set(t.index) for t in tables)), key=_cell_order)
         for key in keys:
@@ -181,11 +187,22 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
             raise InputError(f"{opt} {key}: not a column of this sweep; grid keys here: "
                              f"{sorted(k for k in LABELS if k in rows.columns)}.")
     rows = select(rows, where)
-    n_modes = sum(1 for c in rows.columns if c.startswith("single_identified_"))
+    first = methods()[0]
+    n_modes = 0
+    while first.column("identified", n_modes + 1) in rows.columns:
+        n_modes += 1
     target = Path(out_file) if out_file else Path(sweep_dir) / "report.html"
     parts = [f"<h1>driveby sweep report</h1><p>{len(rows)} points from {html.escape(str(sweep_dir))}. "
-             "Each cell: fraction of seeds in which the bridge mode was identified (false-alarm "
-             "probability as configured), its 95 % Wilson interval, and the number of seeds.</p>"]
+             "Each cell: fraction of seeds in which the bridge mode was identified, its 95 % "
+             "Wilson interval, and the number of seeds. <b>Identified</b>: a peak detected "
+             "above the threshold (false-alarm probability as configured) within "
+             f"max({TOLERANCE_CELLS:g}/T, {100 * TOLERANCE_RELATIVE:g} % of f) of the coupled "
+             "prediction (T the record's duration); <b>misidentified</b>: detected, but "
+             "farther (a driving harmonic, the vehicle or a roughness peak taken for the "
+             "bridge), shown in the map beside each; <b>hidden</b>: nothing detected; "
+             "identifications that could not be made are not trials.</p>",
+             "<p>Methods: " + "; ".join(f"{html.escape(m.title)} ({html.escape(m.needs)})"
+                                       for m in methods()) + ".</p>"]
     if where:
         parts.append("<p>Rows with " + html.escape(", ".join(f"{k} = {v}" for k, v in
                                                               where.items())) + " only.</p>")
@@ -195,22 +212,26 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
             title = f"{label(by[0])} × {label(by[1])}"
             parts.append(f"<h2>{html.escape(title)}</h2>"
                          f"<img alt='{html.escape(title)}' src='data:image/png;base64,"
-                         f"{_png(map_figure(rows, by, n_modes))}'>")
+                         f"{_png(map_figure(rows, by, n_modes))}'>"
+                         f"<img alt='{html.escape(title)}, misidentified' "
+                         "src='data:image/png;base64,"
+                         f"{_png(map_figure(rows, by, n_modes, 'misidentified'))}'>")
     key = curve or "speed"
     if key in rows.columns:
         title = f"P(identified) against {label(key)}"
         parts.append(f"<h2>{html.escape(title)}</h2><p>Shaded: 95 % Wilson intervals.</p>"
                      f"<img alt='{html.escape(title)}' src='data:image/png;base64,"
                      f"{_png(curve_figure(rows, key, n_modes))}'>")
-    first = layouts[0]
-    if all(c in rows.columns for c in first) and "single_coupled_error_1" in rows.columns:
-        parts.append(_accuracy_html(rows, first, n_modes))
-    summary = ["<h2>Overall</h2><table><tr><th>method</th>"
+    if all(c in rows.columns for c in layouts[0]) and first.column("coupled_error", 1) in rows:
+        parts.append(_accuracy_html(rows, layouts[0], n_modes))
+    summary = ["<h2>Overall</h2><p>Fraction of rows identified / misidentified.</p>"
+               "<table><tr><th>method</th>"
                + "".join(f"<th>f_b,{k + 1}</th>" for k in range(n_modes)) + "</tr>"]
-    for method in METHODS:
-        cells = "".join(f"<td>{rows[f'{method}_identified_{k + 1}'].mean():.2f}</td>"
+    for method in methods():
+        cells = "".join(f"<td>{rows[method.column('identified', k + 1)].mean():.2f} / "
+                        f"{rows[method.column('misidentified', k + 1)].mean():.2f}</td>"
                         for k in range(n_modes))
-        summary.append(f"<tr><td>{TITLES[method]}</td>{cells}</tr>")
+        summary.append(f"<tr><td>{html.escape(method.title)}</td>{cells}</tr>")
     parts.append("".join(summary) + "</table>")
     page = ("<!doctype html><html><head><meta charset='utf-8'><title>driveby sweep report"
             "</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}"

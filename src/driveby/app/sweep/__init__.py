@@ -40,7 +40,6 @@ from .spec import (
     DEFAULTS,
     EXAMPLE,
     GRID_KEYS,
-    METHODS,
     RUN_KEYS,
     VEHICLE_KEYS,
     SweepSpec,
@@ -51,7 +50,7 @@ from .spec import (
 from .statistics import error_table, identification_table, wilson_interval
 from .storage import read_parts, read_rows, write_part
 
-__all__ = ["BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "METHODS", "RUN_KEYS",
+__all__ = ["BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "RUN_KEYS",
            "VEHICLE_KEYS", "SweepSpec", "connect", "error_table", "evaluate_point", "evaluate_points",
            "identification_table", "load_spec", "parse_spec", "read_parts", "read_rows",
            "run_sweep", "spec_json", "wilson_interval", "write_part"]

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ...validation import InputError
-from .spec import GRID_KEYS, METHODS, SweepSpec, base_bridge, point_vehicle, spec_json
+from .spec import GRID_KEYS, SweepSpec, base_bridge, point_vehicle, spec_json
 from .storage import next_part_index, read_parts, set_aside, sweep_id, write_part
 
 __all__ = ["SCHEDULER_TIMEOUT", "SEEDS_PER_TASK", "connect", "evaluate_point", "evaluate_points",
@@ -197,8 +197,8 @@ class _Measured:
 def _measure(spec: SweepSpec, point: dict, bridge, car, one: _Histories,
              two: _Histories) -> _Measured:
     """Measure (sensor) and subtract: the records of one point, ready to identify."""
-    from ...contact_point import contact_point_acceleration
-    from ...pair import PairWarning, spacing_factor, subtract_records
+    from ...methods import Crossing, methods
+    from ...pair import spacing_factor
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
@@ -219,34 +219,26 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: _Histories,
     f_v = float(car.frequencies()[0])  # the lowest (body bounce) frequency of any vehicle
     row["vehicle_frequency"] = f_v
     row["frequency_ratio"] = f_v / fb[0]
-    t, a, x = measured(one, 0)
-    on = (x >= 0) & (x <= bridge.length)
-    # a record, or the reason why there is none
-    records: dict[str, tuple[np.ndarray, np.ndarray] | str] = {"single": (t[on], a[on])}
-    try:
-        ac = contact_point_acceleration(t, a, car)
-        records["contact"] = (t[on], ac[on])
-    except InputError as exc:
-        records["contact"] = f"contact-point response: {exc}"
-    tr, ar, xr = measured(two, 0)
-    tf, af, xf = measured(two, 1)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PairWarning)
+    # the noise of each record drawn in this order: single, rear, front
+    crossing = Crossing(measured(one, 0), (measured(two, 0), measured(two, 1)), car,
+                        bridge.length)
+    # each method's record, or the reason why there is none
+    records: dict[str, tuple[np.ndarray, np.ndarray] | str] = {}
+    for method in methods():
         try:
-            pair = subtract_records(tr, xr, ar, tf, xf, af, window=(0.0, bridge.length))
-            records["pair"] = (pair.time, pair.acceleration)
+            records[method.name] = method.record(crossing)
         except InputError as exc:
-            records["pair"] = f"subtraction: {exc}"
+            records[method.name] = str(exc)
     for k, f in enumerate(spacing_factor(fb, s, v)):
         row[f"spacing_factor_{k + 1}"] = float(f)
     # what the methods should find: the coupled frequencies averaged over the crossing, of
     # the vehicle alone (single, contact) and of the pair (docs/identification.md)
-    coupled = {"single": _coupled(bridge, (car,), (0.0,), n),
-               "pair": _coupled(bridge, (car, car), (0.0, s), n)}
-    coupled["contact"] = coupled["single"]
+    predicted = {"single": _coupled(bridge, (car,), (0.0,), n),
+                 "pair": _coupled(bridge, (car, car), (0.0, s), n)}
     for k in range(n):
-        row[f"coupled_frequency_{k + 1}"] = float(coupled["single"][k])
-        row[f"pair_coupled_frequency_{k + 1}"] = float(coupled["pair"][k])
+        row[f"coupled_frequency_{k + 1}"] = float(predicted["single"][k])
+        row[f"pair_coupled_frequency_{k + 1}"] = float(predicted["pair"][k])
+    coupled = {m.name: predicted[m.coupled] for m in methods()}
     return _Measured(point, row, records, coupled)
 
 
@@ -256,6 +248,8 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     the finished rows. A batch that cannot be identified (an ``InputError``) is identified
     record by record, so each row carries its own reason."""
     from ...identification import identify, identify_batch, records_per_stack
+    from ...methods import methods, tolerance
+    from ...methods import outcome as mode_outcome
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
@@ -265,8 +259,9 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     # per record its mode rows (Identification.mode_rows) or a status string; the
     # identifications themselves (each with its spectrum) are not kept
     outcome: dict[tuple[int, str], list | str] = {}
+    names = [mt.name for mt in methods()]
     for i, m in enumerate(measured):
-        for method in METHODS:
+        for method in names:
             rec = m.records[method]
             if isinstance(rec, str):
                 outcome[i, method] = rec
@@ -294,19 +289,28 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     rows = []
     for i, m in enumerate(measured):
         row = dict(m.row)
-        for method in METHODS:
-            got = outcome[i, method]
-            row[f"{method}_status"] = got if isinstance(got, str) else "ok"
+        for decl in methods():
+            got = outcome[i, decl.name]
+            row[decl.column("status")] = got if isinstance(got, str) else "ok"
             modes = [None] * n if isinstance(got, str) else got
+            rec = m.records[decl.name]
+            duration = rec[0][-1] - rec[0][0] if not isinstance(rec, str) else math.nan
+            tol = tolerance(duration, m.coupled[decl.name])
             for k, md in enumerate(modes):
-                ok = md is not None and md["identified"]
-                f_k = md["frequency_hz"] if md is not None and ok else math.nan
-                row[f"{method}_identified_{k + 1}"] = int(ok)
-                row[f"{method}_frequency_{k + 1}"] = f_k
-                row[f"{method}_error_{k + 1}"] = f_k - fb[k]
-                row[f"{method}_coupled_error_{k + 1}"] = f_k - m.coupled[method][k]
-                row[f"{method}_visibility_{k + 1}"] = (md["visibility_db"] if md is not None
-                                                       else math.nan)
+                detected = md is not None and md["identified"]
+                f_k = md["frequency_hz"] if md is not None and detected else math.nan
+                f_c = m.coupled[decl.name][k]
+                result = mode_outcome(md is not None, detected, f_k, f_c, tol[k])
+                col = functools.partial(decl.column, mode=k + 1)
+                row[col("outcome")] = result
+                row[col("identified")] = int(result == "identified")
+                row[col("misidentified")] = int(result == "misidentified")
+                row[col("detected")] = int(detected)
+                row[col("frequency")] = f_k
+                row[col("error")] = f_k - fb[k]
+                row[col("coupled_error")] = f_k - f_c
+                row[col("tolerance")] = float(tol[k])
+                row[col("visibility")] = md["visibility_db"] if md is not None else math.nan
         rows.append(row)
     return rows
 

@@ -13,7 +13,7 @@ from ...presets import CASE1_VEHICLE, PAPER_BRIDGE
 from ...validation import InputError
 
 __all__ = [
-    "BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "METHODS", "RUN_KEYS", "VEHICLE_KEYS",
+    "BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "RUN_KEYS", "VEHICLE_KEYS",
     "SweepSpec", "base_bridge", "check_values", "load_spec", "parse_spec", "point_vehicle",
     "spec_json",
 ]
@@ -60,7 +60,6 @@ DEFAULTS = {"speed": 2.0, "spacing": 3.0, "approach_length": 0.0, "vehicle_dampi
 BRIDGE_KEYS = {"length", "E", "I", "mass_per_length", "area", "n_elements", "damping_ratio"}
 VEHICLE_KEYS = {"type", "preset", "mass", "stiffness", "damping", "frequency"}
 RUN_KEYS = {"convention", "reading", "false_alarm", "n_modes", "dt", "start"}
-METHODS = ("single", "pair", "contact")
 
 
 @dataclass(frozen=True)

@@ -18,18 +18,30 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def identification_table(rows, by: tuple[str, str], method: str, mode: int):
-    """Probability of identifying ``mode`` by ``method`` over the seeds, per cell of ``by``:
-    a DataFrame with columns by + [n, k, p, low, high, unavailable].
+def _method(name: str):
+    from ...methods import methods
 
-    Rows whose identification could not be made (``{method}_status`` other than "ok": a
-    record too short, a failed subtraction) are not trials: they are counted apart in
+    for m in methods():
+        if m.name == name:
+            return m
+    raise KeyError(f"no identification method {name!r}")
+
+
+def identification_table(rows, by: tuple[str, str], method: str, mode: int,
+                         outcome: str = "identified"):
+    """Probability of the ``outcome`` ("identified" or "misidentified") of ``mode`` by
+    ``method`` over the seeds, per cell of ``by``: a DataFrame with columns by + [n, k, p,
+    low, high, unavailable].
+
+    Rows whose identification could not be made (status other than "ok": a record too
+    short, a failed subtraction) are not trials: they are counted apart in
     ``unavailable``, and p is NaN in a cell with no trial.
     """
     import pandas as pd
 
-    col = f"{method}_identified_{mode}"
-    status = f"{method}_status"
+    m = _method(method)
+    col = m.column(outcome, mode)
+    status = m.column("status")
     out = []
     for key, grp in rows.groupby(list(by)):
         usable = grp[grp[status] == "ok"] if status in grp else grp
@@ -43,18 +55,18 @@ def identification_table(rows, by: tuple[str, str], method: str, mode: int):
 
 def error_table(rows, by: tuple[str, ...], method: str, mode: int):
     """Accuracy of the estimates of ``mode`` by ``method`` per cell of ``by``, over the rows
-    where it was identified: median and 90th percentile of |f - f_bare| and of
+    where a peak was detected (identified or misidentified): median and 90th percentile of |f - f_bare| and of
     |f - f_coupled| (Hz), with the number of estimates. A DataFrame with columns by +
     [n, bare_median, bare_p90, coupled_median, coupled_p90]."""
     import numpy as np
     import pandas as pd
 
-    ok = rows[rows[f"{method}_identified_{mode}"] == 1]
+    m = _method(method)
+    ok = rows[rows[m.column("detected", mode)] == 1]
     out = []
     for key, grp in ok.groupby(list(by)):
-        bare = np.abs(grp[f"{method}_error_{mode}"].to_numpy(float))
-        cpl = np.abs(grp[f"{method}_coupled_error_{mode}"].to_numpy(float)) if (
-            f"{method}_coupled_error_{mode}" in grp) else np.full(len(grp), np.nan)
+        bare = np.abs(grp[m.column("error", mode)].to_numpy(float))
+        cpl = np.abs(grp[m.column("coupled_error", mode)].to_numpy(float))
         out.append(dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True))
                    | {"n": len(grp), "bare_median": float(np.median(bare)),
                       "bare_p90": float(np.percentile(bare, 90)),

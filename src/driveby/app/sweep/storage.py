@@ -90,7 +90,7 @@ def read_parts(out_dir, *, expected_id: str | None = None, n_points: int | None 
         expected_id = expected_id or sid
         n_points = n_points if n_points is not None else npts
     listed = listed_sha256(out)
-    frames, bad, seen = [], [], set()
+    frames, bad, seen = [], [], set[int]()
     for part in _parts(out):
         try:
             data = part.read_bytes()

@@ -1,0 +1,216 @@
+"""Identification methods, each declared once, and the outcome of a method for a mode.
+
+A method says what it needs (one vehicle's record, a pair's, the vehicle's parameters),
+how its record is made from what a crossing measured, which coupled prediction its
+frequencies are judged against, and the columns it adds to a sweep's rows (names, units,
+meaning). The sweeps, their report and the command line read these declarations; a new
+method is one `Method` and one `register` call, and every column name is made by
+`Method.column` alone.
+
+The outcome of a method for a mode is one of `OUTCOMES`, the same everywhere:
+
+* ``identified``: a peak was detected (above the false-alarm threshold) and lies within
+  `tolerance` of the coupled prediction;
+* ``misidentified``: detected, but farther than that (a driving harmonic, the vehicle, a
+  roughness peak taken for the bridge);
+* ``hidden``: nothing detected;
+* ``unavailable``: the identification could not be made (a record too short, a failed
+  subtraction, a vehicle without the parameters the method needs).
+
+The tolerance is ``max(TOLERANCE_CELLS / T, TOLERANCE_RELATIVE * f_c)``: one frequency
+resolution cell 1/T of the record (T its duration, s; a peak of a finite record is not
+located better than that), or 2 % of the coupled prediction f_c, whichever is larger
+(the coupled frequency itself moves by up to ~1-2 % along the crossing; docs/identification.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .validation import InputError
+
+__all__ = ["MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "TOLERANCE_RELATIVE", "Column",
+           "Crossing", "Method", "methods", "outcome", "register", "tolerance", "unregister"]
+
+#: The outcomes of a method for a mode, in the order maps and tables show them.
+OUTCOMES = ("identified", "misidentified", "hidden", "unavailable")
+#: Tolerance in frequency-resolution cells (1/T) of the record.
+TOLERANCE_CELLS = 1.0
+#: Tolerance relative to the coupled prediction.
+TOLERANCE_RELATIVE = 0.02
+
+
+def tolerance(duration: float, coupled_hz) -> np.ndarray:
+    """Largest |f - f_coupled| (Hz) of an identification: ``max(TOLERANCE_CELLS /
+    duration, TOLERANCE_RELATIVE * coupled_hz)``; ``duration`` the record's (s)."""
+    return np.maximum(TOLERANCE_CELLS / float(duration),
+                      TOLERANCE_RELATIVE * np.asarray(coupled_hz, dtype=float))
+
+
+def outcome(available: bool, detected: bool, frequency_hz: float, coupled_hz: float,
+            tolerance_hz: float) -> str:
+    """The outcome (one of `OUTCOMES`) of one method for one mode."""
+    if not available:
+        return "unavailable"
+    if not detected:
+        return "hidden"
+    return "identified" if abs(frequency_hz - coupled_hz) <= tolerance_hz else "misidentified"
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a sweep's rows: its name, unit ("" for none) and meaning."""
+
+    name: str
+    unit: str
+    meaning: str
+
+
+#: The per-mode quantities every method adds: (quantity, unit, meaning).
+MODE_QUANTITIES: tuple[tuple[str, str, str], ...] = (
+    ("outcome", "", "identified, misidentified, hidden or unavailable"),
+    ("identified", "", "1 if the outcome is identified, else 0"),
+    ("misidentified", "", "1 if the outcome is misidentified, else 0"),
+    ("detected", "", "1 if a peak was detected above the threshold (right or wrong)"),
+    ("frequency", "Hz", "the detected frequency (NaN if none)"),
+    ("error", "Hz", "detected minus the bare bridge's frequency"),
+    ("coupled_error", "Hz", "detected minus the coupled prediction"),
+    ("tolerance", "Hz", "largest |coupled_error| of an identification"),
+    ("visibility", "dB", "peak over the noise floor in the search window"),
+)
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """What one grid point measured, from which each method makes its record.
+
+    Attributes
+    ----------
+    single : (time, acceleration, position)
+        The vehicle alone: sample times (s), body acceleration (m/s^2), front contact
+        position (m).
+    pair : ((time, acceleration, position), (time, acceleration, position))
+        Rear and front vehicle of the pair.
+    vehicle : Vehicle
+        The (one) vehicle's model.
+    bridge_length : float
+        Length of the bridge (m): records are kept where the vehicle is on it.
+    """
+
+    single: tuple
+    pair: tuple
+    vehicle: Any
+    bridge_length: float
+
+
+def _on_bridge(crossing: Crossing, t, a, x):
+    on = (x >= 0) & (x <= crossing.bridge_length)
+    return t[on], a[on]
+
+
+def _single(c: Crossing):
+    return _on_bridge(c, *c.single)
+
+
+def _contact(c: Crossing):
+    from .contact_point import contact_point_acceleration
+
+    t, a, x = c.single
+    try:
+        ac = contact_point_acceleration(t, a, c.vehicle)
+    except InputError as exc:
+        raise InputError(f"contact-point response: {exc}") from None
+    return _on_bridge(c, t, ac, x)
+
+
+def _pair(c: Crossing):
+    import warnings
+
+    from .pair import PairWarning, subtract_records
+
+    (tr, ar, xr), (tf, af, xf) = c.pair
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PairWarning)
+        try:
+            p = subtract_records(tr, xr, ar, tf, xf, af, window=(0.0, c.bridge_length))
+        except InputError as exc:
+            raise InputError(f"subtraction: {exc}") from None
+    return p.time, p.acceleration
+
+
+@dataclass(frozen=True)
+class Method:
+    """An identification method, declared once.
+
+    Attributes
+    ----------
+    name : str
+        The prefix of its columns (``single``).
+    title : str
+        Words for figures and tables (``single vehicle``).
+    needs : str
+        What it needs, in words (shown by the report).
+    coupled : {"single", "pair"}
+        The coupled prediction its frequencies are judged against: the vehicle alone, or
+        the pair at its spacing.
+    record : callable
+        ``record(crossing) -> (time, acceleration)``: its record from a `Crossing`;
+        raises `InputError` with the reason when it cannot be made (the mode outcomes are
+        then ``unavailable`` and the reason is the row's ``{name}_status``).
+    """
+
+    name: str
+    title: str
+    needs: str
+    coupled: str
+    record: Callable[[Crossing], tuple[np.ndarray, np.ndarray]] = field(repr=False)
+
+    def column(self, quantity: str, mode: int | None = None) -> str:
+        """The name of a column of this method (``mode`` 1-based; None for ``status``)."""
+        return f"{self.name}_{quantity}" if mode is None else f"{self.name}_{quantity}_{mode}"
+
+    def columns(self, n_modes: int) -> list[Column]:
+        """Every column this method adds to a row, with units and meaning."""
+        out = [Column(self.column("status"), "", "ok, or why the identification could not "
+                                                 "be made")]
+        for k in range(1, n_modes + 1):
+            out += [Column(self.column(q, k), unit, f"{meaning} (mode {k})")
+                    for q, unit, meaning in MODE_QUANTITIES]
+        return out
+
+
+_REGISTRY: dict[str, Method] = {}
+
+
+def register(method: Method) -> Method:
+    """Add a method to the ones sweeps run and reports show (a name used once)."""
+    if not method.name.isidentifier() or method.name in _REGISTRY:
+        raise InputError(f"method name {method.name!r} must be a new identifier; taken: "
+                         f"{sorted(_REGISTRY)}.")
+    if method.coupled not in ("single", "pair"):
+        raise InputError(f"method {method.name!r}: coupled must be 'single' or 'pair', got "
+                         f"{method.coupled!r}.")
+    _REGISTRY[method.name] = method
+    return method
+
+
+def unregister(name: str) -> None:
+    """Remove a registered method (a test's toy method)."""
+    _REGISTRY.pop(name, None)
+
+
+def methods() -> tuple[Method, ...]:
+    """The registered methods, in registration order."""
+    return tuple(_REGISTRY.values())
+
+
+register(Method("single", "single vehicle", "one vehicle's body acceleration", "single",
+                _single))
+register(Method("pair", "subtracted pair", "two identical vehicles' records, synchronised by "
+                "position", "pair", _pair))
+register(Method("contact", "contact point", "one vehicle's record and its parameters "
+                "(mass, stiffness, damping)", "single", _contact))

@@ -1,0 +1,95 @@
+"""Identification methods declared once, and the outcome vocabulary shared by every reader."""
+
+import numpy as np
+import pytest
+
+from driveby import methods as dm
+from driveby.app import outputs, report, sweep
+from driveby.app.sweep import run as sweep_run
+from driveby.app.sweep import storage
+
+
+def test_tolerance_is_a_resolution_cell_or_two_percent():
+    # 15 s record: 1/T = 0.067 Hz < 2 % of 3.9 Hz = 0.078 Hz; 3 s record: 1/T = 0.33 Hz
+    np.testing.assert_allclose(dm.tolerance(15.0, [3.9, 34.5]), [0.078, 0.69])
+    np.testing.assert_allclose(dm.tolerance(3.0, [3.9, 34.5]), [1 / 3, 0.69])
+
+
+@pytest.mark.parametrize("available, detected, f, want", [
+    (False, False, np.nan, "unavailable"), (True, False, np.nan, "hidden"),
+    (True, True, 3.95, "identified"), (True, True, 3.85, "identified"),
+    (True, True, 4.73, "misidentified"), (True, True, 3.0, "misidentified")])
+def test_outcome(available, detected, f, want):
+    assert dm.outcome(available, detected, f, 3.9, 0.1) == want
+
+
+def _sine_point(freqs):
+    """A sweep point whose single-vehicle record is a sum of sines (Hz) in light noise."""
+    spec = sweep.parse_spec({"bridge": {"n_elements": 10}, "grid": {"speed": [10.0]}})
+    point = spec.points()[0]
+    bridge = sweep.spec.base_bridge(spec, point)
+    car = sweep.spec.point_vehicle(spec, point)
+    t = np.arange(0, 3.0, 0.005)  # 30 m at 10 m/s
+    rng = np.random.default_rng(4)
+    a = sum(np.sin(2 * np.pi * f * t) for f in freqs) + 1e-3 * rng.standard_normal(t.size)
+    coupled = np.array([3.9, 15.4, 34.5])
+    records = {m.name: (t, a) for m in dm.methods()}
+    measured = sweep_run._Measured(point, {"point": 0}, records,
+                                   {m.name: coupled for m in dm.methods()})
+    return spec, bridge, car, measured
+
+
+def test_a_detection_off_the_coupled_frequency_is_a_misidentification():
+    # 10 m/s, 3 s on the bridge: the search window is v/(2L) + 2/T = 0.83 Hz wide each
+    # side, the tolerance 1/T = 0.33 Hz. Mode 1: a strong line 0.6 Hz above the coupled
+    # 3.9 Hz (where a driving harmonic sits): detected, but misidentified; mode 2: on the
+    # coupled 15.4 Hz: identified; mode 3: nothing near 34.5 Hz: hidden
+    spec, bridge, car, m = _sine_point([3.9 + 0.6, 15.4])
+    (row,) = sweep_run._identify_rows(spec, bridge, car, [m])
+    single = dm.methods()[0]
+    assert row[single.column("outcome", 1)] == "misidentified"
+    assert row[single.column("identified", 1)] == 0 and row[single.column("detected", 1)] == 1
+    # the peak of a 3 s record is located to a fraction of 1/T
+    assert row[single.column("coupled_error", 1)] == pytest.approx(0.6, abs=0.1)
+    assert row[single.column("outcome", 2)] == "identified"
+    assert row[single.column("outcome", 3)] == "hidden"
+    assert row[single.column("tolerance", 1)] == pytest.approx(1 / 3, rel=0.01)
+
+
+def _doubled(crossing):
+    t, a, x = crossing.single
+    on = (x >= 0) & (x <= crossing.bridge_length)
+    return t[on], 2.0 * a[on]
+
+
+@pytest.fixture
+def toy():
+    method = dm.register(dm.Method("toy", "toy method", "the body acceleration, doubled",
+                                   "single", _doubled))
+    yield method
+    dm.unregister("toy")
+
+
+def test_a_registered_method_reaches_the_rows_and_the_report(tmp_path, toy):
+    spec = sweep.parse_spec({"bridge": {"n_elements": 10},
+                             "grid": {"speed": [4.0], "seed": [1, 2], "road_class": ["A"]}})
+    rows = sweep.evaluate_points(spec, spec.points())
+    for col in toy.columns(spec.n_modes):
+        assert col.name in rows[0], col.name
+    single = dm.methods()[0]
+    for r in rows:  # doubling a record changes no frequency and no visibility
+        assert r[toy.column("outcome", 1)] == r[single.column("outcome", 1)]
+        assert r[toy.column("visibility", 1)] == pytest.approx(r[single.column("visibility", 1)],
+                                                               abs=1e-9)
+    d = tmp_path / "runs"
+    d.mkdir()
+    outputs.write_manifest(d, "sweep")
+    text = sweep.spec_json(spec)
+    (d / "sweep.json").write_text(text)
+    outputs.record_files(d, ["sweep.json"])
+    storage.write_part(d, rows, 0, sweep=storage.sweep_id(text))
+    page = report.write_report(d).read_text()
+    assert "toy method" in page and "the body acceleration, doubled" in page
+    assert page.count("toy method: P(") == 0  # titles are drawn into the figures, not text
+    with pytest.raises(sweep_run.InputError, match="new identifier"):
+        dm.register(dm.Method("toy", "again", "", "single", _doubled))
