@@ -9,18 +9,33 @@ from driveby.app.sweep import run as sweep_run
 from driveby.app.sweep import storage
 
 
-def test_tolerance_is_a_resolution_cell_or_two_percent():
-    # 15 s record: 1/T = 0.067 Hz < 2 % of 3.9 Hz = 0.078 Hz; 3 s record: 1/T = 0.33 Hz
-    np.testing.assert_allclose(dm.tolerance(15.0, [3.9, 34.5]), [0.078, 0.69])
-    np.testing.assert_allclose(dm.tolerance(3.0, [3.9, 34.5]), [1 / 3, 0.69])
+def test_the_accepted_band_is_the_coupled_band_widened_by_a_resolution_cell():
+    low, high = dm.accepted(15.0, [3.83, 34.46], [3.88, 34.47])  # 1/T = 1/15 Hz
+    np.testing.assert_allclose(low, [3.83 - 1 / 15, 34.46 - 1 / 15])
+    np.testing.assert_allclose(high, [3.88 + 1 / 15, 34.47 + 1 / 15])
+
+
+def test_the_band_holds_the_coupled_frequency_at_every_position():
+    import driveby as db
+
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
+    car = db.SprungMass(1000.0, 1000.0 * (2 * np.pi * 6.0) ** 2)  # above f_b,1: pulls it down
+    low, high = db.coupled_frequency_band(bridge, [car, car], [0.0, 3.0], 3)
+    mean = db.expected_identified_frequencies(bridge, [car, car], [0.0, 3.0], 3)
+    x = np.linspace(0.0, 30.0, 41)
+    along = db.coupled_frequencies(bridge, [car, car], np.stack([x, x + 3.0]), 3)
+    np.testing.assert_array_equal(low, along.min(axis=0))
+    np.testing.assert_array_equal(high, along.max(axis=0))
+    assert np.all(low < mean) and np.all(mean < high)
+    assert high[0] == pytest.approx(3.829, abs=0.02) and low[0] < 3.6  # ends bare, dips
 
 
 @pytest.mark.parametrize("available, detected, f, want", [
     (False, False, np.nan, "unavailable"), (True, False, np.nan, "hidden"),
-    (True, True, 3.95, "identified"), (True, True, 3.85, "identified"),
+    (True, True, 3.95, "identified"), (True, True, 3.80, "identified"),
     (True, True, 4.73, "misidentified"), (True, True, 3.0, "misidentified")])
 def test_outcome(available, detected, f, want):
-    assert dm.outcome(available, detected, f, 3.9, 0.1) == want
+    assert dm.outcome(available, detected, f, 3.8, 4.0) == want
 
 
 def _sine_point(freqs):
@@ -32,7 +47,8 @@ def _sine_point(freqs):
     t = np.arange(0, 3.0, 0.005)  # 30 m at 10 m/s
     rng = np.random.default_rng(4)
     a = sum(np.sin(2 * np.pi * f * t) for f in freqs) + 1e-3 * rng.standard_normal(t.size)
-    coupled = np.array([3.9, 15.4, 34.5])
+    # per mode: the average over the crossing, the lowest and highest values during it
+    coupled = np.array([[3.9, 15.4, 34.5], [3.85, 15.38, 34.49], [3.95, 15.42, 34.51]])
     records = {m.name: (t, a) for m in dm.methods()}
     measured = sweep_run._Measured(point, {"point": 0}, records,
                                    {m.name: coupled for m in dm.methods()})
@@ -41,9 +57,10 @@ def _sine_point(freqs):
 
 def test_a_detection_off_the_coupled_frequency_is_a_misidentification():
     # 10 m/s, 3 s on the bridge: the search window is v/(2L) + 2/T = 0.83 Hz wide each
-    # side, the tolerance 1/T = 0.33 Hz. Mode 1: a strong line 0.6 Hz above the coupled
-    # 3.9 Hz (where a driving harmonic sits): detected, but misidentified; mode 2: on the
-    # coupled 15.4 Hz: identified; mode 3: nothing near 34.5 Hz: hidden
+    # side, the accepted band the coupled one widened by 1/T = 0.33 Hz. Mode 1: a strong
+    # line 0.6 Hz above the coupled 3.9 Hz (where a driving harmonic sits): detected, but
+    # misidentified; mode 2: on the coupled 15.4 Hz: identified; mode 3: nothing near
+    # 34.5 Hz: hidden
     spec, bridge, car, m = _sine_point([3.9 + 0.6, 15.4])
     (row,) = sweep_run._identify_rows(spec, bridge, car, [m])
     single = dm.methods()[0]
@@ -53,7 +70,7 @@ def test_a_detection_off_the_coupled_frequency_is_a_misidentification():
     assert row[single.column("coupled_error", 1)] == pytest.approx(0.6, abs=0.1)
     assert row[single.column("outcome", 2)] == "identified"
     assert row[single.column("outcome", 3)] == "hidden"
-    assert row[single.column("tolerance", 1)] == pytest.approx(1 / 3, rel=0.01)
+    assert row[single.column("accepted_high", 1)] == pytest.approx(3.95 + 1 / 3, rel=0.01)
 
 
 def _doubled(crossing):

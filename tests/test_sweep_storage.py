@@ -230,7 +230,7 @@ def test_report_any_map_curves_and_where(tmp_path, capsys):
                                where={"road_class": "A"}).read_text()
     # the asked map, its map of misidentifications, and the curves
     assert page.count("data:image/png;base64,") == 3
-    assert "within max(1/T, 2 % of f) of the coupled prediction" in page  # tolerance stated
+    assert "widened by 1/T each side" in page  # the accepted band stated
     assert "road seed × speed v (m/s)" in page and "road_class = A only" in page
     assert "Accuracy of the detected frequencies" in page
     assert report.tick(0.540639) == "0.541" and report.tick("B") == "B"

@@ -16,7 +16,7 @@ beneath the contact (a weight is negative). Rotations are counter-clockwise posi
 from . import closed_form
 from .bridge import Bridge, ModalResult
 from .contact_point import contact_point_acceleration
-from .coupled import coupled_frequencies, expected_identified_frequencies
+from .coupled import coupled_frequencies, coupled_frequency_band, expected_identified_frequencies
 from .identification import Identification, Peak, identify, identify_batch
 from .kinematics import ConstantAcceleration, ConstantSpeed, SpeedHistory, SpeedProfile
 from .newmark import AVERAGE_ACCELERATION, Newmark
@@ -94,6 +94,7 @@ __all__ = [
     "closed_form",
     "contact_point_acceleration",
     "coupled_frequencies",
+    "coupled_frequency_band",
     "expected_frequencies",
     "expected_identified_frequencies",
     "identify",

@@ -29,7 +29,7 @@ from .bridge import DENSE_EIGEN_LIMIT, Bridge
 from .validation import InputError, finite_array, positive_int
 from .vehicles import Vehicle
 
-__all__ = ["coupled_frequencies", "expected_identified_frequencies"]
+__all__ = ["coupled_frequencies", "coupled_frequency_band", "expected_identified_frequencies"]
 
 
 def coupled_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], positions,
@@ -173,12 +173,39 @@ def expected_identified_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence
     >>> bool(f[0] > bridge.frequencies(1)[0])
     True
     """
+    x, f = _along_crossing(bridge, vehicles, offsets, n_modes, n_positions)
+    # the trapezoidal mean over the crossing (uniform in time at constant speed)
+    return np.trapezoid(f, x, axis=0) / bridge.length
+
+
+def coupled_frequency_band(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
+                           offsets: Sequence[float] | None = None, n_modes: int = 3,
+                           n_positions: int = 41) -> tuple[np.ndarray, np.ndarray]:
+    """The lowest and highest coupled bridge-like frequencies (Hz) during a crossing.
+
+    The carrier of mode n sweeps through this band as the vehicle crosses; the peak of the
+    record lies in it, to the record's resolution. Arguments as for
+    `expected_identified_frequencies`; returns two (n_modes,) arrays (low, high).
+
+    Examples
+    --------
+    >>> import driveby as db
+    >>> bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
+    >>> low, high = db.coupled_frequency_band(bridge, db.SprungMass(1000.0, 170e3))
+    >>> [round(float(low[0]), 3), round(float(high[0]), 3)]   # bare at the ends, up at midspan
+    [3.829, 3.881]
+    """
+    _, f = _along_crossing(bridge, vehicles, offsets, n_modes, n_positions)
+    return f.min(axis=0), f.max(axis=0)
+
+
+def _along_crossing(bridge, vehicles, offsets, n_modes, n_positions):
+    """(x, f): the rear vehicle's front-contact positions from 0 to L (m) and the coupled
+    frequencies there (n_positions, n_modes) (Hz)."""
     fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
     off = np.zeros(len(fleet)) if offsets is None else finite_array("offsets", offsets, ndim=1)
     if off.size != len(fleet):
         raise InputError(f"`offsets` must hold one value per vehicle ({len(fleet)}).")
     x = np.linspace(0.0, bridge.length, positive_int("n_positions", n_positions))
     pos = off[:, None] + x[None, :]
-    f = coupled_frequencies(bridge, fleet, pos, n_modes)
-    # the trapezoidal mean over the crossing (uniform in time at constant speed)
-    return np.trapezoid(f, x, axis=0) / bridge.length
+    return x, coupled_frequencies(bridge, fleet, pos, n_modes)

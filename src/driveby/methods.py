@@ -9,18 +9,21 @@ method is one `Method` and one `register` call, and every column name is made by
 
 The outcome of a method for a mode is one of `OUTCOMES`, the same everywhere:
 
-* ``identified``: a peak was detected (above the false-alarm threshold) and lies within
-  `tolerance` of the coupled prediction;
+* ``identified``: a peak was detected (above the false-alarm threshold) and lies in the
+  `accepted` band of the coupled prediction;
 * ``misidentified``: detected, but farther than that (a driving harmonic, the vehicle, a
   roughness peak taken for the bridge);
 * ``hidden``: nothing detected;
 * ``unavailable``: the identification could not be made (a record too short, a failed
   subtraction, a vehicle without the parameters the method needs).
 
-The tolerance is ``max(TOLERANCE_CELLS / T, TOLERANCE_RELATIVE * f_c)``: one frequency
-resolution cell 1/T of the record (T its duration, s; a peak of a finite record is not
-located better than that), or 2 % of the coupled prediction f_c, whichever is larger
-(the coupled frequency itself moves by up to ~1-2 % along the crossing; docs/identification.md).
+The accepted band is ``[f_low - TOLERANCE_CELLS / T, f_high + TOLERANCE_CELLS / T]``:
+f_low and f_high the lowest and highest coupled frequency of the mode during the crossing
+(`driveby.coupled_frequency_band`: the carrier sweeps through them, so the record's peak
+lies between them), widened by one frequency-resolution cell 1/T of the record (T its
+duration, s; a peak of a finite record is not located better than that). A peak outside
+it belongs to something else: the mode's band is a few percent wide at most (Case 1: 3.829
+to 3.881 Hz for one car), while driving harmonics sit n v / L apart.
 """
 
 from __future__ import annotations
@@ -33,32 +36,31 @@ import numpy as np
 
 from .validation import InputError
 
-__all__ = ["MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "TOLERANCE_RELATIVE", "Column",
-           "Crossing", "Method", "methods", "outcome", "register", "tolerance", "unregister"]
+__all__ = ["MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "Column", "Crossing", "Method",
+           "accepted", "methods", "outcome", "register", "unregister"]
 
 #: The outcomes of a method for a mode, in the order maps and tables show them.
 OUTCOMES = ("identified", "misidentified", "hidden", "unavailable")
-#: Tolerance in frequency-resolution cells (1/T) of the record.
+#: Widening of the accepted band, in frequency-resolution cells (1/T) of the record.
 TOLERANCE_CELLS = 1.0
-#: Tolerance relative to the coupled prediction.
-TOLERANCE_RELATIVE = 0.02
 
 
-def tolerance(duration: float, coupled_hz) -> np.ndarray:
-    """Largest |f - f_coupled| (Hz) of an identification: ``max(TOLERANCE_CELLS /
-    duration, TOLERANCE_RELATIVE * coupled_hz)``; ``duration`` the record's (s)."""
-    return np.maximum(TOLERANCE_CELLS / float(duration),
-                      TOLERANCE_RELATIVE * np.asarray(coupled_hz, dtype=float))
+def accepted(duration: float, low_hz, high_hz) -> tuple[np.ndarray, np.ndarray]:
+    """The accepted band (Hz) of an identification: the coupled band ``[low_hz, high_hz]``
+    widened by ``TOLERANCE_CELLS / duration`` each side; ``duration`` the record's (s)."""
+    cell = TOLERANCE_CELLS / float(duration)
+    return (np.asarray(low_hz, dtype=float) - cell, np.asarray(high_hz, dtype=float) + cell)
 
 
-def outcome(available: bool, detected: bool, frequency_hz: float, coupled_hz: float,
-            tolerance_hz: float) -> str:
-    """The outcome (one of `OUTCOMES`) of one method for one mode."""
+def outcome(available: bool, detected: bool, frequency_hz: float, low_hz: float,
+            high_hz: float) -> str:
+    """The outcome (one of `OUTCOMES`) of one method for one mode, ``[low_hz, high_hz]``
+    the accepted band."""
     if not available:
         return "unavailable"
     if not detected:
         return "hidden"
-    return "identified" if abs(frequency_hz - coupled_hz) <= tolerance_hz else "misidentified"
+    return "identified" if low_hz <= frequency_hz <= high_hz else "misidentified"
 
 
 @dataclass(frozen=True)
@@ -79,7 +81,8 @@ MODE_QUANTITIES: tuple[tuple[str, str, str], ...] = (
     ("frequency", "Hz", "the detected frequency (NaN if none)"),
     ("error", "Hz", "detected minus the bare bridge's frequency"),
     ("coupled_error", "Hz", "detected minus the coupled prediction"),
-    ("tolerance", "Hz", "largest |coupled_error| of an identification"),
+    ("accepted_low", "Hz", "lower end of the accepted band"),
+    ("accepted_high", "Hz", "upper end of the accepted band"),
     ("visibility", "dB", "peak over the noise floor in the search window"),
 )
 

@@ -276,13 +276,18 @@ def _identify(args) -> int:
             expected = [float(x) for x in args.expected.split(",")]
         except ValueError:
             raise InputError(f"--expected must be comma-separated numbers, got {args.expected!r}.") from None
+    from ..methods import methods
+
+    # without a bridge and vehicle model there is no coupled prediction to judge the
+    # frequencies against: "identified" here is the detection (Identification.identified)
+    declared = {m.name: m for m in methods()}
     t, acc = rec.time, rec.acceleration
     if acc.shape[0] > 2:
         raise InputError(f"{str(args.record)!r} holds {acc.shape[0]} vehicles' records; identify "
                          "takes one vehicle, or two (rear first) to subtract.")
     if args.spacing is not None and not args.spacing > 0:
         raise InputError(f"--spacing must be > 0 (m), got {args.spacing}.")
-    label = "single"
+    label = declared["single"].title
     if acc.shape[0] == 2:
         from ..pair import subtract_records
 
@@ -293,7 +298,7 @@ def _identify(args) -> int:
         else:
             raise InputError("two vehicles: the record needs position_0/1 columns or --spacing.")
         pair = subtract_records(t, xr, acc[0], t, xf, acc[1])
-        t, a, label = pair.time, pair.acceleration, "subtracted pair"
+        t, a, label = pair.time, pair.acceleration, declared["pair"].title
     else:
         a = acc[0]
     if args.mass is not None or args.stiffness is not None:
@@ -303,12 +308,12 @@ def _identify(args) -> int:
         from ..vehicles import SprungMass
 
         a = contact_point_acceleration(t, a, SprungMass(args.mass, args.stiffness, args.damping))
-        label += ", contact point"
+        label += ", " + declared["contact"].title
     idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency,
                    false_alarm=args.false_alarm)
     rows = idn.mode_rows()
     print(f"{label}: {t.size} samples, {t[-1] - t[0]:.3g} s, resolution {idn.resolution:.3g} Hz")
-    print(f"{'mode':>4} {'expected':>9} {'found':>9} {'vis dB':>7} {'thr dB':>7}  identified")
+    print(f"{'mode':>4} {'expected':>9} {'found':>9} {'vis dB':>7} {'thr dB':>7}  detected")
     for r in rows:
         print(f"{r['mode']:>4} {r['expected_hz']:9.3f} {r['frequency_hz']:9.3f} "
               f"{r['visibility_db']:7.1f} {r['threshold_db']:7.1f}  {'yes' if r['identified'] else 'no'}")

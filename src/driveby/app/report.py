@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..methods import TOLERANCE_CELLS, TOLERANCE_RELATIVE, methods
+from ..methods import TOLERANCE_CELLS, methods
 from ..validation import InputError
 from .sweep import error_table, identification_table, read_rows
 
@@ -195,11 +195,12 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
     parts = [f"<h1>driveby sweep report</h1><p>{len(rows)} points from {html.escape(str(sweep_dir))}. "
              "Each cell: fraction of seeds in which the bridge mode was identified, its 95 % "
              "Wilson interval, and the number of seeds. <b>Identified</b>: a peak detected "
-             "above the threshold (false-alarm probability as configured) within "
-             f"max({TOLERANCE_CELLS:g}/T, {100 * TOLERANCE_RELATIVE:g} % of f) of the coupled "
-             "prediction (T the record's duration); <b>misidentified</b>: detected, but "
-             "farther (a driving harmonic, the vehicle or a roughness peak taken for the "
-             "bridge), shown in the map beside each; <b>hidden</b>: nothing detected; "
+             "above the threshold (false-alarm probability as configured) between the lowest "
+             "and highest coupled bridge-vehicle frequency of the mode during the crossing, "
+             f"widened by {TOLERANCE_CELLS:g}/T each side (T the record's duration, 1/T its "
+             "resolution); <b>misidentified</b>: detected, but outside that band (a driving "
+             "harmonic, the vehicle or a roughness peak taken for the bridge), shown in the "
+             "map beside each; <b>hidden</b>: nothing detected; "
              "identifications that could not be made are not trials.</p>",
              "<p>Methods: " + "; ".join(f"{html.escape(m.title)} ({html.escape(m.needs)})"
                                        for m in methods()) + ".</p>"]

@@ -384,8 +384,14 @@ AMBIGUITIES = [
 ]
 
 
+#: P(f_b,1 identified) on classes B and C at 2 m/s in the 288-point sweep of
+#: docs/sweep-paper-preset (f_v above / below f_b,1), quoted beside the small study.
+SWEEP_288_HIGH, SWEEP_288_LOW = "0.38", "0.12"
+
+
 def identifiability(seeds=range(1, 5)) -> Section:
     """A small study: single / pair / contact over classes, vehicle frequency and seeds."""
+    from ..methods import methods
     from .report import map_figure
     from .sweep import evaluate_point, parse_spec
 
@@ -399,13 +405,18 @@ def identifiability(seeds=range(1, 5)) -> Section:
 
     rows = pd.DataFrame([evaluate_point(spec, p) for p in spec.points()])
     sec.images.append(_png(map_figure(rows, ("road_class", "frequency_ratio"))))
+    single, pair = (next(m for m in methods() if m.name == n) for n in ("single", "pair"))
     rough = rows[rows.road_class != "A"]
-    low = rough[rough.vehicle_frequency < 3].single_identified_1.mean()
-    high = rough[rough.vehicle_frequency > 3].single_identified_1.mean()
-    pair = rough.pair_identified_1.mean()
+    hit = single.column("identified", 1)
+    low = rough[rough.vehicle_frequency < 3][hit].mean()
+    high = rough[rough.vehicle_frequency > 3][hit].mean()
+    p_pair = rough[pair.column("identified", 1)].mean()
+    p_single = rough[hit].mean()
+    wrong = rough[single.column("misidentified", 1)].mean()
     sec.numbers = {"classes_BC_single_f_b1_low_fv": float(low),
                    "classes_BC_single_f_b1_high_fv": float(high),
-                   "classes_BC_pair_f_b1": float(pair), "runs": len(rows)}
+                   "classes_BC_pair_f_b1": float(p_pair),
+                   "classes_BC_single_f_b1_misidentified": float(wrong), "runs": len(rows)}
     from .sweep import wilson_interval
 
     n_low = int((rough.vehicle_frequency < 3).sum())
@@ -416,11 +427,13 @@ def identifiability(seeds=range(1, 5)) -> Section:
         ("a vehicle frequency above f_b,1 identifies f_b,1 more often (classes B, C)",
          "holds" if high > low else "does not hold",
          f"{high:.2f} [{ci_high[0]:.2f}, {ci_high[1]:.2f}] (n = {n_high}) vs {low:.2f} "
-         f"[{ci_low[0]:.2f}, {ci_low[1]:.2f}] (n = {n_low}): a small sample; the 288-point sweep "
-         "(docs/sweeps.md, 8 seeds, 3 speeds) gives 0.38 vs 0.12 at this speed"),
+         f"[{ci_low[0]:.2f}, {ci_low[1]:.2f}] (n = {n_low}) identified within tolerance of the "
+         f"coupled frequency: a small sample; the 288-point sweep (docs/sweeps.md, 8 seeds, "
+         f"3 speeds) gives {SWEEP_288_HIGH} vs {SWEEP_288_LOW} at this speed"),
         ("two vehicles identify f_b,1 more often on rough roads (classes B, C)",
-         "holds" if pair > rough.single_identified_1.mean() else "does not hold",
-         f"pair {pair:.2f} vs single {rough.single_identified_1.mean():.2f} of runs"),
+         "holds" if p_pair > p_single else "does not hold",
+         f"pair {p_pair:.2f} vs single {p_single:.2f} of runs identified (single "
+         f"misidentified: {wrong:.2f})"),
     ]
     return sec
 

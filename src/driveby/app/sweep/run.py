@@ -172,13 +172,16 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
 
 @functools.lru_cache(maxsize=64)
 def _coupled_cached(bridge, vehicles: tuple, offsets: tuple, n: int) -> tuple:
-    from ...coupled import expected_identified_frequencies
+    from ...coupled import coupled_frequency_band, expected_identified_frequencies
 
-    return tuple(expected_identified_frequencies(bridge, list(vehicles), list(offsets), n))
+    mean = expected_identified_frequencies(bridge, list(vehicles), list(offsets), n)
+    low, high = coupled_frequency_band(bridge, list(vehicles), list(offsets), n)
+    return tuple(mean), tuple(low), tuple(high)
 
 
 def _coupled(bridge, vehicles: tuple, offsets: tuple, n: int) -> np.ndarray:
-    """The averaged coupled frequencies, computed once per (bridge, vehicles, spacing)."""
+    """(3, n) Hz: the coupled frequencies averaged over the crossing, and their lowest and
+    highest values during it; computed once per (bridge, vehicles, spacing)."""
     return np.asarray(_coupled_cached(bridge, vehicles, offsets, n))
 
 
@@ -186,7 +189,8 @@ def _coupled(bridge, vehicles: tuple, offsets: tuple, n: int) -> np.ndarray:
 class _Measured:
     """A point's row before identification: its columns so far, the record of each method
     (time (s), acceleration (m/s^2)) or the reason there is none, and the coupled
-    frequencies each method should find (Hz)."""
+    frequencies each method should find (Hz): (3, n_modes) per method, the average over the
+    crossing and the lowest and highest during it."""
 
     point: dict
     row: dict
@@ -236,8 +240,8 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: _Histories,
     predicted = {"single": _coupled(bridge, (car,), (0.0,), n),
                  "pair": _coupled(bridge, (car, car), (0.0, s), n)}
     for k in range(n):
-        row[f"coupled_frequency_{k + 1}"] = float(predicted["single"][k])
-        row[f"pair_coupled_frequency_{k + 1}"] = float(predicted["pair"][k])
+        row[f"coupled_frequency_{k + 1}"] = float(predicted["single"][0, k])
+        row[f"pair_coupled_frequency_{k + 1}"] = float(predicted["pair"][0, k])
     coupled = {m.name: predicted[m.coupled] for m in methods()}
     return _Measured(point, row, records, coupled)
 
@@ -248,7 +252,7 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     the finished rows. A batch that cannot be identified (an ``InputError``) is identified
     record by record, so each row carries its own reason."""
     from ...identification import identify, identify_batch, records_per_stack
-    from ...methods import methods, tolerance
+    from ...methods import accepted, methods
     from ...methods import outcome as mode_outcome
 
     n = spec.n_modes
@@ -295,12 +299,13 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
             modes = [None] * n if isinstance(got, str) else got
             rec = m.records[decl.name]
             duration = rec[0][-1] - rec[0][0] if not isinstance(rec, str) else math.nan
-            tol = tolerance(duration, m.coupled[decl.name])
+            mean, low, high = m.coupled[decl.name]
+            low, high = accepted(duration, low, high)
             for k, md in enumerate(modes):
                 detected = md is not None and md["identified"]
                 f_k = md["frequency_hz"] if md is not None and detected else math.nan
-                f_c = m.coupled[decl.name][k]
-                result = mode_outcome(md is not None, detected, f_k, f_c, tol[k])
+                f_c = mean[k]
+                result = mode_outcome(md is not None, detected, f_k, low[k], high[k])
                 col = functools.partial(decl.column, mode=k + 1)
                 row[col("outcome")] = result
                 row[col("identified")] = int(result == "identified")
@@ -309,7 +314,8 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
                 row[col("frequency")] = f_k
                 row[col("error")] = f_k - fb[k]
                 row[col("coupled_error")] = f_k - f_c
-                row[col("tolerance")] = float(tol[k])
+                row[col("accepted_low")] = float(low[k])
+                row[col("accepted_high")] = float(high[k])
                 row[col("visibility")] = md["visibility_db"] if md is not None else math.nan
         rows.append(row)
     return rows
