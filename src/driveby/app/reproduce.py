@@ -386,7 +386,7 @@ AMBIGUITIES = [
 
 #: P(f_b,1 identified) on classes B and C at 2 m/s in the 288-point sweep of
 #: docs/sweep-paper-preset (f_v above / below f_b,1), quoted beside the small study.
-SWEEP_288_HIGH, SWEEP_288_LOW = "0.38", "0.12"
+SWEEP_288_HIGH, SWEEP_288_LOW = "0.44", "0.06"
 
 
 def identifiability(seeds=range(1, 5)) -> Section:
