@@ -19,7 +19,24 @@ VBI2D = {
                       [39089.84, 78750.25, 65113.14, 51952.97, 38792.79]),
     "vbi2d-2A3-G113-A01": ([1.4161, 1.5487, 4.7262, 8.8508, 10.5299, 12.0462, 32.7527],
                            [52150.10, 82472.35, 85925.85, 85925.85, 85925.85]),
+    # the example trucks (not literature values): the frequencies and loads of an
+    # independent planar model of the same inputs (three-axle) and of VBI-2D's matrices
+    # for them (two tandems), as given with the examples
+    "example-rigid-3axle-26t": ([1.1300, 1.5468, 8.8373, 10.2141, 20.0982],
+                                [71456.61, 91801.70, 91801.70]),
+    "example-tractor-2tandem-40t": ([1.4363, 2.3163, 6.0822, 8.9061, 10.7849, 12.1867, 19.3539,
+                                     19.3539],
+                                    [59420.53, 79861.31, 79861.31, 88345.18, 88345.18]),
 }
+
+
+@pytest.mark.parametrize("name", ["example-rigid-3axle-26t", "example-tractor-2tandem-40t"])
+def test_example_trucks_say_they_are_examples(name):
+    from driveby.trucks import PRESET_SOURCES
+
+    assert "EXAMPLE" in Truck.preset(name).name and "not a measured vehicle" in \
+        Truck.preset(name).name
+    assert PRESET_SOURCES[name].startswith("EXAMPLE, not literature values")
 
 
 @pytest.mark.parametrize("name", sorted(VBI2D))

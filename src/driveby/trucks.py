@@ -377,7 +377,35 @@ def _vbi2d_2axle_e01() -> Truck:
     return Truck((body,), axles=axles, name="VBI-2D two-axle truck (E01 values)")
 
 
+def _example_rigid_3axle_26t() -> Truck:
+    """EXAMPLE, not a measured or published vehicle: a three-axle rigid truck (6x4, 26 t)
+    with a steer axle and a walking-beam tandem; per-axle values of the VBI-2D examples,
+    body mass for a common European gross weight, geometry for typical axle spacings."""
+    body = Body("body", 23100.0, 122000.0, 3.7)
+    steer = Axle(0.0, "body", 700.0, 400e3, 1e3, 1.75e6, 10e3)
+    tandem = AxleGroup(5.175, "body", 2200.0, 200.0, 2.0e6, 2e3, (-0.675, 0.675), 3.5e6, 10e3)
+    return Truck((body,), axles=(steer,), groups=(tandem,),
+                 name="EXAMPLE three-axle rigid truck, 26 t (not a measured vehicle)")
+
+
+def _example_tractor_2tandem_40t() -> Truck:
+    """EXAMPLE, not a measured or published vehicle: a 5-axle tractor-semitrailer (40 t)
+    with a steer axle, a tandem drive group and a tandem trailer group (the layout of
+    VBI-2D's Vehicle_3A2_G_1_2_2, which ships no values)."""
+    tractor, trailer = Body("tractor", 4500.0, 4604.0, 1.6), Body("trailer", 31450.0, 16302.0,
+                                                                  7.3)
+    steer = Axle(0.0, "tractor", 700.0, 400e3, 1e3, 1.75e6, 10e3)
+    drive = AxleGroup(3.8, "tractor", 2200.0, 200.0, 2.0e6, 2e3, (-0.65, 0.65), 3.5e6, 10e3)
+    rear = AxleGroup(11.1, "trailer", 1500.0, 200.0, 1.5e6, 2e3, (-0.65, 0.65), 3.5e6, 10e3)
+    return Truck((tractor, trailer), axles=(steer,), groups=(drive, rear),
+                 hinges=(Hinge(3.1, "tractor", "trailer"),),
+                 name="EXAMPLE 5-axle tractor-semitrailer with two tandems, 40 t (not a "
+                      "measured vehicle)")
+
+
 _PRESETS = {
+    "example-rigid-3axle-26t": _example_rigid_3axle_26t,
+    "example-tractor-2tandem-40t": _example_tractor_2tandem_40t,
     "vbi2d-2A3-A01": _vbi2d_2a3_a01,
     "vbi2d-2A3-E01": _vbi2d_2a3_e01,
     "vbi2d-2A3-G113-A01": _vbi2d_2a3_g113_a01,
@@ -386,6 +414,15 @@ _PRESETS = {
 
 #: Where every preset's parameters come from.
 PRESET_SOURCES = {
+    "example-rigid-3axle-26t": "EXAMPLE, not literature values: no published parameter set "
+                               "for this layout could be read; per-axle values of the VBI-2D "
+                               "examples, body mass for a 26 t gross weight, typical geometry. "
+                               "Frequencies and loads checked against an independent planar "
+                               "model of the same inputs",
+    "example-tractor-2tandem-40t": "EXAMPLE, not literature values: the layout of VBI-2D's "
+                                   "Vehicle_3A2_G_1_2_2 (no values shipped) with example values "
+                                   "for a 40 t gross weight; frequencies and loads checked "
+                                   "against VBI-2D's matrices for these inputs",
     "vbi2d-2A3-A01": "VBI-2D (D. Cantero, NTNU), model Vehicle_2A3 with the values of its input "
                      "script A01_VBI_input_and_run.m: 5-axle tractor-semitrailer, independent axles",
     "vbi2d-2A3-E01": "VBI-2D, model Vehicle_2A3 with the values of its example E01_Example.m",
