@@ -20,6 +20,14 @@ def test_documented_scenarios_run(example, tmp_path):
     assert summary["n_steps"] > 100
     assert (out / "result.nc").is_file() and (out / "vehicle_0.png").is_file()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]
+    # the run's report: one figure per vehicle and the bridge's, an identification table
+    # per vehicle in the outcome vocabulary of every report
+    page = (out / "report.html").read_text()
+    n_vehicles = len(summary["max_abs_vehicle_acceleration_m_per_s2"])
+    assert page.count("data:image/png;base64,") == n_vehicles + 1
+    assert page.count("<th>outcome</th>") == n_vehicles
+    cells = sum(page.count(f"<td>{w}</td>") for w in ("identified", "misidentified", "hidden"))
+    assert cells == 3 * n_vehicles  # one outcome for each of three modes
 
 
 def test_example_scenario_is_the_documented_file(capsys):

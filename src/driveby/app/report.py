@@ -16,6 +16,7 @@ import numpy as np
 
 from ..methods import TOLERANCE_CELLS, methods
 from ..validation import InputError
+from .html_page import figure, page
 from .sweep import error_table, identification_table, read_rows
 
 __all__ = ["LABELS", "LAYOUTS", "curve_figure", "label", "map_figure", "select",
@@ -159,12 +160,6 @@ def _accuracy_html(rows, by: tuple[str, str], n_modes: int) -> str:
     return "".join(out)
 
 
-def _png(fig) -> str:
-    from .plotting import png_base64
-
-    return png_base64(fig)
-
-
 def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | None = None,
                  curve: str | None = None, where: dict | None = None) -> Path:
     """Render ``sweep_dir``'s rows as ``report.html`` (figures embedded); returns its path.
@@ -212,17 +207,14 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
         if all(c in rows.columns for c in by):
             title = f"{label(by[0])} × {label(by[1])}"
             parts.append(f"<h2>{html.escape(title)}</h2>"
-                         f"<img alt='{html.escape(title)}' src='data:image/png;base64,"
-                         f"{_png(map_figure(rows, by, n_modes))}'>"
-                         f"<img alt='{html.escape(title)}, misidentified' "
-                         "src='data:image/png;base64,"
-                         f"{_png(map_figure(rows, by, n_modes, 'misidentified'))}'>")
+                         + figure(map_figure(rows, by, n_modes), title)
+                         + figure(map_figure(rows, by, n_modes, "misidentified"),
+                                  f"{title}, misidentified"))
     key = curve or "speed"
     if key in rows.columns:
         title = f"P(identified) against {label(key)}"
         parts.append(f"<h2>{html.escape(title)}</h2><p>Shaded: 95 % Wilson intervals.</p>"
-                     f"<img alt='{html.escape(title)}' src='data:image/png;base64,"
-                     f"{_png(curve_figure(rows, key, n_modes))}'>")
+                     + figure(curve_figure(rows, key, n_modes), title))
     if all(c in rows.columns for c in layouts[0]) and first.column("coupled_error", 1) in rows:
         parts.append(_accuracy_html(rows, layouts[0], n_modes))
     summary = ["<h2>Overall</h2><p>Fraction of rows identified / misidentified.</p>"
@@ -234,14 +226,11 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
                         for k in range(n_modes))
         summary.append(f"<tr><td>{html.escape(method.title)}</td>{cells}</tr>")
     parts.append("".join(summary) + "</table>")
-    page = ("<!doctype html><html><head><meta charset='utf-8'><title>driveby sweep report"
-            "</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
-            "td,th{border:1px solid #bbb;padding:3px 8px}table{border-collapse:collapse}"
-            "</style></head><body>" + "".join(parts) + "</body></html>")
+    text = page("driveby sweep report", parts)
     if out_file:
-        write_text(target, page)
+        write_text(target, text)
         return target
-    _write_in_sweep(Path(sweep_dir), target, page)
+    _write_in_sweep(Path(sweep_dir), target, text)
     return target
 
 

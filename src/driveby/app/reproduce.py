@@ -519,10 +519,12 @@ def write(sections: list[Section], out_dir: Path) -> dict:
              + "</ul><h2>The paper's ambiguities and the choices made</h2><ul>"
              + "".join(f"<li>{html.escape(c)}</li>" for c in AMBIGUITIES)
              + "</ul><p>Details: docs/conventions.md and docs/identification.md.</p>"]
+    from .html_page import figure_png
+
     for s in sections:
         parts.append(f"<h2>{html.escape(s.title)}</h2><p><b>Paper:</b> {html.escape(s.paper)}</p>")
         for img in s.images:
-            parts.append(f"<img alt='{html.escape(s.title)}' src='data:image/png;base64,{img}'>")
+            parts.append(figure_png(img, s.title))
         if s.verdicts:
             parts.append("<table><tr><th>claim</th><th>driveby</th><th>numbers</th></tr>" + "".join(
                 f"<tr><td>{html.escape(c)}</td><td>{v}</td><td>{html.escape(w)}</td></tr>"
@@ -531,9 +533,7 @@ def write(sections: list[Section], out_dir: Path) -> dict:
             parts.append("<table>" + "".join(
                 "<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in row) + "</tr>"
                 for row in s.table) + "</table>")
-    page = ("<!doctype html><html><head><meta charset='utf-8'><title>driveby reproduction"
-            "</title><style>body{font-family:sans-serif;max-width:1200px;margin:auto}img{max-width:100%}"
-            "td,th{border:1px solid #bbb;padding:3px 6px}table{border-collapse:collapse;margin:8px 0}"
-            "</style></head><body>" + "".join(parts) + "</body></html>")
-    write_text(out_dir / "report.html", page)
+    from .html_page import page
+
+    write_text(out_dir / "report.html", page("driveby reproduction", parts))
     return summary

@@ -400,7 +400,71 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
         summary["max_abs_support_reaction_N"] = np.max(np.abs(res.support_reactions),
                                                        axis=1).tolist()
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+    write_text(out_dir / "report.html", _report(sc, res, out_dir))
     return summary
+
+
+def _report(sc: Scenario, res, out_dir: Path) -> str:
+    """report.html of one run: the model, each vehicle's figure, expected frequencies and
+    identification (outcomes against the coupled band of the whole fleet), the bridge."""
+    import base64
+    import html
+
+    from ..coupled import coupled_frequency_band, expected_identified_frequencies
+    from ..identification import identify
+    from ..methods import accepted, outcome
+    from ..spectra import expected_frequencies
+    from .html_page import figure_png, page, table
+
+    n = 3
+    fb = sc.bridge.frequencies(n)
+    v = float(res.speed.speed(0.0))
+    parts = ["<h1>driveby simulation</h1>",
+             table(["bridge", "speed (m/s, at t = 0)", "road", "steps", "dt (s)"],
+                   [[f"{sc.bridge.length:g} m, {sc.bridge.n_elements} elements, f_b = "
+                     + ", ".join(f"{f:.3f}" for f in fb) + " Hz", f"{v:g}",
+                     sc.road.description, res.time.size, f"{res.dt:.3g}"]])]
+    vehicles, offsets = list(sc.vehicles), list(sc.offsets)
+    mean = expected_identified_frequencies(sc.bridge, vehicles, offsets, n)
+    low, high = coupled_frequency_band(sc.bridge, vehicles, offsets, n)
+    parts.append("<p>Coupled bridge-like frequencies with every vehicle on its path: "
+                 + ", ".join(f"{m:.3f} Hz (band {lo:.3f}-{hi:.3f})"
+                             for m, lo, hi in zip(mean, low, high, strict=True))
+                 + ". A mode is <b>identified</b> when a peak is detected above the threshold "
+                 "inside its band widened by 1/T each side, <b>misidentified</b> when detected "
+                 "outside it, <b>hidden</b> when nothing is detected.</p>")
+    for i, veh in enumerate(vehicles):
+        parts.append(f"<h2>vehicle {i}: {html.escape(type(veh).__name__)}, offset "
+                     f"{offsets[i]:g} m</h2>")
+        png = out_dir / f"vehicle_{i}.png"
+        if png.is_file():
+            parts.append(figure_png(base64.b64encode(png.read_bytes()).decode(), png.name))
+        exp = expected_frequencies(sc.bridge, veh, v, sc.road)
+        parts.append("<p>Expected: vehicle " + ", ".join(f"{f:.3f}" for f in exp.vehicle)
+                     + " Hz; shifted bridge f_b,n -+ n v/(2L) "
+                     + ", ".join(f"{a:.3f}/{b:.3f}" for a, b in
+                                 zip(exp.shifted_lower, exp.shifted_upper, strict=True))
+                     + " Hz; roughness band " + "-".join(f"{f:.3g}" for f in exp.roughness_band)
+                     + " Hz.</p>")
+        on = res.on_bridge(i)
+        t, a = res.time[on], res.vehicle_acceleration[i][on]
+        try:
+            idn = identify(t, a, v, sc.bridge.length, fb, float(veh.frequencies()[0]))
+        except InputError as exc:
+            parts.append(f"<p>Identification unavailable: {html.escape(str(exc))}</p>")
+            continue
+        lo, hi = accepted(t[-1] - t[0], low, high)
+        rows = [[r["mode"], f"{r['expected_hz']:.3f}", f"{r['frequency_hz']:.3f}",
+                 f"{r['visibility_db']:.1f}", f"{r['threshold_db']:.1f}",
+                 outcome(True, r["identified"], r["frequency_hz"], lo[k], hi[k])]
+                for k, r in enumerate(idn.mode_rows())]
+        parts.append(table(["mode", "f_b (FE, Hz)", "found (Hz)", "visibility (dB)",
+                            "threshold (dB)", "outcome"], rows))
+    png = out_dir / "bridge_deflection.png"
+    if png.is_file():
+        parts.append("<h2>bridge</h2>" + figure_png(base64.b64encode(png.read_bytes()).decode(),
+                                                      png.name))
+    return page("driveby simulation", parts)
 
 
 def _plots(res, out_dir: Path) -> None:
