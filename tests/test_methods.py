@@ -110,3 +110,20 @@ def test_a_registered_method_reaches_the_rows_and_the_report(tmp_path, toy):
     assert page.count("toy method: P(") == 0  # titles are drawn into the figures, not text
     with pytest.raises(sweep_run.InputError, match="new identifier"):
         dm.register(dm.Method("toy", "again", "", "single", _doubled))
+
+
+def test_a_trucks_record_lasts_until_its_rear_axle_leaves():
+    # one definition of "on the bridge" for every reader: front contact at 0 to rear
+    # contact at L; a 12.8 m truck's record on a 30 m bridge spans 42.8 m of front travel
+    import driveby as db
+
+    truck = db.Truck.preset("vbi2d-2A3-A01")
+    x = np.linspace(-10.0, 60.0, 7001)  # front contact, 1 cm apart
+    t = x / 10.0
+    crossing = dm.Crossing((t, np.sin(t), x), None, truck, 30.0)
+    tt, _ = dm.methods()[0].record(crossing)
+    front = tt * 10.0
+    assert front[0] == pytest.approx(0.0, abs=1e-9)
+    assert front[-1] == pytest.approx(30.0 + truck.length, abs=0.01)  # one sample spacing
+    res_rule = db.bridge.vehicle_on_bridge(x, x - truck.length, 30.0)
+    assert res_rule.sum() == tt.size

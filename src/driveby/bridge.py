@@ -31,7 +31,7 @@ from .validation import (
 )
 
 __all__ = ["DENSE_EIGEN_LIMIT", "DENSE_LIMIT", "FINE_MESH", "ON_BRIDGE_TOLERANCE", "Bridge", "ModalResult",
-           "hermite", "on_bridge"]
+           "hermite", "on_bridge", "vehicle_on_bridge"]
 
 
 #: Largest number of DOFs returned as dense matrices by ``Bridge.matrices`` (0.6 GB for K,
@@ -47,6 +47,16 @@ def on_bridge(x, length: float) -> np.ndarray:
     ``ON_BRIDGE_TOLERANCE``."""
     xa = np.asarray(x, dtype=float)
     return (xa >= -ON_BRIDGE_TOLERANCE) & (xa <= length + ON_BRIDGE_TOLERANCE)
+
+
+def vehicle_on_bridge(front_x, rear_x, length: float) -> np.ndarray:
+    """True while a vehicle is on a bridge of ``length`` (m): from its front contact
+    (at ``front_x``, m) reaching x = 0 to its rear contact (``rear_x``) reaching x = L —
+    the one definition of a vehicle's record "on the bridge" (results, sweeps, reproduce);
+    ends within ``ON_BRIDGE_TOLERANCE``."""
+    front = np.asarray(front_x, dtype=float)
+    rear = np.asarray(rear_x, dtype=float)
+    return (front >= -ON_BRIDGE_TOLERANCE) & (rear <= length + ON_BRIDGE_TOLERANCE)
 
 
 #: Elements per span beyond which a MeshWarning says that round-off dominates (the static

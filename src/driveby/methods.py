@@ -111,7 +111,10 @@ class Crossing:
 
 
 def _on_bridge(crossing: Crossing, t, a, x):
-    on = (x >= 0) & (x <= crossing.bridge_length)
+    from .bridge import vehicle_on_bridge
+
+    # the contacts follow one path: the rear one is the vehicle's length behind the front
+    on = vehicle_on_bridge(x, x - crossing.vehicle.length, crossing.bridge_length)
     return t[on], a[on]
 
 

@@ -13,13 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from .bridge import ON_BRIDGE_TOLERANCE, Bridge, hermite
+from .bridge import ON_BRIDGE_TOLERANCE, Bridge, hermite, vehicle_on_bridge
 from .kinematics import SpeedProfile
 from .road import RoadProfile
 from .spectra import Spectrum, amplitude_spectrum
 from .time_step import TimeStepRule
 from .validation import InputError
-from .vehicles import Vehicle
+from .vehicles import GRAVITY, Vehicle
 
 __all__ = ["ON_BRIDGE_TOLERANCE", "Amplification", "Crossing", "SimulationResult", "VehicleResponse"]
 
@@ -112,9 +112,7 @@ class Crossing:
         x = 0 to its rear contact reaching x = L."""
         self._check_vehicle(i)
         rows = self.contact_x[self.contact_vehicle == i]
-        # from the front contact reaching x = 0 to the rear contact reaching x = L
-        return (rows[0] >= -ON_BRIDGE_TOLERANCE) & (rows[-1] <= self.bridge_length
-                                                    + ON_BRIDGE_TOLERANCE)
+        return vehicle_on_bridge(rows[0], rows[-1], self.bridge_length)
 
     def _check_vehicle(self, i: int) -> None:
         if not (isinstance(i, (int, np.integer)) and 0 <= i < self.n_vehicles):
@@ -154,7 +152,7 @@ class SimulationResult(Crossing):
     bridge_dof_displacement: np.ndarray | None = field(default=None, repr=False)
     bridge_dof_acceleration: np.ndarray | None = field(default=None, repr=False)
     bridge_dof_velocity: np.ndarray | None = field(default=None, repr=False)
-    gravity: float = 9.81
+    gravity: float = GRAVITY
     approach_length: float = 0.0
     exit_length: float = 0.0
 

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ..bridge import vehicle_on_bridge
 from ..identification import identify
 from ..pair import PairWarning, spacing_factor, subtract_pair
 from ..presets import (
@@ -345,7 +346,7 @@ def realistic(bridge, seeds=range(1, 6)) -> Section:
                 xs = [np.interp(rec[i][0], res.time, res.front_contact_x[i]) for i in (0, 1)]
                 pair = subtract_records(rec[0][0], xs[0], rec[0][1], rec[1][0], xs[1], rec[1][1],
                                         window=(0.0, bridge.length))
-                on = (xs[0] >= 0) & (xs[0] <= bridge.length)
+                on = vehicle_on_bridge(xs[0], xs[0] - car.length, bridge.length)
                 orig += _ident(rec[0][0][on], rec[0][1][on], bridge, car.frequency).identified
                 sub += _ident(pair.time, pair.acceleration, bridge, car.frequency).identified
             rows.append([c, f"{damping:g}", " / ".join(map(str, orig)),
