@@ -184,8 +184,30 @@ def coupled_frequency_band(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle]
     """The lowest and highest coupled bridge-like frequencies (Hz) during a crossing.
 
     The carrier of mode n sweeps through this band as the vehicle crosses; the peak of the
-    record lies in it, to the record's resolution. Arguments as for
-    `expected_identified_frequencies`; returns two (n_modes,) arrays (low, high).
+    record lies in it, to the record's resolution (the accepted band of an
+    identification, driveby.methods).
+
+    Parameters
+    ----------
+    bridge : Bridge
+    vehicles : Vehicle or sequence of Vehicle
+        Rear first.
+    offsets : sequence of float, optional
+        Front-contact offset (m) of each vehicle ahead of the rear one (default 0).
+    n_modes : int
+    n_positions : int
+        Positions of the rear vehicle's front contact, from x = 0 to x = L, at which the
+        coupled frequencies are evaluated.
+
+    Returns
+    -------
+    low, high : ndarray
+        (n_modes,) the lowest and highest coupled frequency of each mode (Hz).
+
+    Raises
+    ------
+    InputError
+        Offsets of the wrong length, bad counts.
 
     Examples
     --------

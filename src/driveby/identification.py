@@ -41,18 +41,19 @@ from typing import Any
 
 import numpy as np
 
-from .detection import (
-    CELLS_PER_BIN,
-    HANN_CORRELATION,
-    MEDIAN_EFFICIENCY,
-    ZERO_PAD,
-    blind_floors,
-    floor_rows,
-    threshold_db,
-    thresholds_db,
+from .detection import CELLS_PER_BIN, HANN_CORRELATION, MEDIAN_EFFICIENCY, ZERO_PAD, threshold_db
+from .search import (
+    BlindPeaks,
+    ModeEstimates,
+    Settings,
+    blind_search,
+    expected_modes,
+    settings,
+    shift,
+    vehicle_peak,
 )
 from .spectra import Spectrum, stacked_spectra
-from .validation import InputError, finite_array, positive
+from .validation import InputError
 
 __all__ = [
     "CELLS_PER_BIN", "HANN_CORRELATION", "MAX_ABS_ACCELERATION", "MEDIAN_EFFICIENCY",
@@ -194,21 +195,6 @@ def _uniform_grid(t: np.ndarray, resample: bool) -> np.ndarray | None:
         tu = np.arange(t[0], t[-1] + 0.5 * step, step)
         return tu[tu <= t[-1]]
     return None
-
-
-def _refine_at(f: np.ndarray, amps: np.ndarray, rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """Peak frequencies of records ``rows`` at bins ``idx``, each refined by a parabola
-    through its log amplitudes at bins i-1, i, i+1 (the bin itself at the ends)."""
-    rows, idx = np.asarray(rows, dtype=int), np.asarray(idx, dtype=int)
-    nf = amps.shape[1]
-    j = np.clip(idx, 1, nf - 2)
-    y0, y1, y2 = (np.log(np.maximum(amps[rows, j + d], 1e-300)) for d in (-1, 0, 1))
-    den = y0 - 2 * y1 + y2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        off = np.where(den < 0, 0.5 * (y0 - y2) / den, 0.0)
-    df = f[1] - f[0]
-    inner = (idx > 0) & (idx < nf - 1)
-    return np.where(inner, f[idx] + np.clip(off, -0.5, 0.5) * df, f[idx])
 
 
 def _check_stack(time, accelerations, resample: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -354,150 +340,48 @@ def _identify_stack(t: np.ndarray, accelerations: np.ndarray, speed, bridge_leng
                     vehicle_frequency, false_alarm, band, search_width,
                     driving_harmonics) -> list[Identification]:
     """The identification of every row of ``accelerations`` (checked records on the
-    uniform time base ``t``)."""
-    duration = float(t[-1] - t[0] + (t[1] - t[0]))
-    res = 1.0 / duration
-    fs = 1.0 / (t[1] - t[0])
-    v = None if speed is None else positive("speed", speed)
-    ell = None if bridge_length is None else positive("bridge_length", bridge_length)
-    exp = np.zeros(0) if expected is None else np.atleast_1d(finite_array("expected", expected))
-    if np.any(exp <= 0) or np.any(exp >= fs / 2):
-        raise InputError(f"`expected` frequencies must lie in (0, {fs / 2:g}) Hz (Nyquist).")
-    if exp.size > 1 and np.any(np.diff(exp) <= 0):
-        raise InputError(f"`expected` frequencies must be distinct and increasing (mode 1 "
-                         f"first), got {exp.tolist()}.")
-    fv = None if vehicle_frequency is None else positive("vehicle_frequency", vehicle_frequency)
-    if fv is not None and fv >= fs / 2:
-        raise InputError(f"`vehicle_frequency` {fv:g} Hz is above the record's Nyquist "
-                         f"frequency {fs / 2:g} Hz.")
-    lines = np.sort(np.concatenate([exp, [fv] if fv else []]))
-    if lines.size > 1 and np.min(np.diff(lines)) < 2 * res:
-        raise InputError(
-            f"the record ({duration:.3g} s, resolution {res:.3g} Hz) is too short to separate "
-            f"the frequencies asked for (closest pair {np.min(np.diff(lines)):.3g} Hz apart; "
-            f"needs >= {2 / np.min(np.diff(lines)):.3g} s)."
-        )
-    if exp.size and exp.min() < 2 * res:
-        raise InputError(f"the record ({duration:.3g} s) is too short for {exp.min():.3g} Hz: "
-                         f"needs >= {2 / exp.min():.3g} s.")
-    p_fa = float(false_alarm)
-    if not 0.0 < p_fa < 1.0:
-        raise InputError(f"`false_alarm` must be in (0, 1), got {false_alarm!r}.")
-    lo_b, hi_b = band if band is not None else (0.5, min(50.0, 0.4 * fs))
-    if not 0 <= lo_b < hi_b:
-        raise InputError(f"`band` must be (low, high) with 0 <= low < high, got {band!r}.")
+    uniform time base ``t``), in the parts of driveby.search: settings, the vehicle's
+    peak, the expected modes, the blind search; then each record's result."""
+    s = settings(t, speed, bridge_length, expected, vehicle_frequency, false_alarm, band,
+                 search_width, driving_harmonics)
     f, amps, spec_res = stacked_spectra(t, accelerations, window="hann", zero_pad=ZERO_PAD)
-    n_rec = amps.shape[0]
-    rows = np.arange(n_rec)
-    half_floor = max(1.5, 20 * res)
-    veh_win = [(fv - 2 * res, fv + 2 * res)] if fv else []
+    f_vehicle = vehicle_peak(f, amps, s)
+    modes = expected_modes(f, amps, s)
+    blind = blind_search(f, amps, s)
+    return [_one(s, r, f, amps, spec_res, f_vehicle[r], modes, blind)
+            for r in range(amps.shape[0])]
 
-    # ---- vehicle frequency
-    f_vehicle = np.full(n_rec, np.nan)
-    if fv:
-        i = np.flatnonzero((f >= fv - 2 * res) & (f <= fv + 2 * res))
-        f_vehicle = _refine_at(f, amps, rows, i[np.argmax(amps[:, i], axis=1)])
 
-    # ---- expected modes (records x modes; thresholds depend on the windows only)
-    n_exp = exp.size
-    est, peak_f, vis = (np.full((n_rec, n_exp), np.nan) for _ in range(3))
-    thr = np.full(n_exp, np.nan)
-    unc = np.full((n_rec, n_exp), res)
-    kinds = np.full((n_rec, n_exp), "peak", dtype=object)
-    windows = []
-    for k, fk in enumerate(exp):
-        shift = (k + 1) * v / (2 * ell) if (v and ell) else 0.0
-        half = search_width if search_width is not None else shift + 2 * res
-        windows.append((fk - half, fk + half))
-    for k, fk in enumerate(exp):
-        lo, hi = windows[k]
-        inside = np.flatnonzero((f >= lo) & (f <= hi))
-        if inside.size == 0:
-            raise InputError(f"no spectral line in the search window of {fk:g} Hz.")
-        i_pk = inside[np.argmax(amps[:, inside], axis=1)]
-        floor, cells = floor_rows(f, amps, fk, half_floor, [windows[k], *veh_win])
-        has_floor = floor > 0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            vis[:, k] = np.where(has_floor, 20 * np.log10(amps[rows, i_pk] / floor), np.nan)
-        thr[k] = threshold_db(p_fa, CELLS_PER_BIN * (hi - lo) * duration, cells)
-        peak_f[:, k] = _refine_at(f, amps, rows, i_pk)
-        shift = (k + 1) * v / (2 * ell) if (v and ell) else 0.0
-        value = peak_f[:, k].copy()
-        if shift > 0 and 2 * shift >= 2 * res:
-            # look for both lines of the shifted pair, each within 1/T of its place
-            tops, above = [], np.ones(n_rec, dtype=bool)
-            for centre in (fk - shift, fk + shift):
-                w = np.flatnonzero(np.abs(f - centre) <= res)
-                j = w[np.argmax(amps[:, w], axis=1)]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    tv = np.where(has_floor, 20 * np.log10(amps[rows, j] / floor), -np.inf)
-                tops.append(j)
-                above &= tv >= thr[k]
-            midpoint = 0.5 * (_refine_at(f, amps, rows, tops[0])
-                              + _refine_at(f, amps, rows, tops[1]))
-            corrected = np.where(peak_f[:, k] < fk, peak_f[:, k] + shift, peak_f[:, k] - shift)
-            value = np.where(above, midpoint, corrected)
-            kinds[:, k] = np.where(above, "pair midpoint", "shift-corrected")
-        else:
-            unc[:, k] = res + shift
-        est[:, k] = value
-    identified = np.nan_to_num(vis, nan=-np.inf) >= thr[None, :]
-    est = np.where(identified, est, np.nan)
-
-    # ---- blind search: every peak above the band-wide threshold
-    from scipy.signal import find_peaks
-
-    b0 = int(np.searchsorted(f, lo_b, side="left"))
-    b1 = int(np.searchsorted(f, hi_b, side="right"))
-    pad_lo, pad_hi = int(b0 > 0), int(b1 < f.size)  # zeros beside the band, as outside it
-    found_rows, found_idx = [], []
-    for r in rows:
-        seg = np.zeros(b1 - b0 + pad_lo + pad_hi)
-        seg[pad_lo:seg.size - pad_hi] = amps[r, b0:b1]
-        idx, _ = find_peaks(seg, distance=max(1, ZERO_PAD))
-        found_idx.append(idx + b0 - pad_lo)
-        found_rows.append(np.full(idx.size, r))
-    p_rows = np.concatenate(found_rows).astype(int)
-    p_idx = np.concatenate(found_idx).astype(int)
-    blind_cells = CELLS_PER_BIN * (hi_b - lo_b) * duration
-    floors, counts = blind_floors(f, amps, p_rows, p_idx, half_floor, 2 * res, duration,
-                                   veh_win)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        p_vis = np.where(floors > 0, 20 * np.log10(amps[p_rows, p_idx] / floors), np.nan)
-    keep = (floors > 0) & (p_vis >= thresholds_db(p_fa, np.asarray(blind_cells), counts))
-    p_rows, p_idx, p_vis = p_rows[keep], p_idx[keep], p_vis[keep]
-    p_freq = _refine_at(f, amps, p_rows, p_idx)
-    p_amp = amps[p_rows, p_idx]
-    excluded = list(veh_win)
+def _one(s: Settings, r: int, f, amps, spec_res, f_vehicle: float, modes: ModeEstimates,
+         blind: BlindPeaks) -> Identification:
+    """Record ``r``'s identification: its modes, and its blind peaks classified and
+    reduced to candidates (driving harmonics and the vehicle left out, one per line)."""
+    v, ell, res, fv = s.speed, s.bridge_length, s.resolution, s.vehicle_frequency
+    excluded = list(s.vehicle_windows)
     if v and ell:
         excluded += [(m * v / ell - 1.5 * res, m * v / ell + 1.5 * res)
-                     for m in range(0, driving_harmonics + 1)]
-
-    out = []
-    for r in rows:
-        mine = p_rows == r
-        peaks = tuple(_classify(float(fr), float(am), float(vi), exp, fv, v, ell, res)
-                      for fr, am, vi in zip(p_freq[mine], p_amp[mine], p_vis[mine],
-                                            strict=True))
-        cand = [(p.frequency, p.visibility) for p in peaks
-                if not any(lo <= p.frequency <= hi for lo, hi in excluded)]
-        cand.sort(key=lambda c: -c[1])
-        # one candidate per line: drop peaks within 2/T of a stronger one (side lobes, the
-        # other line of a shifted pair)
-        kept: list[tuple[float, float]] = []
-        for c in cand:
-            if all(abs(c[0] - q[0]) > 2 * res for q in kept):
-                kept.append(c)
-        amp_r = amps[r] if n_rec == 1 else amps[r].copy()  # a result keeps only its own row
-        out.append(Identification(
-            frequencies=est[r], peak_frequencies=peak_f[r], kind=tuple(kinds[r]),
-            visibility=vis[r], threshold=thr.copy(), identified=identified[r],
-            uncertainty=unc[r], resolution=res, vehicle_frequency=float(f_vehicle[r]),
-            candidates=np.array([c[0] for c in kept]),
-            candidate_visibility=np.array([c[1] for c in kept]), peaks=peaks,
-            spectrum=Spectrum(f, amp_r, spec_res), false_alarm=p_fa, expected=exp,
-        ))
-    return out
+                     for m in range(0, s.driving_harmonics + 1)]
+    peaks = tuple(_classify(float(fr), float(am), float(vi), s.expected, fv, v, ell, res)
+                  for fr, am, vi in zip(*blind.of(r), strict=True))
+    cand = [(p.frequency, p.visibility) for p in peaks
+            if not any(lo <= p.frequency <= hi for lo, hi in excluded)]
+    cand.sort(key=lambda c: -c[1])
+    # one candidate per line: drop peaks within 2/T of a stronger one (side lobes, the
+    # other line of a shifted pair)
+    kept: list[tuple[float, float]] = []
+    for c in cand:
+        if all(abs(c[0] - q[0]) > 2 * res for q in kept):
+            kept.append(c)
+    amp_r = amps[r] if amps.shape[0] == 1 else amps[r].copy()  # a result keeps its own row
+    return Identification(
+        frequencies=modes.frequencies[r], peak_frequencies=modes.peak_frequencies[r],
+        kind=tuple(modes.kind[r]), visibility=modes.visibility[r],
+        threshold=modes.threshold.copy(), identified=modes.detected[r],
+        uncertainty=modes.uncertainty[r], resolution=res, vehicle_frequency=float(f_vehicle),
+        candidates=np.array([c[0] for c in kept]),
+        candidate_visibility=np.array([c[1] for c in kept]), peaks=peaks,
+        spectrum=Spectrum(f, amp_r, spec_res), false_alarm=s.false_alarm, expected=s.expected,
+    )
 
 
 def _classify(fr, am, vi, exp, fv, v, ell, res) -> Peak:
@@ -506,8 +390,7 @@ def _classify(fr, am, vi, exp, fv, v, ell, res) -> Peak:
     if fv and abs(fr - fv) <= tol:
         return Peak(fr, am, vi, "vehicle")
     for k, fk in enumerate(exp):
-        shift = (k + 1) * v / (2 * ell) if (v and ell) else 0.0
-        if abs(fr - fk) <= shift + tol:
+        if abs(fr - fk) <= shift(k + 1, v, ell) + tol:
             return Peak(fr, am, vi, "shifted bridge", k + 1)
     if v and ell:
         n = round(fr * ell / v)
