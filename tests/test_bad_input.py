@@ -119,3 +119,43 @@ def test_the_api_takes_real_numbers_only(make, match):
 def test_numpy_scalars_are_real_numbers():
     car = db.SprungMass(np.float32(1000.0), np.int64(170_000))
     assert car.mass == 1000.0 and car.stiffness == 170e3
+
+
+# ------------------------------------------------------------ trucks that cannot stand
+def _axle(x, body="a"):
+    from driveby.trucks import Axle
+
+    return Axle(x, body, 100.0, 1e5, 0.0, 1e6)
+
+
+def _two_bodies(**kw):
+    from driveby.trucks import Body
+
+    return (Body("a", 1e3, 1e3, 1.0), Body("b", 1e3, 1e3, 5.0))
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda T, B, H: T(_two_bodies(), axles=(_axle(0), _axle(2), _axle(4, "b"), _axle(6, "b"))),
+     "body 'b' is not joined"),
+    (lambda T, B, H: T(_two_bodies(), axles=(_axle(0), _axle(2)), hinges=(H(2.5, "a", "b"),)),
+     "cannot stand: 'b pitch' has no support"),
+    (lambda T, B, H: T((B("a", 1e3, 1e3, 1.0),), axles=(_axle(0),)),
+     "cannot stand: 'a pitch' has no support"),
+    (lambda T, B, H: T(_two_bodies(), axles=(_axle(0), _axle(2), _axle(6, "b")),
+                       hinges=(H(1e4, "a", "b"),)), "hinge a-b at x = 10000 m"),
+    (lambda T, B, H: T((B("a", 1e3, 1e3, 1.0),), axles=(_axle(0), _axle(500))),
+     "axle 2 at x = 500 m"),
+])
+def test_trucks_that_cannot_stand_are_refused(make, match):
+    from driveby.trucks import Body, Hinge, Truck
+
+    with pytest.raises(db.InputError, match=match):
+        make(Truck, Body, Hinge)
+
+
+def test_convoys_whose_vehicles_overlap_are_refused():
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 5)
+    truck = db.Truck.preset("vbi2d-2A3-A01")  # 12.8 m from the front to the rear axle
+    with pytest.raises(db.InputError, match=r"vehicle 1 .* overlaps vehicle 0"):
+        db.simulate(bridge, [truck, truck], 20.0, offsets=[0.0, 5.0], start="approach",
+                    approach_length=20.0)

@@ -222,7 +222,35 @@ class Truck(Vehicle):
         rears = [h.rear for h in self.hinges]
         if len(set(rears)) != len(rears):
             raise InputError("a body can hang from one hinge only.")
+        for b in self.bodies[1:]:
+            if b.name not in rears:
+                raise InputError(f"body {b.name!r} is not joined to the truck: every body after "
+                                 "the first hangs from a Hinge (two vehicles are a convoy: "
+                                 "give them to simulate with offsets).")
+        places = ([("body", b.name, b.cg) for b in self.bodies]
+                  + [("hinge", f"{h.front}-{h.rear}", h.x) for h in self.hinges]
+                  + [("axle", f"{i + 1}", a.x) for i, a in enumerate(self.axles)]
+                  + [("group", f"{i + 1}", g.x + e) for i, g in enumerate(self.groups)
+                     for e in g.wheel_offsets])
+        for what, name, x in places:
+            if not -MAX_OVERHANG <= x <= MAX_LENGTH:
+                raise InputError(f"{what} {name} at x = {x:g} m: parts of a truck lie within "
+                                 f"[-{MAX_OVERHANG:g}, {MAX_LENGTH:g}] m of the front axle.")
         object.__setattr__(self, "_layout", self._build())
+        self._check_support()
+
+    def _check_support(self) -> None:
+        """Refuse a truck that cannot stand: on a rigid road its stiffness (suspensions and
+        tyres) must hold every DOF, i.e. be positive definite (a body on one axle pitches
+        freely; a trailer on a hinge alone too)."""
+        lay = self._layout
+        k = lay["stiffness"] + (lay["attachment"].T * lay["tyre_k"]) @ lay["attachment"]
+        lam, vec = np.linalg.eigh(k)
+        if lam[0] <= 1e-9 * lam[-1]:
+            free = lay["dofs"][int(np.argmax(np.abs(vec[:, 0])))]
+            raise InputError(f"the truck cannot stand: {free!r} has no support (a body needs "
+                             "two supports - axles, groups or a hinge and an axle - at "
+                             "different places).")
 
     # ------------------------------------------------------------------ assembly
     def _build(self) -> dict:
@@ -333,6 +361,12 @@ class Truck(Vehicle):
             raise InputError(f"`name` must be one of {', '.join(map(repr, cls.presets()))}; "
                              f"got {name!r}.")
         return _PRESETS[name]()
+
+
+#: Longest truck accepted (m behind the front axle): road trains reach ~53 m.
+MAX_LENGTH = 60.0
+#: Farthest a part may sit ahead of the front axle (m): body overhangs.
+MAX_OVERHANG = 5.0
 
 
 # ---------------------------------------------------------------------- presets

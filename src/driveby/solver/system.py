@@ -420,6 +420,13 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
         if not isinstance(road, RoadProfile):
             raise InputError(f"`road` must be a driveby.RoadProfile, got {type(road).__name__}.")
     off = _offsets(offsets, len(fleet))
+    for i in range(1, len(fleet)):  # vehicle i's rear contact ahead of vehicle i-1's front
+        gap = off[i] - fleet[i].length - off[i - 1]
+        if gap <= 0:
+            raise InputError(f"`offsets`: vehicle {i} (front at {off[i]:g} m, "
+                             f"{fleet[i].length:g} m long) overlaps vehicle {i - 1} (front at "
+                             f"{off[i - 1]:g} m); give offsets[{i}] > "
+                             f"{off[i - 1] + fleet[i].length:g}.")
     length = bridge.length
     if opts.start == "on-bridge" and off[-1] >= length:
         raise InputError(
