@@ -159,3 +159,18 @@ def test_convoys_whose_vehicles_overlap_are_refused():
     with pytest.raises(db.InputError, match=r"vehicle 1 .* overlaps vehicle 0"):
         db.simulate(bridge, [truck, truck], 20.0, offsets=[0.0, 5.0], start="approach",
                     approach_length=20.0)
+
+
+# ---------------------------------------------------------- results that are not finite
+def test_a_run_that_overflows_is_an_error_not_nan():
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 5)
+    absurd = db.SprungMass(1000.0, 170e3, damping=1e30)
+    with pytest.raises(db.InputError, match="overflowed: the vehicle acceleration"):
+        db.simulate(bridge, absurd, 20.0)
+    with pytest.raises(db.InputError, match="overflowed: the vehicle acceleration of road 0"):
+        db.simulate_batch(bridge, absurd, 20.0, roads=[db.RoadProfile.smooth()])
+    with pytest.raises(db.InputError, match=r"`r` must lie within -\+100 m"):
+        db.RoadProfile.from_samples([0.0, 1.0, 2.0], [0.0, 1e300, 0.0])
+    res = db.simulate(bridge, db.SprungMass(1000.0, 170e3), 20.0)
+    with pytest.raises(db.InputError, match="must lie on the bridge"):
+        res.bridge_displacement(np.nan)

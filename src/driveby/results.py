@@ -231,7 +231,7 @@ class SimulationResult(Crossing):
         if history is None:
             raise InputError(f"`{name}` needs the bridge history: simulate(..., store_bridge=True).")
         xa = np.atleast_1d(np.asarray(x, dtype=float))
-        if np.any((xa < 0) | (xa > self.bridge.length)):
+        if not np.all((xa >= 0) & (xa <= self.bridge.length)):  # NaN included
             raise InputError(f"`x` must lie on the bridge [0, {self.bridge.length}] m, got {x!r}.")
         e, xi = self.bridge.locate(xa)
         le = np.diff(self.bridge.node_positions)[e]

@@ -156,6 +156,11 @@ class _Samples:
         return [_sampled((self.x, self.r, self.interpolation), x, p) for p in orders]
 
 
+#: Largest |elevation| (m) of a sampled profile: unevenness is centimetres; beyond this a
+#: file holds something else (wrong units, a grade in absolute heights).
+MAX_ELEVATION = 100.0
+
+
 @dataclass(frozen=True, eq=False)
 class RoadProfile:
     """A road surface profile r(x) (m, positive upward) along x (m).
@@ -326,6 +331,9 @@ class RoadProfile:
             )
         if np.any(np.diff(xs) <= 0):
             raise InputError("`x` must be strictly increasing.")
+        if np.max(np.abs(rs)) > MAX_ELEVATION:
+            raise InputError(f"`r` must lie within -+{MAX_ELEVATION:g} m (a profile's "
+                             f"unevenness), got |r| up to {np.max(np.abs(rs)):.3g} m.")
         interpolation = choice("interpolation", interpolation, ("linear", "cubic"))
         if interpolation == "cubic" and xs.size < 4:
             raise InputError("`interpolation='cubic'` needs at least 4 samples.")

@@ -209,6 +209,14 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                 serial(*args)
             else:
                 parallel(*args, min(n_threads, n))
+            for name, hist in (("vehicle acceleration", acc), ("vehicle displacement", disp)):
+                if hist.size and not np.isfinite(hist).all():
+                    ok = np.isfinite(hist).reshape(n, -1).all(axis=1)
+                    raise InputError(f"the run overflowed: the {name} of road "
+                                     f"{lo + int(np.argmin(ok))} is not "
+                                     "finite; check the vehicles' and roads' parameters (a "
+                                     "stiffness or damping far beyond a vehicle's, an "
+                                     "elevation far beyond a road's).")
             if not direct and "vehicle_acceleration" in kept:
                 kept["vehicle_acceleration"][lo:lo + n] = acc
             if not direct and "vehicle_displacement" in kept:

@@ -15,6 +15,7 @@ from ..kinematics import SpeedProfile
 from ..newmark import AVERAGE_ACCELERATION, Newmark
 from ..results import SimulationResult
 from ..road import RoadProfile
+from ..validation import InputError
 from ..vehicles import GRAVITY, Vehicle
 from .system import (
     DEFAULT_MEMORY_LIMIT,
@@ -27,7 +28,7 @@ from .system import (
 )
 from .threads import single_threaded_blas
 
-__all__ = ["run", "simulate"]
+__all__ = ["check_finite", "run", "simulate"]
 
 
 def simulate(
@@ -124,6 +125,22 @@ def simulate(
         return run(system, road, store_bridge=store_bridge, progress=progress)
 
 
+def check_finite(system: VBISystem, vehicle_acceleration, contact_force, bridge) -> None:
+    """Refuse a run whose histories are not finite (an overflow: a damping of 1e30 N s/m, a
+    road of 1e300 m), naming the first quantity and time at which it happened."""
+    for name, hist, time_axis in (("vehicle acceleration", vehicle_acceleration, -2),
+                                  ("contact force", contact_force, -1),
+                                  ("bridge displacement", bridge, -2)):
+        if hist.size and not np.isfinite(hist).all():
+            bad = ~np.isfinite(hist)
+            step = int(np.min(np.nonzero(bad.any(axis=tuple(
+                a for a in range(hist.ndim) if a != hist.ndim + time_axis)))[0]))
+            raise InputError(f"the run overflowed: the {name} is not finite from t = "
+                             f"{system.time[step]:.4g} s on; check the vehicles' and road's "
+                             "parameters (a stiffness or damping far beyond a vehicle's, an "
+                             "elevation far beyond a road's).")
+
+
 def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
         progress: Callable[[float], None] | None = None) -> SimulationResult:
     """Integrate an assembled system over one road (the second half of
@@ -151,6 +168,7 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
         for first, last in zip(edges[:-1], edges[1:], strict=True):
             _kernel.integrate(s, rr, rp, rpp, u, ud, udd, *outs, max(first - 1, 0), last)
             progress(last / nt)
+    check_finite(system, out_qdd, out_f, out_ub)
     starts = system.vehicle_dof_start
     per_vehicle = tuple(
         (out_q[:, a:b].T.copy(), out_qd[:, a:b].T.copy(), out_qdd[:, a:b].T.copy())
