@@ -347,6 +347,7 @@ def test_keys_that_would_be_ignored_are_one_line_errors(tmp_path, capsys, text, 
     ("[bridge]\nn_elements = 4\n[run]\nn_modes = 40\n", "n_modes = 40"),
     ("[grid]\nseed = [2147483648]\n", "must be <= 2147483647"),
     ("[bridge]\ndamping_ratio = 5.0\n", "damping ratio must be < 1"),
+    ("[run]\ndt = 1.0\n", "coarser than the accuracy rule"),  # a sweep hides warnings
 ])
 def test_sweep_force_checks_the_new_sweep_before_removing_the_old(workdir, monkeypatch, capsys,
                                                                   text, match):
@@ -444,3 +445,43 @@ def test_manifests_list_what_driveby_wrote(workdir):
     assert set(data["files"]) == {p.name for p in o.iterdir() if p.name != outputs.MANIFEST}
     assert all(len(e["sha256"]) == 64 for e in data["files"].values())
     assert os.stat(o / outputs.MANIFEST).st_size > 0
+
+
+# ------------------------------------- 8. a port that is not a Dask scheduler: no hang
+
+
+@pytest.mark.parametrize("server", ["silent", "http"])
+def test_a_scheduler_address_that_is_not_dask_fails_within_the_limit(tmp_path, monkeypatch,
+                                                                     capsys, server):
+    import http.server
+    import socketserver
+    import threading
+    import time
+
+    class Silent(socketserver.BaseRequestHandler):
+        def handle(self):  # accepts and never answers
+            self.request.recv(1 << 16)
+            time.sleep(30)
+
+    class Http(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    handler = Silent if server == "silent" else Http
+    srv = socketserver.ThreadingTCPServer(("127.0.0.1", 0), handler)
+    srv.daemon_threads = True
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    try:
+        f = tmp_path / "s.toml"
+        f.write_text(SWEEP)
+        monkeypatch.setattr(sweep_run, "SCHEDULER_TIMEOUT", 1)
+        start = time.monotonic()
+        assert cli.main(["sweep", str(f), "--out", str(tmp_path / "o"), "--quiet",
+                         "--scheduler", f"tcp://127.0.0.1:{srv.server_address[1]}"]) == 2
+        # the limit (1 s) and the thread's margin (2 s), with room for a slow machine
+        assert time.monotonic() - start < 10
+        assert "no Dask scheduler answered" in _one_line(capsys)
+        assert not (tmp_path / "o").exists()
+    finally:
+        srv.shutdown()
+        srv.server_close()

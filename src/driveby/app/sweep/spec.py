@@ -209,6 +209,8 @@ def check_values(spec: SweepSpec) -> None:
     if "dt" in run:
         at("[run] dt", lambda: positive("dt", run["dt"]))
     bridge = at("[bridge]", lambda: base_bridge(spec))
+    if "dt" in run:
+        _check_dt(spec, bridge, float(run["dt"]))
     if spec.n_modes > bridge.flexural_dofs.size:
         raise InputError(f"[run] n_modes = {spec.n_modes}: this mesh has "
                          f"{bridge.flexural_dofs.size} flexural modes; give n_modes <= "
@@ -258,6 +260,39 @@ def check_values(spec: SweepSpec) -> None:
         if on_bridge and s >= min(lengths):
             raise InputError(f"[grid] spacing {s} m: with the on-bridge start both vehicles "
                              f"start on the {min(lengths)} m bridge, so spacing < length.")
+
+
+def _check_dt(spec: SweepSpec, bridge, dt: float) -> None:
+    """A sweep's fixed ``dt`` may not be coarser than the accuracy rule's step for any of
+    its vehicles at its highest speed on its roughest road (a single run warns; a sweep,
+    whose runs are not watched, refuses)."""
+    from ...road import RoadProfile
+    from ...time_step import time_step_rule
+
+    v_max = max(spec.grid.get("speed", [spec.defaults["speed"]]))
+    v_max += max(0.0, *spec.grid.get("acceleration", [0.0])) * 10.0  # a few s of speeding up
+    point = spec.defaults
+    names = spec.grid.get("vehicle_model", [None])
+    conv = spec.grid.get("convention", [point["convention"]])
+    reading = spec.grid.get("reading", [point["reading"]])
+    worst = min(
+        time_step_rule(bridge, [point_vehicle(spec, point | ({"vehicle_model": m} if m else {})
+                                              | _stiffest(spec))],
+                       v_max, RoadProfile.iso8608("A", seed=1, convention=c, reading=r),
+                       n_modes=spec.n_modes).dt
+        for m in names for c in conv for r in reading)
+    if dt > worst * (1 + 1e-9):
+        raise InputError(f"[run] dt = {dt:g} s is coarser than the accuracy rule's {worst:.3g} s "
+                         "for this sweep's stiffest vehicle at its highest speed; leave dt out "
+                         f"(the rule's step) or give dt <= {worst:.3g}.")
+
+
+def _stiffest(spec: SweepSpec) -> dict:
+    """The grid values that make the sprung mass stiffest (its shortest period)."""
+    for key in ("vehicle_frequency", "stiffness"):
+        if key in spec.grid:
+            return {key: max(spec.grid[key])}
+    return {}
 
 
 def base_bridge(spec: SweepSpec, point: dict | None = None):
