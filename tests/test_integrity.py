@@ -485,3 +485,170 @@ def test_a_scheduler_address_that_is_not_dask_fails_within_the_limit(tmp_path, m
     finally:
         srv.shutdown()
         srv.server_close()
+
+
+# --------------------------------------------------- 11, 13, 15: one line, not a traceback
+
+
+def test_a_second_interrupt_cannot_cut_the_clean_up_short(workdir, monkeypatch, capsys):
+    import signal
+
+    from driveby.app import scenario
+
+    def interrupted(sc, out_dir, **kw):
+        (Path(out_dir) / "half.nc").write_text("half")
+        os.kill(os.getpid(), signal.SIGINT)
+        raise AssertionError("SIGINT did not interrupt the run")
+
+    real = outputs.remove_tree
+
+    def impatient(path):  # Ctrl-C again while the temporary directory is removed
+        os.kill(os.getpid(), signal.SIGINT)
+        real(path)
+
+    monkeypatch.setattr(scenario, "run_scenario", interrupted)
+    monkeypatch.setattr(outputs, "remove_tree", impatient)
+    assert _simulate("--out", "o") == 130
+    assert "interrupted" in _one_line(capsys)
+    assert _leftovers(workdir) == [] and not (workdir / "o").exists()
+
+
+def test_a_full_disk_is_one_line_and_leaves_the_old_output(workdir, monkeypatch, capsys):
+    import errno
+
+    from driveby.app import scenario
+
+    o = _driveby_output(workdir)
+    before = {p.name: p.read_bytes() for p in o.iterdir()}
+
+    def full(sc, out_dir, **kw):
+        raise OSError(errno.ENOSPC, "No space left on device", str(out_dir / "result.nc"))
+
+    monkeypatch.setattr(scenario, "run_scenario", full)
+    assert _simulate("--out", "o", "--force") == 2
+    assert "No space left on device" in _one_line(capsys)
+    assert {p.name: p.read_bytes() for p in o.iterdir()} == before
+    assert _leftovers(workdir) == []
+
+
+def test_force_over_a_read_only_output_changes_nothing(workdir, monkeypatch, capsys):
+    o = _driveby_output(workdir)
+    before = {p.name: p.read_bytes() for p in o.iterdir()}
+    real = os.access  # CI runs as root, who may write anywhere: the answer is patched
+    monkeypatch.setattr(os, "access", lambda p, mode: Path(p) != o and real(p, mode))
+    _forbid_deletion(monkeypatch)
+    assert _simulate("--out", "o", "--force") == 2
+    assert "read-only" in _one_line(capsys)
+    assert {p.name: p.read_bytes() for p in o.iterdir()} == before
+
+
+def test_report_one_liners(tmp_path, monkeypatch, capsys):
+    from test_sweep_storage import _fake_sweep as _full_fake_sweep
+
+    from driveby import files
+
+    d = _full_fake_sweep(tmp_path)
+    assert cli.main(["report", str(d), "--x", "speed", "--y", "speed"]) == 2
+    assert "two different keys" in _one_line(capsys)
+
+    def read_only(*a, **k):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(files, "write_text", read_only)
+    assert cli.main(["report", str(d)]) == 2
+    assert "Permission denied" in _one_line(capsys)
+    assert not (d / "report.html").exists()
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda db: db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1e-300, 2.0, 5),
+     "mass_per_length` must be >= 1"),
+    (lambda db: db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 3_000_000),
+     "must be <= 20000 per span"),
+    (lambda db: db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 10**20),
+     "must be <= 20000 per span"),
+    (lambda db: db.RoadProfile.iso8608("A", dn=1e-7), "at most 1000000"),
+    (lambda db: db.simulate_batch(db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 5),
+                                  db.SprungMass(1e3, 1.7e5), 10.0, roads=None),
+     "sequence of RoadProfile"),
+    (lambda db: db.simulate(db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 5),
+                            db.SprungMass(1e3, 1.7e5), 10.0, store_bridge="no"),
+     "store_bridge"),
+])
+def test_model_guards(make, match):
+    import driveby as db
+
+    with pytest.raises(db.InputError, match=match):
+        make(db)
+
+
+_T = __import__("numpy").arange(0, 15, 0.005)
+_A = __import__("numpy").sin(2 * 3.14159 * 3.9 * _T)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"acceleration": _A + 0j}, "real numbers"), ({"acceleration": _A > 0}, "real numbers"),
+    ({"acceleration": _A.astype(str)}, "real numbers"),
+    ({"acceleration": __import__("numpy").ma.masked_array(_A, _A > 0.9)}, "masked"),
+    ({"expected": [[3.9, 4.0]]}, "flat list"), ({"band": (1,)}, "`band` must be"),
+    ({"driving_harmonics": 2.5}, "integer >= 0"), ({"driving_harmonics": -5}, "integer >= 0"),
+    ({"time": __import__("numpy").concatenate([_T[:1500], _T[1500:] + 10.0]), "resample": True},
+     "gap of 10"),
+])
+def test_identify_refuses_what_is_not_a_record(kw, match):
+    import driveby as db
+
+    args = {"time": _T, "acceleration": _A, "speed": 2.0, "bridge_length": 30.0,
+            "expected": [3.9]} | kw
+    with pytest.raises(db.InputError, match=match):
+        db.identify(**args)
+    with pytest.raises(db.InputError, match="regular array"):
+        db.identify_batch(_T, [_A, _A[:-1]], expected=[3.9])
+
+
+def test_a_huge_driving_harmonics_costs_nothing():
+    import driveby as db
+
+    # the harmonics above the band are not computed: the same result as the default
+    one = db.identify(_T, _A, 2.0, 30.0, [3.9], driving_harmonics=10**9)
+    ref = db.identify(_T, _A, 2.0, 30.0, [3.9], driving_harmonics=10**4)
+    assert __import__("numpy").array_equal(one.candidates, ref.candidates)
+
+
+def test_command_line_input_one_liners(tmp_path, monkeypatch, capsys):
+    from driveby.app import records
+
+    one = tmp_path / "one.csv"
+    one.write_text("time,acceleration\n" + "".join(f"{i * 0.01},{(i % 7) * 0.1}\n"
+                                                   for i in range(3000)))
+    base = ["identify", str(one), "--bridge-length", "30", "--speed", "2", "--expected", "3.8"]
+    assert cli.main([*base, "--spacing", "3"]) == 2
+    assert "no effect on a one-vehicle record" in _one_line(capsys)
+    gap = tmp_path / "gap.csv"
+    gap.write_text("time,acceleration_0,acceleration_2\n0,0,0\n0.01,1,1\n")
+    assert cli.main(["identify", str(gap), "--bridge-length", "30", "--speed", "2"]) == 2
+    assert "acceleration_2 but no acceleration_1" in _one_line(capsys)
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes("\ufeff".encode() + SWEEP.encode())
+    assert len(sweep.load_spec(bom).points()) == 6  # a byte-order mark is not an error
+    monkeypatch.setattr(records, "MAX_CSV_BYTES", 1000)
+    assert cli.main(base) == 2
+    assert "CSV records up to" in _one_line(capsys)
+    monkeypatch.setattr(records, "MAX_CSV_BYTES", 2**30)
+    real = Path.read_text
+    monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: (_ for _ in ()).throw(
+        PermissionError(13, "Permission denied")) if self == one else real(self, *a, **k))
+    assert cli.main(base) == 2
+    assert "cannot be read: Permission denied" in _one_line(capsys)
+
+
+def test_sweep_guards(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    f.write_text("[grid]\n" + "\n".join(f"{k} = [{', '.join(str(1.0 + i) for i in range(100))}]"
+                                        for k in ("speed", "spacing", "noise_rms", "stiffness")))
+    with pytest.raises(sweep_run.InputError, match=r"1e\+08 points"):
+        sweep.load_spec(f)
+    f.write_text(SWEEP)
+    assert cli.main(["sweep", str(f), "--out", str(tmp_path / "o"), "--workers", "40",
+                     "--quiet"]) == 2 or os.cpu_count() >= 40
+    assert "more than the" in capsys.readouterr().err

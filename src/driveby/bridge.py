@@ -30,7 +30,8 @@ from .validation import (
     positive_int,
 )
 
-__all__ = ["DENSE_EIGEN_LIMIT", "DENSE_LIMIT", "FINE_MESH", "ON_BRIDGE_TOLERANCE", "Bridge", "ModalResult",
+__all__ = ["DENSE_EIGEN_LIMIT", "DENSE_LIMIT", "FINE_MESH", "MAX_ELEMENTS_PER_SPAN",
+           "MIN_MASS_PER_LENGTH", "ON_BRIDGE_TOLERANCE", "Bridge", "ModalResult",
            "hermite", "on_bridge", "vehicle_on_bridge"]
 
 
@@ -62,6 +63,13 @@ def vehicle_on_bridge(front_x, rear_x, length: float) -> np.ndarray:
 #: Elements per span beyond which a MeshWarning says that round-off dominates (the static
 #: deflection's relative error measured ~0.02 eps n^4: 5e-6 at 1000, 1e-3 at 5000).
 FINE_MESH = 2000
+#: Most elements per span accepted: at 20 000 the static deflection is off by ~0.5 (measured,
+#: docs/conventions.md "Mesh size"), so a finer mesh cannot give a result; refused before
+#: anything is allocated.
+MAX_ELEMENTS_PER_SPAN = 20_000
+#: Mass per length (kg/m) below which a beam is not a bridge (its frequencies overflow the
+#: time step): a footbridge has ~100 kg/m.
+MIN_MASS_PER_LENGTH = 1.0
 #: Up to this many DOFs the modes come from a dense eigensolver; beyond, from sparse
 #: shift-invert Lanczos (scipy.sparse.linalg.eigsh).
 DENSE_EIGEN_LIMIT = 600
@@ -137,6 +145,9 @@ class Bridge:
         object.__setattr__(self, "node_positions", x)
         for name in ("flexural_rigidity", "axial_rigidity", "mass_per_length"):
             object.__setattr__(self, name, per_element(name, getattr(self, name), n_el))
+        if np.min(self.mass_per_length) < MIN_MASS_PER_LENGTH:
+            raise InputError(f"`mass_per_length` must be >= {MIN_MASS_PER_LENGTH:g} kg/m (a "
+                             f"bridge's is 10^2-10^5), got {np.min(self.mass_per_length):.3g}.")
         sup = tuple(float(s) for s in self.support_positions)
         if len(sup) < 2:
             raise InputError(f"`support_positions` must hold at least 2 supports, got {sup}.")
@@ -223,6 +234,10 @@ class Bridge:
             positive(f"spans[{i}]" if spans_a.size > 1 else "length", s)
         ne = positive_int("elements_per_span" if spans_a.size > 1 else "n_elements",
                           elements_per_span)
+        if ne > MAX_ELEMENTS_PER_SPAN:
+            raise InputError(f"`{'elements_per_span' if spans_a.size > 1 else 'n_elements'}` "
+                             f"must be <= {MAX_ELEMENTS_PER_SPAN} per span (round-off makes a "
+                             f"finer beam wrong by ~50 %), got {ne}; 20-50 converge the modes.")
         if ne > FINE_MESH:
             import warnings
 

@@ -58,7 +58,9 @@ def read_toml(path, what: str) -> dict:
     if not p.is_file():
         raise InputError(f"{what} {str(p)!r} does not exist.")
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(p.read_text(encoding="utf-8-sig"))  # a byte-order mark is fine
+    except OSError as exc:
+        raise InputError(f"{what} {str(p)!r} cannot be read: {exc.strerror}.") from None
     except UnicodeDecodeError:
         raise InputError(f"{what} {str(p)!r} is not UTF-8 text (a binary file?).") from None
     except tomllib.TOMLDecodeError as exc:

@@ -150,12 +150,29 @@ class Identification:
 #: Largest |acceleration| accepted (any unit): far beyond any record, far below overflow
 #: of the squared spectrum.
 MAX_ABS_ACCELERATION = 1e100
+#: Longest interval between time stamps (in median steps) that resampling bridges; a longer
+#: one is a gap in the record, not jitter.
+MAX_RESAMPLED_GAP = 10
+
+
+def _real(name: str, values) -> np.ndarray:
+    """``values`` as a float array, refusing what is not a real number (complex, bool,
+    text, objects) and masked arrays (their masked samples would be read as data)."""
+    if np.ma.isMaskedArray(values):
+        raise InputError(f"`{name}` is a masked array: drop or fill the masked samples first.")
+    try:
+        arr = np.asarray(values)
+    except ValueError:  # ragged rows
+        raise InputError(f"`{name}` must be a regular array (rows of one length).") from None
+    if arr.dtype.kind not in "iuf":
+        raise InputError(f"`{name}` must hold real numbers, got dtype {arr.dtype}.")
+    return arr.astype(float)
 
 
 def check_record(time, acceleration, *, resample: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Validate a record: same lengths, no NaN, uniform time stamps (or resample)."""
-    t = np.asarray(time, dtype=float)
-    a = np.asarray(acceleration, dtype=float)
+    t = _real("time", time)
+    a = _real("acceleration", acceleration)
     if t.ndim != 1 or a.ndim != 1 or t.size != a.size:
         raise InputError(f"`time` and `acceleration` must be 1-D of one length, got shapes "
                          f"{t.shape} and {a.shape}.")
@@ -187,6 +204,11 @@ def _uniform_grid(t: np.ndarray, resample: bool) -> np.ndarray | None:
         raise InputError("`time` must increase strictly.")
     # uniform up to the jitter of text-formatted stamps (1e-3 of a step)
     if np.ptp(dt) > 1e-3 * np.median(dt):
+        gap = int(np.argmax(dt))
+        if dt[gap] > MAX_RESAMPLED_GAP * np.median(dt):
+            raise InputError(f"`time` has a gap of {dt[gap]:.3g} s after t = {t[gap]:.6g} s "
+                             f"({dt[gap] / np.median(dt):.0f} steps): resampling would invent "
+                             "the samples; identify the parts either side apart.")
         if not resample:
             raise InputError("`time` stamps are not uniform (spread of the step "
                              f"{np.ptp(dt):.3g} s); pass resample=True to interpolate onto a "
@@ -199,8 +221,8 @@ def _uniform_grid(t: np.ndarray, resample: bool) -> np.ndarray | None:
 
 def _check_stack(time, accelerations, resample: bool) -> tuple[np.ndarray, np.ndarray]:
     """``check_record`` for records (rows of ``accelerations``) on one time base."""
-    t = np.asarray(time, dtype=float)
-    a = np.asarray(accelerations, dtype=float)
+    t = _real("time", time)
+    a = _real("accelerations", accelerations)
     if t.ndim != 1 or a.ndim != 2 or a.shape[1] != t.size or a.shape[0] < 1:
         raise InputError(f"`accelerations` must be (n_records, n_samples) on the 1-D `time` "
                          f"({t.size} samples), got shapes {a.shape} and {t.shape}.")

@@ -156,6 +156,9 @@ class _Samples:
         return [_sampled((self.x, self.r, self.interpolation), x, p) for p in orders]
 
 
+#: Most harmonics of a synthesised profile (the default ISO profile has 3990): each costs
+#: memory in every evaluation, and a finer dn changes no statistic a crossing can see.
+MAX_HARMONICS = 1_000_000
 #: Largest |elevation| (m) of a sampled profile: unevenness is centimetres; beyond this a
 #: file holds something else (wrong units, a grade in absolute heights).
 MAX_ELEVATION = 100.0
@@ -250,6 +253,11 @@ class RoadProfile:
         dn = (ISO_DEFAULT_DN if convention == "iso" else PAPER_DN) if dn is None else dn
         dn = positive("dn", dn)
         n_bins = round((n2 - n1) / dn)
+        if n_bins > MAX_HARMONICS:
+            raise InputError(f"`dn` = {dn:g} cycle/m makes {n_bins} harmonics over the band "
+                             f"{n1:g}-{n2:g} cycle/m; at most {MAX_HARMONICS} are accepted "
+                             f"(dn >= {(n2 - n1) / MAX_HARMONICS:.2g}; the default is "
+                             f"{ISO_DEFAULT_DN if convention == 'iso' else PAPER_DN:g}).")
         if n_bins < 1:
             raise InputError(f"`dn` must be smaller than the band width {n2 - n1}, got {dn}.")
         w = positive("waviness", waviness)

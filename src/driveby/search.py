@@ -95,6 +95,9 @@ def settings(t: np.ndarray, speed, bridge_length, expected, vehicle_frequency, f
     v = None if speed is None else positive("speed", speed)
     ell = None if bridge_length is None else positive("bridge_length", bridge_length)
     exp = np.zeros(0) if expected is None else np.atleast_1d(finite_array("expected", expected))
+    if exp.ndim != 1:
+        raise InputError(f"`expected` must be a flat list of frequencies (Hz), got shape "
+                         f"{exp.shape}.")
     if np.any(exp <= 0) or np.any(exp >= fs / 2):
         raise InputError(f"`expected` frequencies must lie in (0, {fs / 2:g}) Hz (Nyquist).")
     if exp.size > 1 and np.any(np.diff(exp) <= 0):
@@ -117,9 +120,18 @@ def settings(t: np.ndarray, speed, bridge_length, expected, vehicle_frequency, f
     p_fa = float(false_alarm)
     if not 0.0 < p_fa < 1.0:
         raise InputError(f"`false_alarm` must be in (0, 1), got {false_alarm!r}.")
-    lo_b, hi_b = band if band is not None else (0.5, min(50.0, 0.4 * fs))
+    if band is not None and (np.ndim(band) != 1 or np.size(band) != 2):
+        raise InputError(f"`band` must be (low, high) in Hz, got {band!r}.")
+    lo_b, hi_b = (float(b) for b in band) if band is not None else (0.5, min(50.0, 0.4 * fs))
     if not 0 <= lo_b < hi_b:
         raise InputError(f"`band` must be (low, high) with 0 <= low < high, got {band!r}.")
+    if isinstance(driving_harmonics, bool) or not isinstance(driving_harmonics,
+                                                            int | np.integer) \
+            or driving_harmonics < 0:
+        raise InputError(f"`driving_harmonics` must be an integer >= 0, got "
+                         f"{driving_harmonics!r}.")
+    if v and ell:  # the harmonics m v / L above the band cannot be taken for anything
+        driving_harmonics = min(int(driving_harmonics), int(np.ceil(hi_b * ell / v)) + 1)
     return Settings(duration, res, fs, v, ell, exp, fv, p_fa, (lo_b, hi_b), search_width,
                     driving_harmonics)
 

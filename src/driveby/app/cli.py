@@ -9,6 +9,7 @@ replaced only with ``--force``.
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 from pathlib import Path
 
@@ -27,6 +28,9 @@ EXAMPLES = """examples:
 
 
 _APP_PACKAGES = {"matplotlib", "dask", "distributed", "rich", "pandas"}
+#: File-system failures reported in one line (a full disk, a read-only or locked place).
+_FILE_SYSTEM_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM,
+                       errno.ENAMETOOLONG, errno.EFBIG}
 
 
 def _dir(text: str) -> Path:
@@ -131,6 +135,13 @@ def main(argv: list[str] | None = None) -> int:
                   "pip install 'driveby[app]'.", file=sys.stderr)
             return 2
         raise
+    except OSError as exc:
+        if exc.errno not in _FILE_SYSTEM_ERRORS:
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"driveby: error: cannot write{where}: {exc.strerror}; outputs are as they were "
+              "before the run (a sweep keeps the rows it recorded).", file=sys.stderr)
+        return 2
 
 
 def _main(argv: list[str] | None) -> int:
@@ -287,6 +298,9 @@ def _identify(args) -> int:
                          "takes one vehicle, or two (rear first) to subtract.")
     if args.spacing is not None and not args.spacing > 0:
         raise InputError(f"--spacing must be > 0 (m), got {args.spacing}.")
+    if args.spacing is not None and acc.shape[0] == 1:
+        raise InputError("--spacing has no effect on a one-vehicle record (it places the front "
+                         "vehicle of a pair).")
     label = declared["single"].title
     if acc.shape[0] == 2:
         from ..pair import subtract_records
@@ -376,7 +390,11 @@ def _sweep(args) -> int:
     spec = sweep.load_spec(args.spec)  # every check that can fail, before any file is touched
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}.")
-    workers = args.workers or max(1, os.cpu_count() or 1)
+    cores = max(1, os.cpu_count() or 1)
+    if args.scheduler is None and args.workers is not None and args.workers > cores:
+        raise InputError(f"--workers {args.workers} is more than the {cores} cores here (each "
+                         f"worker is a process with its own memory); give at most {cores}.")
+    workers = args.workers or cores
     text = sweep.spec_json(spec)
 
     def same_sweep(path: Path) -> bool:

@@ -87,19 +87,24 @@ class Terminated(KeyboardInterrupt):
 @contextmanager
 def signals_as_interrupts() -> Iterator[None]:
     """Within the block, SIGTERM raises `Terminated` (as SIGINT raises
-    KeyboardInterrupt), so that clean-up code runs for both."""
+    KeyboardInterrupt), so that clean-up code runs for both; once one has arrived, further
+    SIGINT and SIGTERM are ignored until the block ends, so that a second Ctrl-C cannot cut
+    the clean-up short."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def _raise(signum, frame):
-        raise Terminated(signum)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise Terminated(signum) if signum == signal.SIGTERM else KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, _raise)
+    previous = {s: signal.signal(s, _raise) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _version() -> str:
@@ -449,6 +454,16 @@ def _refuse_foreign(option: str, raw, target: Path) -> None:
                          "yourself or name another directory.")
 
 
+def _refuse_undeletable(option: str, raw, target: Path) -> None:
+    """An old output whose files cannot be removed (a read-only directory) is refused before
+    anything moves: otherwise the new output would land and the old one stay half-deleted."""
+    dirs = [target] + [target / d for d in (read_manifest(target) or {}).get("dirs", [])]
+    stuck = [d for d in dirs if not os.access(d, os.W_OK | os.X_OK)]
+    if stuck:
+        raise InputError(f"{option} {str(raw)!r} cannot be replaced: {str(stuck[0])!r} is "
+                         "read-only (permission denied); nothing was changed.")
+
+
 def check_output_dir(out: str | os.PathLike, *, force: bool, inputs: Iterable[os.PathLike] = (),
                      option: str = "--out", replace: bool = True) -> Path:
     """Validate an output directory before any work starts; return it resolved.
@@ -507,6 +522,7 @@ def check_output_dir(out: str | os.PathLike, *, force: bool, inputs: Iterable[os
             raise InputError(f"{option} {str(raw)!r} exists and is not empty; use --force to "
                              "replace it.")
         _refuse_foreign(option, raw, target)
+        _refuse_undeletable(option, raw, target)
     return target
 
 
@@ -565,6 +581,7 @@ def _swap(tmp: Path, target: Path, *, force: bool, option: str, raw) -> None:
                          "was replaced. Name another directory, or use --force for driveby's "
                          "own output.")
     _refuse_foreign(option, raw, target)
+    _refuse_undeletable(option, raw, target)
     aside = Path(tempfile.mkdtemp(prefix=_OLD, dir=target.parent))
     os.rmdir(aside)  # a free name beside the target; rename() takes it
     data = read_manifest(tmp) or {}
@@ -651,6 +668,7 @@ def sweep_dir(out: str | os.PathLike, *, same_sweep: Callable[[Path], bool], for
                 raise InputError(f"--out {str(out)!r} holds another sweep or other files; use "
                                  "--force to replace it.")
             _refuse_foreign("--out", out, target)
+            _refuse_undeletable("--out", out, target)
             if before_replace is not None:
                 before_replace()
             _delete_listed(target, read_manifest(target) or {}, keep_dir=True)

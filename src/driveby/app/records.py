@@ -58,6 +58,11 @@ def read_record(path, column: str | None = None) -> Record:
         n = 1
         while f"acceleration_{n}" in cols:  # every vehicle in the file, however many
             n += 1
+        extra = sorted(c for c in cols if c.startswith("acceleration_")
+                       and c not in {f"acceleration_{i}" for i in range(n)})
+        if extra:
+            raise InputError(f"{str(p)!r} has {extra[0]} but no acceleration_{n}: vehicles are "
+                             "numbered 0, 1, ... without gaps.")
         acc = np.stack([cols[f"acceleration_{i}"] for i in range(n)])
         pos = (np.stack([cols[f"position_{i}"] for i in range(n)])
                if all(f"position_{i}" in cols for i in range(n)) else None)
@@ -83,11 +88,22 @@ def read_csv_table(path) -> dict[str, np.ndarray]:
     return _csv_columns(p)
 
 
+#: Largest CSV record read (bytes): ~10 million samples; beyond, use NetCDF.
+MAX_CSV_BYTES = 256 * 2**20
+
+
 def _csv_columns(p: Path) -> dict[str, np.ndarray]:
     try:
-        lines = p.read_text(encoding="utf-8").splitlines()
+        size = p.stat().st_size
+        if size > MAX_CSV_BYTES:
+            raise InputError(f"{str(p)!r} is {size / 2**20:.0f} MiB; CSV records up to "
+                             f"{MAX_CSV_BYTES // 2**20} MiB are read (write larger records as "
+                             "NetCDF, or resample them).")
+        lines = p.read_text(encoding="utf-8-sig").splitlines()
     except UnicodeDecodeError:
         raise InputError(f"{str(p)!r} is not a UTF-8 text file (binary?).") from None
+    except OSError as exc:
+        raise InputError(f"{str(p)!r} cannot be read: {exc.strerror}.") from None
     if not lines:
         raise InputError(f"{str(p)!r} is empty.")
     header = [h.strip() for h in lines[0].split(",")]

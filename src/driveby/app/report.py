@@ -177,6 +177,8 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
         raise InputError(f"{str(sweep_dir)!r} holds no sweep rows (part-*.nc).")
     if (x is None) != (y is None):
         raise InputError("--x and --y go together (a map needs two keys).")
+    if x is not None and x == y:
+        raise InputError(f"--x and --y must be two different keys, got {x!r} twice.")
     for opt, key in (("--x", x), ("--y", y), ("--curve", curve)):
         if key is not None and key not in rows.columns:
             raise InputError(f"{opt} {key}: not a column of this sweep; grid keys here: "

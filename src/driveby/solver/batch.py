@@ -137,7 +137,11 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
     """
     from . import _batch_kernel, _modal_kernel
 
-    roads = list(roads)
+    try:
+        roads = list(roads)
+    except TypeError:
+        raise InputError(f"`roads` must be a sequence of RoadProfile, got "
+                         f"{type(roads).__name__}.") from None
     if not roads:
         raise InputError("`roads` must hold at least one RoadProfile.")
     for name in keep:

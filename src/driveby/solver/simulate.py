@@ -115,6 +115,8 @@ def simulate(
     1
     """
     road = RoadProfile.smooth() if road is None else road
+    if not isinstance(store_bridge, bool | np.bool_):
+        raise InputError(f"`store_bridge` must be True or False, got {store_bridge!r}.")
     options = RunOptions(start=start, approach_length=approach_length, exit_length=exit_length,
                          dt=dt, rigid_bridge=rigid_bridge, gravity=gravity, newmark=newmark,
                          n_modes=n_modes, memory_limit=memory_limit,

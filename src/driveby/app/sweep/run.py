@@ -429,37 +429,41 @@ def connect(scheduler: str | None = None, n_workers: int = 2):
 
 
 def _remote_client(scheduler: str):
-    import queue
-    import threading
+    import asyncio
 
     from distributed import Client
+    from distributed.comm import connect
 
     def failed(why: str) -> InputError:
         return InputError(f"--scheduler {scheduler!r}: no Dask scheduler answered within "
                           f"{SCHEDULER_TIMEOUT} s ({why}); start one with `dask scheduler` or "
                           "leave --scheduler out for a local cluster.")
 
-    # Client(timeout=...) bounds the connection, not the handshake with something that is
-    # not a scheduler (an HTTP server keeps the socket open and never answers): the whole
-    # start is bounded here, in a daemon thread that cannot keep the process alive
-    answer: queue.Queue = queue.Queue()
-
-    def start() -> None:
+    async def identity():
+        # Client(timeout=...) bounds the connection, not the handshake with something that
+        # is not a scheduler (an HTTP server keeps the socket open and never answers): ask
+        # for its identity first, every step under one deadline
+        comm = await connect(scheduler, timeout=SCHEDULER_TIMEOUT)
         try:
-            answer.put(Client(scheduler, timeout=SCHEDULER_TIMEOUT))
-        except BaseException as exc:  # handed to the caller
-            answer.put(exc)
+            await comm.write({"op": "identity"})
+            return await comm.read()
+        finally:
+            await comm.close()
 
-    threading.Thread(target=start, daemon=True, name="driveby-connect").start()
     try:
-        got = answer.get(timeout=SCHEDULER_TIMEOUT + 2)
-    except queue.Empty:
+        who = asyncio.run(asyncio.wait_for(identity(), SCHEDULER_TIMEOUT))
+    except TimeoutError:
         raise failed("no answer") from None
-    if isinstance(got, OSError | TimeoutError | ValueError | TypeError):
-        raise failed(type(got).__name__) from None
-    if isinstance(got, BaseException):
-        raise got
-    return got
+    except (OSError, ValueError, TypeError) as exc:
+        raise failed(type(exc).__name__) from None
+    except Exception as exc:  # whatever the other end sent, it is not a scheduler's answer
+        raise failed(type(exc).__name__) from None
+    if not isinstance(who, dict) or who.get("type") != "Scheduler":
+        raise failed("the other end is not a Dask scheduler")
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise failed(type(exc).__name__) from None
 
 
 def _register_plugin(client) -> None:

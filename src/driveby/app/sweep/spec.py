@@ -151,11 +151,17 @@ def parse_spec(data: dict) -> SweepSpec:
     if "vehicle_frequency" in grid and "stiffness" in grid:
         raise InputError("[grid] give vehicle_frequency or stiffness, not both.")
     _refuse_ignored(vehicle, grid, models, grid_in)
+    n_points = int(np.prod([len(v) for v in grid.values()], dtype=float))
+    if n_points > MAX_POINTS:
+        raise InputError(f"[grid] makes {n_points:.3g} points; at most {MAX_POINTS} are accepted "
+                         "(10 000 take ~30 s on 2 cores): split the sweep.")
     spec = SweepSpec(bridge, vehicle, run, grid, dict(models))
     check_values(spec)
     return spec
 
 
+#: Most points of one sweep (about a day on 2 cores at the measured ~3 ms a point).
+MAX_POINTS = 10_000_000
 #: Largest seed a sweep takes: rows are stored in NetCDF3, whose integers are 32-bit.
 MAX_SEED = 2**31 - 1
 
