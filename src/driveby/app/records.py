@@ -48,6 +48,10 @@ def read_record(path, column: str | None = None) -> Record:
             raise InputError(f"{str(p)!r} has no column {column!r}; it has {sorted(cols)}.")
         acc = np.atleast_2d(cols[column])
         pos = None
+        if acc.shape[0] > 1 and column != "vehicle_acceleration":
+            raise InputError(f"{str(p)!r}: {column!r} holds {acc.shape[0]} rows (one per contact "
+                             "or DOF), not one record; --column takes a one-row variable or "
+                             "column (e.g. v0_wheel_2 in the CSV written by simulate).")
     elif "vehicle_acceleration" in cols:
         acc = np.atleast_2d(cols["vehicle_acceleration"])
         pos = cols.get("front_contact_x")

@@ -411,10 +411,12 @@ def connect(scheduler: str | None = None, n_workers: int = 2):
         environ = {k: v for k, v in
                    dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
                    if k != "MALLOC_TRIM_THRESHOLD_"}
+        # the scheduler's HTTP server on a free local port: with dashboard_address=None it
+        # still binds 8787, and a second sweep on the machine warns that the port is taken
         with tempfile.TemporaryDirectory(prefix="driveby-dask-") as scratch, \
                 dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), \
                 LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                             dashboard_address=None, local_directory=scratch,
+                             dashboard_address="127.0.0.1:0", local_directory=scratch,
                              silence_logs=logging.CRITICAL) as cluster, \
                 Client(cluster) as client:
             _register_plugin(client)
