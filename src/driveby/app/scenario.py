@@ -361,10 +361,20 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
     import json
 
     from ..files import write_text
-    from ..solver import simulate
+    from ..solver import RunOptions, assemble, run
+    from ..solver.system import check_memory
+    from ..solver.threads import single_threaded_blas
 
-    res = simulate(sc.bridge, list(sc.vehicles), sc.speed, offsets=list(sc.offsets),
-                   road=sc.road, progress=progress, **sc.options)
+    with single_threaded_blas():
+        system = assemble(sc.bridge, list(sc.vehicles), sc.speed, list(sc.offsets), [sc.road],
+                          RunOptions(**sc.options))
+        # what the outputs add: writing the histories (NetCDF, CSV) and the summary's derived
+        # histories cost about as much again as the histories (measured: a run estimated at
+        # 1.03 GB without them peaked 1.71 GB above the interpreter's own)
+        estimate = system.memory_estimate()
+        estimate["outputs"] = estimate["histories"]
+        check_memory(estimate, system.options)
+        res = run(system, sc.road, progress=progress)
     out_dir.mkdir(parents=True, exist_ok=True)
     if sc.output["netcdf"]:
         res.to_netcdf(out_dir / "result.nc")
