@@ -652,3 +652,20 @@ def test_sweep_guards(tmp_path, capsys):
     assert cli.main(["sweep", str(f), "--out", str(tmp_path / "o"), "--workers", "40",
                      "--quiet"]) == 2 or os.cpu_count() >= 40
     assert "more than the" in capsys.readouterr().err
+
+
+def test_a_file_that_appears_in_the_old_output_during_its_removal_is_kept(workdir,
+                                                                           monkeypatch):
+    o = _driveby_output(workdir)
+    real = outputs._delete_listed
+
+    def someone_writes(path, data, **kw):  # a file lands in the old output mid-removal
+        (path / "late.txt").write_text("mine")
+        real(path, data, **kw)
+
+    monkeypatch.setattr(outputs, "_delete_listed", someone_writes)
+    with pytest.warns(outputs.OutputWarning, match="the old one was kept"):
+        assert _simulate("--out", "o", "--force") == 0
+    kept = [p for p in workdir.iterdir() if p.name.startswith(".driveby-old-")]
+    assert len(kept) == 1 and (kept[0] / "late.txt").read_text() == "mine"
+    assert outputs.written_by_driveby(o)

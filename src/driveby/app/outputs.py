@@ -49,6 +49,7 @@ from ..validation import InputError
 
 __all__ = [
     "MANIFEST",
+    "OutputWarning",
     "Terminated",
     "check_output_dir",
     "foreign_contents",
@@ -82,6 +83,10 @@ _HELD: dict[tuple[int, int], int] = {}
 
 class Terminated(KeyboardInterrupt):
     """Raised in the main thread when the process receives SIGTERM."""
+
+
+class OutputWarning(UserWarning):
+    """An old output could not be removed after its replacement (it is kept, renamed)."""
 
 
 @contextmanager
@@ -595,7 +600,13 @@ def _swap(tmp: Path, target: Path, *, force: bool, option: str, raw) -> None:
     except BaseException:
         os.rename(aside, target)
         raise
-    remove_tree(aside)
+    try:
+        remove_tree(aside)
+    except (RuntimeError, OSError) as exc:  # something appeared in it: kept, never deleted
+        import warnings
+
+        warnings.warn(f"the new output is in {str(target)!r}; the old one was kept as "
+                      f"{str(aside)!r}: {exc}", OutputWarning, stacklevel=2)
 
 
 @contextmanager
