@@ -22,6 +22,7 @@ vibration of the FE model with the vehicle parked [`test_coupled_frequency_of_a_
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,7 +30,8 @@ from .bridge import DENSE_EIGEN_LIMIT, Bridge
 from .validation import InputError, finite_array, positive_int
 from .vehicles import Vehicle
 
-__all__ = ["coupled_frequencies", "coupled_frequency_band", "expected_identified_frequencies"]
+__all__ = ["CoupledCrossing", "coupled_crossing", "coupled_frequencies", "coupled_frequency_band",
+           "expected_identified_frequencies"]
 
 
 def coupled_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], positions,
@@ -173,9 +175,7 @@ def expected_identified_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence
     >>> bool(f[0] > bridge.frequencies(1)[0])
     True
     """
-    x, f = _along_crossing(bridge, vehicles, offsets, n_modes, n_positions)
-    # the trapezoidal mean over the crossing (uniform in time at constant speed)
-    return np.trapezoid(f, x, axis=0) / bridge.length
+    return coupled_crossing(bridge, vehicles, offsets, n_modes, n_positions).mean
 
 
 def coupled_frequency_band(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
@@ -217,17 +217,52 @@ def coupled_frequency_band(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle]
     >>> [round(float(low[0]), 3), round(float(high[0]), 3)]   # bare at the ends, up at midspan
     [3.829, 3.881]
     """
-    _, f = _along_crossing(bridge, vehicles, offsets, n_modes, n_positions)
-    return f.min(axis=0), f.max(axis=0)
+    along = coupled_crossing(bridge, vehicles, offsets, n_modes, n_positions)
+    return along.low, along.high
 
 
-def _along_crossing(bridge, vehicles, offsets, n_modes, n_positions):
-    """(x, f): the rear vehicle's front-contact positions from 0 to L (m) and the coupled
-    frequencies there (n_positions, n_modes) (Hz)."""
+@dataclass(frozen=True)
+class CoupledCrossing:
+    """The coupled bridge-like frequencies along a crossing.
+
+    Attributes
+    ----------
+    positions : ndarray
+        (n_positions,) the rear vehicle's front contact, from x = 0 to x = L (m).
+    frequencies : ndarray
+        (n_positions, n_modes) the coupled frequencies there (Hz).
+    """
+
+    positions: np.ndarray
+    frequencies: np.ndarray
+
+    @property
+    def mean(self) -> np.ndarray:
+        """(n_modes,) the trapezoidal mean over the crossing (uniform in time at constant
+        speed), Hz: `expected_identified_frequencies`."""
+        x = self.positions
+        return np.trapezoid(self.frequencies, x, axis=0) / (x[-1] - x[0])
+
+    @property
+    def low(self) -> np.ndarray:
+        """(n_modes,) the lowest value of each mode during the crossing (Hz)."""
+        return self.frequencies.min(axis=0)
+
+    @property
+    def high(self) -> np.ndarray:
+        """(n_modes,) the highest value of each mode during the crossing (Hz)."""
+        return self.frequencies.max(axis=0)
+
+
+def coupled_crossing(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
+                     offsets: Sequence[float] | None = None, n_modes: int = 3,
+                     n_positions: int = 41) -> CoupledCrossing:
+    """The coupled frequencies at ``n_positions`` positions of a crossing (arguments as for
+    `expected_identified_frequencies`): its mean and band in one evaluation."""
     fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
     off = np.zeros(len(fleet)) if offsets is None else finite_array("offsets", offsets, ndim=1)
     if off.size != len(fleet):
         raise InputError(f"`offsets` must hold one value per vehicle ({len(fleet)}).")
     x = np.linspace(0.0, bridge.length, positive_int("n_positions", n_positions))
     pos = off[:, None] + x[None, :]
-    return x, coupled_frequencies(bridge, fleet, pos, n_modes)
+    return CoupledCrossing(x, coupled_frequencies(bridge, fleet, pos, n_modes))

@@ -172,11 +172,10 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
 
 @functools.lru_cache(maxsize=64)
 def _coupled_cached(bridge, vehicles: tuple, offsets: tuple, n: int) -> tuple:
-    from ...coupled import coupled_frequency_band, expected_identified_frequencies
+    from ...coupled import coupled_crossing
 
-    mean = expected_identified_frequencies(bridge, list(vehicles), list(offsets), n)
-    low, high = coupled_frequency_band(bridge, list(vehicles), list(offsets), n)
-    return tuple(mean), tuple(low), tuple(high)
+    along = coupled_crossing(bridge, list(vehicles), list(offsets), n)
+    return tuple(along.mean), tuple(along.low), tuple(along.high)
 
 
 def _coupled(bridge, vehicles: tuple, offsets: tuple, n: int) -> np.ndarray:
