@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 from test_outputs import TINY, _forbid_deletion, _one_line
+from test_sweep_storage import TINY as TINY_SWEEP
 
 from driveby.app import cli, outputs, sweep
 from driveby.app.sweep import run as sweep_run
@@ -168,14 +169,7 @@ def test_force_never_deletes_a_road_file_inside_the_output(workdir, monkeypatch,
 
 # ------------------------------------------------- 4. a running sweep holds its directory
 
-SWEEP = """\
-[bridge]
-length = 10.0
-n_elements = 5
-[grid]
-speed = [10.0]
-seed = [1, 2, 3, 4, 5, 6]
-"""
+SWEEP = TINY_SWEEP  # 6 cheap points: a 10 m span of 5 elements crossed at 10 m/s
 
 
 def _hold_lock(directory: Path) -> subprocess.Popen:
@@ -568,6 +562,11 @@ def test_report_one_liners(tmp_path, monkeypatch, capsys):
     (lambda db: db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 10**20),
      "must be <= 20000 per span"),
     (lambda db: db.RoadProfile.iso8608("A", dn=1e-7), "at most 1000000"),
+    (lambda db: db.simulate(db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 4),
+                            db.SprungMass(1e3, 1.7e5), 10.0, n_modes=99), "must be <= 8"),
+    (lambda db: db.expected_identified_frequencies(
+        db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 4),
+        db.SprungMass(1e3, 1.7e5), None, 99), "must be <= 8"),
     (lambda db: db.simulate_batch(db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 5),
                                   db.SprungMass(1e3, 1.7e5), 10.0, roads=None),
      "sequence of RoadProfile"),
@@ -640,6 +639,11 @@ def test_command_line_input_one_liners(tmp_path, monkeypatch, capsys):
         PermissionError(13, "Permission denied")) if self == one else real(self, *a, **k))
     assert cli.main(base) == 2
     assert "cannot be read: Permission denied" in _one_line(capsys)
+
+
+def test_a_path_past_path_max_is_one_line(workdir, capsys):
+    assert _simulate("--out", "a/" * 3000) == 2  # 6000 characters
+    assert "--out" in _one_line(capsys)
 
 
 def test_sweep_guards(tmp_path, capsys):

@@ -70,6 +70,9 @@ def coupled_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], p
 
     fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
     n = positive_int("n_modes", n_modes)
+    if n > bridge.flexural_dofs.size:
+        raise InputError(f"`n_modes` must be <= {bridge.flexural_dofs.size} (the mesh's flexural "
+                         f"modes), got {n}.")
     xs = finite_array("positions", positions)
     single = xs.ndim == 1
     xs = np.atleast_2d(xs.T).T if not single else xs[:, None]

@@ -420,6 +420,9 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
         if not isinstance(road, RoadProfile):
             raise InputError(f"`road` must be a driveby.RoadProfile, got {type(road).__name__}.")
     off = _offsets(offsets, len(fleet))
+    if not opts.rigid_bridge and opts.n_modes > bridge.flexural_dofs.size:
+        raise InputError(f"`n_modes` must be <= {bridge.flexural_dofs.size} (the mesh's flexural "
+                         f"modes), got {opts.n_modes}.")
     for i in range(1, len(fleet)):  # vehicle i's rear contact ahead of vehicle i-1's front
         gap = off[i] - fleet[i].length - off[i - 1]
         if gap <= 0:
