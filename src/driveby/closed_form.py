@@ -37,7 +37,7 @@ import numpy as np
 from .bridge import Bridge
 from .road import RoadProfile
 from .validation import InputError, finite_array, positive, positive_int
-from .vehicles import GRAVITY, SprungMass
+from .vehicles import GRAVITY, SprungMass, convoy
 
 __all__ = [
     "Components", "bridge_displacement", "bridge_modal_response", "roughness_acceleration",
@@ -112,16 +112,11 @@ def _beam(bridge: Bridge) -> tuple[float, float, float]:
 
 
 def _fleet(vehicles) -> tuple[SprungMass, ...]:
-    if isinstance(vehicles, SprungMass):
-        fleet: tuple = (vehicles,)
-    elif isinstance(vehicles, Sequence):
-        fleet = tuple(vehicles)
-    else:
-        fleet = (vehicles,)
-    if not fleet or not all(isinstance(v, SprungMass) for v in fleet):
+    try:
+        return convoy(vehicles, SprungMass)
+    except InputError:
         raise InputError("`vehicle` must be a SprungMass (or a sequence of them): the closed "
-                         "form is derived for sprung masses.")
-    return fleet
+                         "form is derived for sprung masses.") from None
 
 
 def bridge_modal_response(bridge: Bridge, vehicles, speed: float, time, *, offsets=None,

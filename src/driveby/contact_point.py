@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .validation import InputError, finite_array, positive
+from .validation import InputError, finite_array, positive, uniform_step
 from .vehicles import QuarterCar, SprungMass, Vehicle
 
 __all__ = ["DEFAULT_CUTOFF", "contact_point_acceleration", "lowpass_taper"]
@@ -74,10 +74,7 @@ def contact_point_acceleration(time, acceleration, vehicle: Vehicle, *, axle_acc
     if t.size != a.size or t.size < 8:
         raise InputError(f"`time` and `acceleration` must have one length >= 8, got {t.size}, "
                          f"{a.size}.")
-    dt = np.diff(t)
-    if np.ptp(dt) > 1e-3 * dt.mean():
-        raise InputError("`time` must be uniformly sampled.")
-    fs = 1.0 / dt.mean()
+    fs = 1.0 / uniform_step(t)
     fc = min(0.4 * fs, DEFAULT_CUTOFF) if cutoff is None else positive("cutoff", cutoff)
     n = t.size
     nfft = 2 * n

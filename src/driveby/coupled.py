@@ -28,7 +28,7 @@ import numpy as np
 
 from .bridge import DENSE_EIGEN_LIMIT, Bridge
 from .validation import InputError, finite_array, positive_int
-from .vehicles import Vehicle
+from .vehicles import Vehicle, convoy
 
 __all__ = ["CoupledCrossing", "coupled_crossing", "coupled_frequencies", "coupled_frequency_band",
            "expected_identified_frequencies"]
@@ -68,7 +68,7 @@ def coupled_frequencies(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], p
     """
     from scipy import sparse
 
-    fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
+    fleet = convoy(vehicles)
     n = positive_int("n_modes", n_modes)
     if n > bridge.flexural_dofs.size:
         raise InputError(f"`n_modes` must be <= {bridge.flexural_dofs.size} (the mesh's flexural "
@@ -262,7 +262,7 @@ def coupled_crossing(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
                      n_positions: int = 41) -> CoupledCrossing:
     """The coupled frequencies at ``n_positions`` positions of a crossing (arguments as for
     `expected_identified_frequencies`): its mean and band in one evaluation."""
-    fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
+    fleet = convoy(vehicles)
     off = np.zeros(len(fleet)) if offsets is None else finite_array("offsets", offsets, ndim=1)
     if off.size != len(fleet):
         raise InputError(f"`offsets` must hold one value per vehicle ({len(fleet)}).")

@@ -53,7 +53,7 @@ from .search import (
     vehicle_peak,
 )
 from .spectra import Spectrum, stacked_spectra
-from .validation import InputError
+from .validation import InputError, steps_uniform
 
 __all__ = [
     "CELLS_PER_BIN", "HANN_CORRELATION", "MAX_ABS_ACCELERATION", "MEDIAN_EFFICIENCY",
@@ -202,8 +202,7 @@ def _uniform_grid(t: np.ndarray, resample: bool) -> np.ndarray | None:
     dt = np.diff(t)
     if np.any(dt <= 0):
         raise InputError("`time` must increase strictly.")
-    # uniform up to the jitter of text-formatted stamps (1e-3 of a step)
-    if np.ptp(dt) > 1e-3 * np.median(dt):
+    if not steps_uniform(dt):  # uniform up to the jitter of text-formatted stamps
         gap = int(np.argmax(dt))
         if dt[gap] > MAX_RESAMPLED_GAP * np.median(dt):
             raise InputError(f"`time` has a gap of {dt[gap]:.3g} s after t = {t[gap]:.6g} s "

@@ -8,7 +8,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import InputError, as_generator, finite_array, non_negative, positive, positive_int
+from .validation import (
+    InputError,
+    as_generator,
+    finite_array,
+    non_negative,
+    positive,
+    positive_int,
+    uniform_step,
+)
 
 __all__ = ["Sensor"]
 
@@ -94,7 +102,7 @@ class Sensor:
             raise InputError(f"`time` and `acceleration` must have one length >= 4, got {t.size}, "
                              f"{a.shape[-1] if a.ndim else 0}.")
         finite_array("acceleration", a, ndim=a.ndim)
-        fs_in = 1.0 / float(np.mean(np.diff(t)))
+        fs_in = 1.0 / uniform_step(t)
         if self.sampling_rate > fs_in * (1 + 1e-9):
             raise InputError(f"`sampling_rate` {self.sampling_rate:g} Hz exceeds the record's "
                              f"{fs_in:.4g} Hz.")

@@ -14,12 +14,11 @@ Section 6, corrected):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import InputError, choice, finite_array, positive, positive_int
+from .validation import InputError, choice, finite_array, positive, positive_int, uniform_step
 
 __all__ = ["ExpectedFrequencies", "Spectrum", "amplitude_spectrum", "expected_frequencies",
            "stacked_spectra"]
@@ -154,11 +153,8 @@ def stacked_spectra(time, signals, *, window: str | None = None, zero_pad: int =
     if y.ndim != 2 or y.shape[1] != t.size or t.size < 4:
         raise InputError(f"`signals` must be (n_records, {t.size}) with >= 4 samples, got "
                          f"shape {y.shape}.")
-    dt = np.diff(t)
-    if np.any(dt <= 0) or np.ptp(dt) > 1e-3 * dt.mean():
-        raise InputError("`time` must be uniformly sampled and increasing.")
+    step = uniform_step(t)
     pad = positive_int("zero_pad", zero_pad)
-    step = float(dt.mean())
     if detrend:
         y = y - y.mean(axis=1, keepdims=True)
     n = t.size
@@ -244,7 +240,9 @@ def expected_frequencies(bridge, vehicles, speed: float, road=None, *,
     """
     v = positive("speed", speed)
     n = positive_int("n_modes", n_modes)
-    fleet = vehicles if isinstance(vehicles, Sequence) else (vehicles,)
+    from .vehicles import convoy
+
+    fleet = convoy(vehicles)
     fv = np.unique(np.concatenate([veh.frequencies() for veh in fleet]))
     fb = bridge.frequencies(n)
     ell = float(bridge.spans[0]) if span is None else positive("span", span)

@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "DrivebyError", "InputError", "MeshWarning", "TimeStepWarning", "as_generator", "choice", "finite_array",
-    "non_negative", "per_element", "positive", "positive_int", "real",
+    "UNIFORM_JITTER", "DrivebyError", "InputError", "MeshWarning", "TimeStepWarning", "as_generator",
+    "choice", "finite_array", "non_negative", "per_element", "positive", "positive_int", "real",
+    "steps_uniform", "uniform_step",
 ]
 
 
@@ -134,3 +135,25 @@ def as_generator(seed: Any) -> np.random.Generator:
     if seed is not None and seed < 0:
         raise InputError(f"`seed` must be >= 0, got {seed}.")
     return np.random.default_rng(seed)
+
+
+#: Spread of the steps of a uniform time base accepted, relative to the step: the jitter of
+#: text-formatted stamps.
+UNIFORM_JITTER = 1e-3
+
+
+def steps_uniform(dt: np.ndarray) -> bool:
+    """True if the (positive) time steps ``dt`` (s) are uniform up to `UNIFORM_JITTER`."""
+    return bool(np.ptp(dt) <= UNIFORM_JITTER * np.median(dt))
+
+
+def uniform_step(t: np.ndarray, name: str = "time") -> float:
+    """The step (s) of the strictly increasing, uniform time base ``t``: the one check of a
+    uniformly sampled record (spectra, sensor, contact point, identification)."""
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        raise InputError(f"`{name}` must increase strictly.")
+    if not steps_uniform(dt):
+        raise InputError(f"`{name}` must be uniformly sampled (spread of the step "
+                         f"{np.ptp(dt):.3g} s).")
+    return float(dt.mean())

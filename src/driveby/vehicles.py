@@ -29,7 +29,7 @@ import numpy as np
 
 from .validation import InputError, non_negative, positive
 
-__all__ = ["GRAVITY", "Contacts", "HalfCar", "QuarterCar", "SprungMass", "Vehicle"]
+__all__ = ["GRAVITY", "Contacts", "HalfCar", "QuarterCar", "SprungMass", "Vehicle", "convoy"]
 
 #: Standard gravity (m/s^2).
 GRAVITY = 9.81
@@ -227,6 +227,24 @@ class QuarterCar(Vehicle):
     def contacts(self) -> Contacts:
         return Contacts(offsets=np.zeros(1), stiffness=np.array([self.tyre_stiffness]),
                         damping=np.array([self.tyre_damping]), attachment=np.array([[0.0, 1.0]]))
+
+
+def convoy(vehicles, kind: type = Vehicle) -> tuple:
+    """One vehicle or a sequence of them (rear first) as a tuple: the one reading of "a
+    vehicle or a convoy" for every function that takes either. ``kind``: the class every
+    vehicle must be (a closed form needs SprungMass)."""
+    fleet: tuple = ()
+    if isinstance(vehicles, Vehicle):
+        fleet = (vehicles,)
+    else:
+        try:
+            fleet = tuple(vehicles)
+        except TypeError:  # not a sequence: refused below
+            pass
+    if not fleet or not all(isinstance(v, kind) for v in fleet):
+        raise InputError(f"`vehicles` must be a {kind.__name__} or a non-empty sequence of "
+                         f"{kind.__name__}s, got {type(vehicles).__name__}.")
+    return fleet
 
 
 def _pair(name: str, value, check) -> tuple[float, float]:

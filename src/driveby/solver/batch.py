@@ -22,7 +22,7 @@ from ..newmark import AVERAGE_ACCELERATION, Newmark
 from ..results import Crossing
 from ..road import RoadProfile, derivatives_of_many
 from ..validation import InputError, positive_int
-from ..vehicles import GRAVITY, Vehicle
+from ..vehicles import GRAVITY, Vehicle, convoy
 from .system import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start, assemble
 from .threads import single_threaded_blas
 
@@ -153,7 +153,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                          dt=dt, rigid_bridge=rigid_bridge, gravity=gravity, newmark=newmark,
                          n_modes=n_modes, memory_limit=memory_limit,
                          time_limit=time_limit)
-    n_vehicles = 1 if isinstance(vehicles, Vehicle) else len(vehicles)
+    n_vehicles = len(convoy(vehicles))
     with single_threaded_blas():
         system = assemble(bridge, vehicles, speed, offsets, roads, options,
                           kept=len(keep) * n_vehicles)

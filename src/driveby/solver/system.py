@@ -50,7 +50,7 @@ from ..validation import (
     positive,
     positive_int,
 )
-from ..vehicles import GRAVITY, Vehicle
+from ..vehicles import GRAVITY, Vehicle, convoy
 
 __all__ = ["DEFAULT_MEMORY_LIMIT", "DEFAULT_TIME_LIMIT", "SECONDS_PER_DOF_STEP", "RunOptions",
            "Start", "StepMatrices", "VBISystem", "assemble", "check_memory", "check_time",
@@ -325,13 +325,6 @@ class VBISystem:
         return u, ud, udd
 
 
-def _convoy(vehicles) -> tuple[Vehicle, ...]:
-    fleet = (vehicles,) if isinstance(vehicles, Vehicle) else tuple(vehicles)
-    if not fleet or not all(isinstance(v, Vehicle) for v in fleet):
-        raise InputError("`vehicles` must be a Vehicle or a non-empty sequence of Vehicles.")
-    return fleet
-
-
 def _offsets(offsets, n: int) -> np.ndarray:
     if offsets is None:
         if n > 1:
@@ -413,7 +406,7 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
         raise InputError(f"`options` must be a driveby RunOptions, got {type(opts).__name__}.")
     if not isinstance(bridge, Bridge):
         raise InputError(f"`bridge` must be a driveby.Bridge, got {type(bridge).__name__}.")
-    fleet = _convoy(vehicles)
+    fleet = convoy(vehicles)
     profile = as_speed_profile(speed)
     roads = list(roads) or [RoadProfile.smooth()]
     for road in roads:
