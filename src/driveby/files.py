@@ -8,7 +8,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "make_public_dir", "read_toml", "write_text"]
+__all__ = ["atomic_path", "make_public_dir", "read_toml", "write_csv", "write_text"]
 
 
 def _umask() -> int:
@@ -41,6 +41,18 @@ def write_text(target: str | os.PathLike, text: str) -> None:
     """Write ``text`` to ``target`` atomically."""
     with atomic_path(target) as tmp:
         tmp.write_text(text)
+
+
+def write_csv(target: str | os.PathLike, header, rows, fmt=str) -> None:
+    """Write a CSV table atomically (the one CSV writer of driveby's outputs): the
+    ``header`` line, then each row of ``rows`` with every value through ``fmt`` (e.g.
+    ``"{:.10g}".format``); fields with commas or quotes are quoted."""
+    import csv
+
+    with atomic_path(target) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+        out = csv.writer(fh, lineterminator="\n")
+        out.writerow(header)
+        out.writerows(map(fmt, row) for row in rows)
 
 
 def make_public_dir(path: Path) -> None:

@@ -335,7 +335,7 @@ def _identify(args) -> int:
         print(f"vehicle frequency: {idn.vehicle_frequency:.3f} Hz")
     print("blind candidates (Hz): " + (", ".join(f"{f:.3f}" for f in idn.candidates[:8]) or "none"))
     if args.out is not None:
-        from ..files import write_text
+        from ..files import write_csv, write_text
         from .outputs import output_dir
 
         with output_dir(args.out, force=args.force, command="identify",
@@ -346,8 +346,7 @@ def _identify(args) -> int:
                        "false_alarm": idn.false_alarm, "resolution_hz": idn.resolution}
             write_text(tmp / "summary.json", json.dumps(summary, indent=2))
             head = list(rows[0]) if rows else ["mode"]
-            write_text(tmp / "summary.csv", "\n".join(
-                [",".join(head)] + [",".join(str(r[h]) for h in head) for r in rows]) + "\n")
+            write_csv(tmp / "summary.csv", head, ([r[h] for h in head] for r in rows))
             _spectrum_plot(idn, expected, tmp / "spectrum.png", label)
     return 0
 
@@ -358,23 +357,14 @@ def _spectrum_plot(idn, expected, path: Path, label: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plotting import save
+    from .plotting import save, spectrum_axes
 
     spec = idn.spectrum
     top = min(spec.frequency[-1], 1.3 * max(expected) if expected else 50.0)
-    sel = (spec.frequency > 0) & (spec.frequency <= top)
+    lines = [(f, f"f_b,{k + 1}: {idn.frequencies[k]:.3f} Hz" if idn.identified[k]
+              else f"f_b,{k + 1}: not detected", "C2") for k, f in enumerate(expected or [])]
     fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
-    ax.semilogy(spec.frequency[sel], spec.amplitude[sel], lw=0.8)
-    for k, f in enumerate(expected or []):
-        ax.axvline(f, color="C2", ls="--", lw=0.8)
-        mark = idn.frequencies[k]
-        text = f"f_b,{k + 1}: {mark:.3f} Hz" if idn.identified[k] else f"f_b,{k + 1}: not identified"
-        ax.annotate(text, (f, spec.amplitude[sel].max()), rotation=90, va="top", fontsize=8,
-                    xytext=(3, 0), textcoords="offset points", color="C2")
-    ax.set_xlabel("frequency f (Hz)")
-    ax.set_ylabel("amplitude (m/s²)")
-    ax.set_title(f"{label} (Hann window)")
-    ax.grid(alpha=0.3)
+    spectrum_axes(ax, spec, lines, fmax=top, title=f"{label} (Hann window)")
     save(fig, path)
 
 

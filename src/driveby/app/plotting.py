@@ -7,7 +7,7 @@ import numpy as np
 from ..results import SimulationResult
 from ..spectra import ExpectedFrequencies, Spectrum
 
-__all__ = ["png_base64", "response_figure", "save"]
+__all__ = ["png_base64", "response_figure", "save", "spectrum_axes"]
 
 
 def response_figure(result: SimulationResult, spectrum: Spectrum,
@@ -24,29 +24,40 @@ def response_figure(result: SimulationResult, spectrum: Spectrum,
     ax_t.set_ylabel("vehicle acceleration (m/s²)")
     ax_t.set_title(title)
     ax_t.grid(alpha=0.3)
-    sel = spectrum.frequency <= fmax
-    plot = ax_f.semilogy if log else ax_f.plot
-    plot(spectrum.frequency[sel], spectrum.amplitude[sel], lw=0.8, color="C0")
-    ax_f.set_xlabel("frequency f (Hz)")
-    ax_f.set_ylabel("amplitude (m/s²)")
-    ax_f.set_xlim(0, fmax)
-    if log and np.any(sel):
-        top_amp = float(np.max(spectrum.amplitude[sel]))
-        ax_f.set_ylim(top_amp * 1e-5, top_amp * 3)
-    ax_f.grid(alpha=0.3)
+    marks = []
     if expected is not None:
-        top = float(np.max(spectrum.amplitude[sel])) if np.any(sel) else 1.0
-        marks = [(f, "f_v", "C3") for f in expected.vehicle if f <= fmax]
-        marks += [(f, f"f_b,{n + 1}", "C2") for n, f in enumerate(expected.bridge) if f <= fmax]
-        for f, label, color in marks:
-            ax_f.axvline(f, color=color, ls="--", lw=0.8)
-            ax_f.annotate(f"{label} = {f:.3g} Hz", (f, top), xytext=(3, -12),
-                          textcoords="offset points", rotation=90, va="top", fontsize=8,
-                          color=color)
+        marks = [(f, f"f_v = {f:.3g} Hz", "C3") for f in expected.vehicle]
+        marks += [(f, f"f_b,{n + 1} = {f:.3g} Hz", "C2") for n, f in enumerate(expected.bridge)]
+    spectrum_axes(ax_f, spectrum, marks, fmax=fmax, log=log)
+    if expected is not None:
         for lo, hi in zip(expected.shifted_lower, expected.shifted_upper, strict=True):
             if hi <= fmax:
                 ax_f.axvspan(lo, hi, color="C2", alpha=0.15, lw=0)
     return fig
+
+
+def spectrum_axes(ax, spectrum: Spectrum, lines=(), *, fmax: float = 40.0, title: str = "",
+                  log: bool = True) -> None:
+    """The one spectrum-with-lines plot: ``spectrum`` on ``ax`` up to ``fmax`` (Hz), on a
+    log scale five decades deep, with a dashed, labelled line at each of ``lines``
+    ((frequency Hz, label, colour))."""
+    sel = (spectrum.frequency > 0) & (spectrum.frequency <= fmax)
+    plot = ax.semilogy if log else ax.plot
+    plot(spectrum.frequency[sel], spectrum.amplitude[sel], lw=0.8, color="C0")
+    top = float(np.max(spectrum.amplitude[sel])) if np.any(sel) else 1.0
+    if log and np.any(sel):
+        ax.set_ylim(top * 1e-5, top * 3)
+    ax.set_xlim(0, fmax)
+    for f, label, color in lines:
+        if f <= fmax:
+            ax.axvline(f, color=color, ls="--", lw=0.8)
+            ax.annotate(label, (f, top), xytext=(3, 0), textcoords="offset points",
+                        rotation=90, va="top", fontsize=8, color=color)
+    ax.set_xlabel("frequency f (Hz)")
+    ax.set_ylabel("amplitude (m/s²)")
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
 
 
 def save(fig, path) -> None:

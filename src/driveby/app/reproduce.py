@@ -8,7 +8,6 @@ identification at a false-alarm probability of 0.01 per mode.
 
 from __future__ import annotations
 
-import csv
 import html
 import json
 import warnings
@@ -112,22 +111,11 @@ def graded_verdict(grades: list[str]) -> str:
 
 
 def _spectrum_axes(ax, idn, bridge, fv, title):
-    spec = idn.spectrum
-    sel = (spec.frequency > 0) & (spec.frequency <= 40)
-    ax.semilogy(spec.frequency[sel], spec.amplitude[sel], lw=0.7)
-    top = spec.amplitude[sel].max()
-    ax.set_ylim(top * 1e-5, top * 3)
-    for k, f in enumerate(bridge.frequencies(3)):
-        ax.axvline(f, color="C2", ls="--", lw=0.7)
-        ax.annotate(f"f_b,{k + 1} {f:.2f} Hz, {idn.visibility[k]:.0f} dB", (f, top),
-                    rotation=90, va="top", fontsize=7, color="C2", xytext=(2, 0),
-                    textcoords="offset points")
-    ax.axvline(fv, color="C3", ls="--", lw=0.7)
-    ax.annotate(f"f_v {fv:.2f} Hz", (fv, top), rotation=90, va="top", fontsize=7, color="C3",
-                xytext=(2, 0), textcoords="offset points")
-    ax.set_xlabel("frequency f (Hz)")
-    ax.set_ylabel("amplitude (m/s²)")
-    ax.set_title(title, fontsize=9)
+    from .plotting import spectrum_axes
+
+    lines = [(f, f"f_b,{k + 1} {f:.2f} Hz, {idn.visibility[k]:.0f} dB", "C2")
+             for k, f in enumerate(bridge.frequencies(3))] + [(fv, f"f_v {fv:.2f} Hz", "C3")]
+    spectrum_axes(ax, idn.spectrum, lines, fmax=40.0, title=title)
 
 
 def _case(bridge, vehicle: dict, key: str, title: str, paper: str) -> Section:
@@ -506,15 +494,14 @@ def _case_verdicts(sections: list[Section]) -> None:
 
 def write(sections: list[Section], out_dir: Path) -> dict:
     """report.html, summary.json and table2.csv into ``out_dir``."""
-    from ..files import atomic_path, write_text
+    from ..files import write_csv, write_text
 
     summary = {s.key: {"title": s.title, "numbers": s.numbers,
                        "verdicts": [{"claim": c, "verdict": v, "numbers": w}
                                     for c, v, w in s.verdicts]} for s in sections}
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
     table = next(s.table for s in sections if s.key == "fig11") or []
-    with atomic_path(out_dir / "table2.csv") as tmp, open(tmp, "w", newline="") as fh:
-        csv.writer(fh).writerows(table)
+    write_csv(out_dir / "table2.csv", table[0] if table else [], table[1:])
     parts = ["<h1>driveby: the paper reproduced</h1><h2>Conventions</h2><ul>"
              + "".join(f"<li>{html.escape(c)}</li>" for c in CONVENTIONS)
              + "</ul><h2>The paper's ambiguities and the choices made</h2><ul>"

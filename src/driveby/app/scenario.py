@@ -360,7 +360,7 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
     ``progress(fraction)`` is called as the integration proceeds."""
     import json
 
-    from ..files import write_text
+    from ..files import write_csv, write_text
     from ..solver import RunOptions, assemble, run
     from ..solver.system import check_memory
     from ..solver.threads import single_threaded_blas
@@ -391,9 +391,7 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
             for k, wheel in enumerate(res.wheel_acceleration(i)):
                 cols.append(f"v{i}_wheel_{k}")
                 series.append(wheel)
-        data = np.column_stack(series)
-        lines = [",".join(cols)] + [",".join(f"{v:.10g}" for v in row) for row in data]
-        write_text(out_dir / "result.csv", "\n".join(lines) + "\n")
+        write_csv(out_dir / "result.csv", cols, np.column_stack(series), "{:.10g}".format)
     if sc.output["plots"]:
         _plots(res, out_dir)
     summary = {"n_steps": int(res.time.size), "dt_s": res.dt,
