@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import driveby as db
+from driveby import presets
 from driveby.app import reproduce
 
 
@@ -30,8 +31,8 @@ def test_report_has_every_figure_and_table(out):
 @pytest.mark.slow
 def test_summary_numbers_are_the_library_numbers(out):
     summary = json.loads((out / "summary.json").read_text())
-    bridge = db.Bridge.simply_supported(n_elements=20, **reproduce.BRIDGE)
-    car = db.SprungMass(**reproduce.CASE1)
+    bridge = presets.paper_bridge(n_elements=20)
+    car = presets.case1_vehicle()
     res = db.simulate(bridge, car, 2.0, road=db.RoadProfile.iso8608(
         "B", seed=1, convention="paper", reading="literal"))
     idn = db.identify(res.time, res.vehicle_acceleration[0], 2.0, 30.0, bridge.frequencies(3),

@@ -268,3 +268,16 @@ def test_a_truck_preset_in_a_sweep():
     with pytest.raises(db.InputError, match="no effect for a truck"):
         sweep.parse_spec({"vehicle": {"type": "truck", "preset": "vbi2d-2axle-E01"},
                           "grid": {"vehicle_frequency": [2.0]}})
+
+
+def test_one_library_of_named_models_each_with_its_source():
+    lib = presets.models()
+    assert {"paper-bridge", "paper-case1-vehicle", "vbi2d-V01-bridge",
+            "example-rigid-3axle-26t"} <= set(lib)
+    assert set(Truck.presets()) <= set(lib)  # every truck preset is in the library
+    for name, entry in lib.items():
+        assert entry.source and entry.kind in ("bridge", "vehicle", "truck"), name
+    assert presets.model("paper-bridge").frequencies(1)[0] == pytest.approx(3.829, abs=1e-3)
+    assert presets.model("paper-case1-vehicle").frequency == pytest.approx(2.075, abs=1e-3)
+    with pytest.raises(db.InputError, match="must be one of"):
+        presets.model("bus")

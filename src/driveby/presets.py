@@ -1,5 +1,6 @@
-"""Named models from the literature, in one place: the paper's bridge and vehicles, and
-the VBI-2D verification case V01.
+"""The library of named models, each with its source: the paper's bridge and vehicles, the
+VBI-2D verification case V01, and the trucks (VBI-2D's, and two examples that are not
+literature values) — `models` lists them all, `model` builds one by name.
 
 Sources
 -------
@@ -27,14 +28,20 @@ Examples
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 from .bridge import Bridge
+from .validation import InputError
 from .vehicles import SprungMass
 
 __all__ = ["CASE1_VEHICLE", "CASE2_VEHICLE", "EXAMPLE3_LIGHT_VEHICLE", "PAPER_BRIDGE",
-           "PAPER_SPEED", "V01_BRIDGE", "V01_SPEED", "V01_VEHICLE", "case1_vehicle",
-           "case2_vehicle", "paper_bridge", "v01_bridge", "v01_vehicle"]
+           "PAPER_SPEED", "V01_BRIDGE", "V01_SPEED", "V01_VEHICLE", "NamedModel",
+           "case1_vehicle", "case2_vehicle", "model", "models", "paper_bridge", "v01_bridge",
+           "v01_vehicle"]
 
 #: The paper's bridge (Section 4): simply supported, SI units.
 PAPER_BRIDGE = MappingProxyType(dict(length=30.0, E=27.5e9, I=0.175, mass_per_length=1000.0,
@@ -81,3 +88,48 @@ def v01_bridge(n_elements: int = 60, **kw) -> Bridge:
 def v01_vehicle(damping: float = 0.0) -> SprungMass:
     """VBI-2D's V01 sprung mass; ``damping`` in N s/m."""
     return SprungMass(damping=damping, **V01_VEHICLE)
+
+
+_PAPER = ("Y.B. Yang, Y.C. Li, K.C. Chang, Interaction and Multiscale Mechanics 5(4), 347-368 "
+          "(2012)")
+_V01 = "VBI-2D (D. Cantero, NTNU), verification case V01"
+
+
+@dataclass(frozen=True)
+class NamedModel:
+    """A model of the library: its name, kind ("bridge", "vehicle", "truck"), where its
+    parameters come from, and how to build it (``make()``, default mesh)."""
+
+    name: str
+    kind: str
+    source: str
+    make: Callable[[], Any]
+
+
+def models() -> dict[str, NamedModel]:
+    """Every named model, by name, with its source."""
+    from .trucks import PRESET_SOURCES, Truck
+
+    out = [NamedModel("paper-bridge", "bridge", f"{_PAPER}, Section 4", paper_bridge),
+           NamedModel("paper-case1-vehicle", "vehicle", f"{_PAPER}, Case 1 (f_v = 2.07 Hz)",
+                      case1_vehicle),
+           NamedModel("paper-case2-vehicle", "vehicle", f"{_PAPER}, Case 2 (f_v = 10 Hz)",
+                      case2_vehicle),
+           NamedModel("paper-example3-light-vehicle", "vehicle",
+                      f"{_PAPER}, Example 3 (100 kg, 17 kN/m)",
+                      lambda: SprungMass(**EXAMPLE3_LIGHT_VEHICLE)),
+           NamedModel("vbi2d-V01-bridge", "bridge", f"{_V01}: the 25 m beam", v01_bridge),
+           NamedModel("vbi2d-V01-vehicle", "vehicle", f"{_V01}: the sprung mass", v01_vehicle)]
+    out += [NamedModel(name, "truck", PRESET_SOURCES[name], functools.partial(Truck.preset, name))
+            for name in Truck.presets()]
+    return {m.name: m for m in out}
+
+
+def model(name: str) -> Any:
+    """Build the named model (`models` lists them)."""
+    lib = models()
+    if name not in lib:
+        raise InputError(f"`name` must be one of {', '.join(map(repr, sorted(lib)))}; got "
+                         f"{name!r}.")
+    return lib[name].make()
+

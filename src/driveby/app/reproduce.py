@@ -24,7 +24,6 @@ from ..presets import (
     CASE1_VEHICLE,
     CASE2_VEHICLE,
     EXAMPLE3_LIGHT_VEHICLE,
-    PAPER_BRIDGE,
     paper_bridge,
 )
 from ..road import RoadProfile
@@ -33,16 +32,13 @@ from ..sources import separate_sources
 from ..vehicles import SprungMass
 
 __all__ = [
-    "AMBIGUITIES", "BRIDGE", "CASE1", "CASE2", "CONVENTIONS", "READINGS", "SEED", "TABLE2",
+    "AMBIGUITIES", "CONVENTIONS", "READINGS", "SEED", "TABLE2",
     "VISIBLE_DB", "Section", "V", "build", "example4", "fig2", "fig5", "grade", "graded_verdict",
     "identifiability", "readings", "realistic", "write",
 ]
 
 V = 2.0
 SEED = 1
-BRIDGE = dict(PAPER_BRIDGE)
-CASE1 = dict(CASE1_VEHICLE)
-CASE2 = dict(CASE2_VEHICLE)
 TABLE2 = {3: (3.83, 15.37, 34.53, 2.07), 6: (3.80, 15.37, 34.37, 2.07),
           9: (3.77, 15.37, 34.33, 2.07), 12: (3.90, 15.30, 34.33, 2.07),
           15: (3.90, 15.30, 34.33, 2.07)}
@@ -160,7 +156,7 @@ def fig5(bridge) -> Section:
 
     sec = Section("fig5", "Fig. 5: the two excitation sources apart (class C)",
                   "The vehicle is excited much more by the roughness than by the bridge.")
-    car = SprungMass(**CASE1)
+    car = SprungMass(**CASE1_VEHICLE)
     sep = separate_sources(bridge, car, V, _road("C"))
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.5), constrained_layout=True)
     for res, spec, label in ((sep.road_only, sep.road_spectrum, "rough road, rigid bridge"),
@@ -219,7 +215,7 @@ def example4(bridge) -> Section:
 
     sec = Section("fig11", "Fig. 11 and Tables 1-2: Example 4, spacing 3-15 m (class A)",
                   "Spacing is not a key parameter; Table 2 lists the frequencies identified.")
-    car = SprungMass(**CASE1)
+    car = SprungMass(**CASE1_VEHICLE)
     fb = bridge.frequencies(3)
     fig, axes = plt.subplots(1, 5, figsize=(15, 3.2), constrained_layout=True)
     rows = [["case", "s (m)", "s/L (%)", "T (s)", "spacing factor f_b,1..3",
@@ -273,7 +269,7 @@ def readings(bridge, seeds=range(1, 6)) -> Section:
     sec = Section("readings", "Section 8's class A: the readings tested",
                   "Fig. 8(a) (Example 1, class A) shows only f_v, whereas Fig. 3(a) (Case 1, class A) "
                   "shows f_b,1..3. Each reading is stated before it is run; nothing else is changed.")
-    car = SprungMass(**CASE1)
+    car = SprungMass(**CASE1_VEHICLE)
     rows = [["reading", "stated expectation",
              "original: f_b,1 / f_b,2 / f_b,3 identified (of 5 seeds)",
              "subtracted: f_b,1 / f_b,2 / f_b,3 identified",
@@ -323,7 +319,7 @@ def realistic(bridge, seeds=range(1, 6)) -> Section:
              "subtracted identified f_b,1..3", "spacing factor f_b,1..3 (s = 3 m)"]]
     for c in "AC":
         for damping in (0.0, 5e3):
-            car = SprungMass(damping=damping, **CASE1)
+            car = SprungMass(damping=damping, **CASE1_VEHICLE)
             orig, sub = np.zeros(3, int), np.zeros(3, int)
             for seed in seeds:
                 res = simulate(bridge, [car, car], V, offsets=[0.0, 3.0], road=_road(c, seed),
@@ -387,7 +383,7 @@ def identifiability(seeds=range(1, 5)) -> Section:
     sec = Section("study", "A small identifiability study (48 seeded runs)",
                   "The paper's advice: use a vehicle with a frequency above f_b,1, and two vehicles "
                   "on rough roads. Full maps: driveby sweep + driveby report.")
-    spec = parse_spec({"vehicle": dict(CASE1), "run": {"convention": "paper", "reading": "literal"},
+    spec = parse_spec({"vehicle": dict(CASE1_VEHICLE), "run": {"convention": "paper", "reading": "literal"},
                        "grid": {"road_class": ["A", "B", "C"], "vehicle_frequency": [2.07, 6.0],
                                 "speed": [V], "seed": list(seeds)}})
     import pandas as pd
@@ -432,18 +428,19 @@ def build(progress=None) -> list[Section]:
     bridge = paper_bridge(n_elements=20)
     steps = [
         ("Fig. 2", fig2),
-        ("Fig. 3", lambda: _case(bridge, CASE1, "fig3", "Fig. 3: Case 1 (f_v = 2.07 Hz < f_b,1)",
+        ("Fig. 3", lambda: _case(bridge, dict(CASE1_VEHICLE), "fig3", "Fig. 3: Case 1 (f_v = 2.07 Hz < f_b,1)",
                                  "A: f_v and f_b,1..3 identified; B: f_v and f_b,1; C: f_v only.")),
-        ("Fig. 4", lambda: _case(bridge, CASE2, "fig4", "Fig. 4: Case 2 (f_v = 10 Hz > f_b,1)",
+        ("Fig. 4", lambda: _case(bridge, dict(CASE2_VEHICLE), "fig4", "Fig. 4: Case 2 (f_v = 10 Hz > f_b,1)",
                                  "f_b,1 and f_b,2 visible for all classes; f_b,3 hidden for B, C.")),
         ("Fig. 5", lambda: fig5(bridge)),
-        ("Fig. 8", lambda: _pair_figure(bridge, [SprungMass(**CASE1)] * 2, "A", "fig8",
+        ("Fig. 8", lambda: _pair_figure(bridge, [SprungMass(**CASE1_VEHICLE)] * 2, "A", "fig8",
                                         "Fig. 8: Example 1 (class A, s = 3 m)",
                                         "(a) only f_v; (b) f_b,1 and f_b,2 after subtraction.")),
-        ("Fig. 9", lambda: _pair_figure(bridge, [SprungMass(**CASE1)] * 2, "C", "fig9",
+        ("Fig. 9", lambda: _pair_figure(bridge, [SprungMass(**CASE1_VEHICLE)] * 2, "C", "fig9",
                                         "Fig. 9: Example 2 (class C, s = 3 m)",
                                         "f_b,1..3 clearly identified after subtraction.")),
-        ("Fig. 10", lambda: _pair_figure(bridge, [SprungMass(**CASE1), SprungMass(**EXAMPLE3_LIGHT_VEHICLE)],
+        ("Fig. 10", lambda: _pair_figure(bridge, [SprungMass(**CASE1_VEHICLE),
+                                                  SprungMass(**EXAMPLE3_LIGHT_VEHICLE)],
                                          "C", "fig10", "Fig. 10: Example 3 (mixed pair, class C)",
                                          "Roughness largely reduced by subtraction.")),
         ("Fig. 11", lambda: example4(bridge)),
