@@ -428,9 +428,11 @@ def build(progress=None) -> list[Section]:
     bridge = paper_bridge(n_elements=20)
     steps = [
         ("Fig. 2", fig2),
-        ("Fig. 3", lambda: _case(bridge, dict(CASE1_VEHICLE), "fig3", "Fig. 3: Case 1 (f_v = 2.07 Hz < f_b,1)",
+        ("Fig. 3", lambda: _case(bridge, dict(CASE1_VEHICLE), "fig3",
+                                 "Fig. 3: Case 1 (f_v = 2.07 Hz < f_b,1)",
                                  "A: f_v and f_b,1..3 identified; B: f_v and f_b,1; C: f_v only.")),
-        ("Fig. 4", lambda: _case(bridge, dict(CASE2_VEHICLE), "fig4", "Fig. 4: Case 2 (f_v = 10 Hz > f_b,1)",
+        ("Fig. 4", lambda: _case(bridge, dict(CASE2_VEHICLE), "fig4",
+                                 "Fig. 4: Case 2 (f_v = 10 Hz > f_b,1)",
                                  "f_b,1 and f_b,2 visible for all classes; f_b,3 hidden for B, C.")),
         ("Fig. 5", lambda: fig5(bridge)),
         ("Fig. 8", lambda: _pair_figure(bridge, [SprungMass(**CASE1_VEHICLE)] * 2, "A", "fig8",
