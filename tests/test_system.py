@@ -49,15 +49,25 @@ def test_on_the_bridge_means_the_same_for_every_result(half_car_runs):
     assert t_on[-1] - t_on[0] == pytest.approx((bridge.length + car.length) / v, abs=2 * single.dt)
 
 
-def test_old_contact_names_still_work_and_warn(half_car_runs):
+def test_old_contact_names_are_gone_and_old_files_still_read(half_car_runs, tmp_path):
+    # 0.x: the deprecated aliases are dropped; a record of driveby 0.1 (contact_position
+    # per contact, with contact_vehicle) still gives each vehicle's front contact
+    import xarray as xr
+
+    from driveby.app.records import read_record
+
     _, _, _, _, single, batch = half_car_runs
-    with pytest.warns(DeprecationWarning, match="front_contact_x"):
-        assert np.array_equal(single.contact_position, single.front_contact_x)
-    with pytest.warns(DeprecationWarning, match="contact_x"):
-        assert np.array_equal(single.contact_positions, single.contact_x)
-    with pytest.warns(DeprecationWarning):
-        assert np.array_equal(batch.contact_position, batch.front_contact_x)
+    for obj, name in ((single, "contact_position"), (single, "contact_positions"),
+                      (batch, "contact_position")):
+        assert not hasattr(obj, name)
     assert single.contact_x.shape == (2, single.time.size)
+    old = xr.Dataset({"time": ("time", single.time),
+                      "vehicle_acceleration": (("vehicle", "time"), single.vehicle_acceleration),
+                      "contact_position": (("contact", "time"), single.contact_x),
+                      "contact_vehicle": ("contact", single.contact_vehicle)})
+    old.to_netcdf(tmp_path / "old.nc", engine="scipy")
+    rec = read_record(tmp_path / "old.nc")
+    assert np.array_equal(rec.position, single.front_contact_x)
 
 
 @pytest.mark.parametrize("kw, match", [

@@ -7,7 +7,6 @@ the surface beneath the contact, positive upward (a weight is negative).
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -98,14 +97,6 @@ class Crossing:
     def rear_contact_x(self) -> np.ndarray:
         """(n_vehicles, nt) x of each vehicle's rear contact (m)."""
         return self.contact_x[self._ends(last=True)]
-
-    @property
-    def contact_position(self) -> np.ndarray:
-        """Deprecated alias of [front_contact_x][driveby.Crossing.front_contact_x]
-        (to be removed after 0.2)."""
-        warnings.warn("`contact_position` is deprecated: use `front_contact_x` (per vehicle) "
-                      "or `contact_x` (per contact).", DeprecationWarning, stacklevel=2)
-        return self.front_contact_x
 
     def on_bridge(self, i: int = 0) -> np.ndarray:
         """(nt,) True while vehicle ``i`` is on the bridge: from its front contact reaching
@@ -204,13 +195,6 @@ class SimulationResult(Crossing):
             raise InputError(f"`dof` must be a name or an index in 0..{len(names) - 1}, got "
                              f"{dof!r}.")
         return self.vehicle_states[i][2][k]
-
-    @property
-    def contact_positions(self) -> np.ndarray:
-        """Deprecated alias of ``contact_x`` (to be removed after 0.2)."""
-        warnings.warn("`contact_positions` is deprecated: use `contact_x`.", DeprecationWarning,
-                      stacklevel=2)
-        return self.contact_x
 
     @property
     def lift_off(self) -> np.ndarray:

@@ -70,15 +70,6 @@ class BatchChunk:
     vehicle_acceleration: np.ndarray
     vehicle_displacement: np.ndarray
 
-    @property
-    def contact_position(self) -> np.ndarray:
-        """Deprecated alias of ``front_contact_x`` (to be removed after 0.2)."""
-        import warnings
-
-        warnings.warn("`contact_position` is deprecated: use `front_contact_x`.",
-                      DeprecationWarning, stacklevel=2)
-        return self.front_contact_x
-
 
 def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                    speed: float | SpeedProfile, offsets: Sequence[float] | None = None,
