@@ -193,11 +193,7 @@ def _old_sweep(workdir) -> Path:
                              "grid": {"seed": [1, 2]}})
     d = workdir / "runs"
     d.mkdir()
-    outputs.write_manifest(d, "sweep")
-    text = sweep.spec_json(spec)
-    (d / "sweep.json").write_text(text)
-    outputs.record_files(d, ["sweep.json"])
-    storage.write_part(d, [{"point": 0, "seed": 1}], 0, sweep=storage.sweep_id(text))
+    storage.write_part(d, [{"point": 0, "seed": 1}], 0, sweep=storage.mark_sweep(d, spec))
     return d
 
 
@@ -229,12 +225,7 @@ SPEC6 = {"bridge": {"length": 10.0, "n_elements": 5},
 
 
 def _fake_sweep(d: Path, n_parts: int = 2) -> str:
-    spec = sweep.parse_spec(SPEC6)
-    outputs.write_manifest(d, "sweep")
-    text = sweep.spec_json(spec)
-    (d / "sweep.json").write_text(text)
-    outputs.record_files(d, ["sweep.json"])
-    sid = storage.sweep_id(text)
+    sid = storage.mark_sweep(d, sweep.parse_spec(SPEC6))
     for i in range(n_parts):
         storage.write_part(d, [{"point": i, "seed": i + 1, "single_identified_1": 1}], i,
                            sweep=sid)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from driveby import methods as dm
-from driveby.app import outputs, report, sweep
+from driveby.app import report, sweep
 from driveby.app.sweep import run as sweep_run
 from driveby.app.sweep import storage
 
@@ -100,11 +100,7 @@ def test_a_registered_method_reaches_the_rows_and_the_report(tmp_path, toy):
                                                                abs=1e-9)
     d = tmp_path / "runs"
     d.mkdir()
-    outputs.write_manifest(d, "sweep")
-    text = sweep.spec_json(spec)
-    (d / "sweep.json").write_text(text)
-    outputs.record_files(d, ["sweep.json"])
-    storage.write_part(d, rows, 0, sweep=storage.sweep_id(text))
+    storage.write_part(d, rows, 0, sweep=storage.mark_sweep(d, spec))
     page = report.write_report(d).read_text()
     assert "toy method" in page and "the body acceleration, doubled" in page
     assert page.count("toy method: P(") == 0  # titles are drawn into the figures, not text

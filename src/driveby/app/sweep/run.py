@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from ...validation import InputError
-from .spec import GRID_KEYS, SweepSpec, base_bridge, point_vehicle, spec_json
-from .storage import next_part_index, read_parts, set_aside, sweep_id, write_part
+from .spec import GRID_KEYS, SweepSpec, base_bridge, point_vehicle
+from .storage import mark_sweep, next_part_index, read_parts, set_aside, write_part
 
 __all__ = ["SCHEDULER_TIMEOUT", "SEEDS_PER_TASK", "connect", "evaluate_point", "evaluate_points",
            "run_sweep", "tasks"]
@@ -251,8 +251,7 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     the finished rows. A batch that cannot be identified (an ``InputError``) is identified
     record by record, so each row carries its own reason."""
     from ...identification import identify, identify_batch, records_per_stack
-    from ...methods import accepted, methods
-    from ...methods import outcome as mode_outcome
+    from ...methods import accepted, methods, outcome
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
@@ -261,13 +260,13 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     stacks: dict[tuple, list[tuple[int, str]]] = {}
     # per record its mode rows (Identification.mode_rows) or a status string; the
     # identifications themselves (each with its spectrum) are not kept
-    outcome: dict[tuple[int, str], list | str] = {}
+    found: dict[tuple[int, str], list | str] = {}
     names = [mt.name for mt in methods()]
     for i, m in enumerate(measured):
         for method in names:
             rec = m.records[method]
             if isinstance(rec, str):
-                outcome[i, method] = rec
+                found[i, method] = rec
             else:
                 key = (float(m.point["speed"]), rec[0].size, rec[0].tobytes())
                 stacks.setdefault(key, []).append((i, method))
@@ -281,19 +280,19 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
                 part = members[k:k + per]
                 idns = identify_batch(t, [measured[i].records[mt][1] for i, mt in part],
                                       *args, false_alarm=fp)
-                outcome.update((m, idn.mode_rows()) for m, idn in zip(part, idns, strict=True))
+                found.update((m, idn.mode_rows()) for m, idn in zip(part, idns, strict=True))
         except InputError:
             for i, mt in members:
                 try:
-                    outcome[i, mt] = identify(t, measured[i].records[mt][1], *args,
+                    found[i, mt] = identify(t, measured[i].records[mt][1], *args,
                                               false_alarm=fp).mode_rows()
                 except InputError as exc:  # recorded with its reason, not as "not identified"
-                    outcome[i, mt] = f"identification: {exc}"
+                    found[i, mt] = f"identification: {exc}"
     rows = []
     for i, m in enumerate(measured):
         row = dict(m.row)
         for decl in methods():
-            got = outcome[i, decl.name]
+            got = found[i, decl.name]
             row[decl.column("status")] = got if isinstance(got, str) else "ok"
             modes = [None] * n if isinstance(got, str) else got
             rec = m.records[decl.name]
@@ -304,7 +303,7 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
                 detected = md is not None and md["identified"]
                 f_k = md["frequency_hz"] if md is not None and detected else math.nan
                 f_c = mean[k]
-                result = mode_outcome(md is not None, detected, f_k, low[k], high[k])
+                result = outcome(md is not None, detected, f_k, low[k], high[k])
                 col = functools.partial(decl.column, mode=k + 1)
                 row[col("outcome")] = result
                 row[col("identified")] = int(result == "identified")
@@ -493,20 +492,12 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler: str | None = None, n_worke
     """
     from distributed import as_completed
 
-    from ...files import write_text
-    from ..outputs import locked, read_manifest, record_files, write_manifest
+    from ..outputs import locked
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with locked(out, "--out"):
-        if read_manifest(out) is None:
-            write_manifest(out, "sweep")
-        text = spec_json(spec)
-        meta = out / "sweep.json"
-        if not meta.is_file() or meta.read_bytes() != text.encode():  # (re)built from the spec
-            write_text(meta, text)
-            record_files(out, ["sweep.json"])
-        sid = sweep_id(text)
+        sid = mark_sweep(out, spec)
         points = spec.points()
         done_rows, bad = read_parts(out, expected_id=sid, n_points=len(points))
         for part in bad:

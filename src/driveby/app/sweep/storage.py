@@ -20,8 +20,8 @@ from pathlib import Path
 
 from ...validation import InputError
 
-__all__ = ["PART_PATTERN", "BadPart", "next_part_index", "read_parts", "read_rows", "set_aside",
-           "sweep_id", "write_part"]
+__all__ = ["PART_PATTERN", "BadPart", "mark_sweep", "next_part_index", "read_parts", "read_rows",
+           "set_aside", "sweep_id", "write_part"]
 
 #: File names of row parts.
 PART_PATTERN = re.compile(r"^part-(\d{6,})\.nc$")
@@ -41,6 +41,25 @@ class BadPart:
 def sweep_id(spec_text: str) -> str:
     """The identity of a sweep: SHA-256 (hex) of its ``sweep.json`` text."""
     return hashlib.sha256(spec_text.encode()).hexdigest()
+
+
+def mark_sweep(out_dir, spec) -> str:
+    """Make ``out_dir`` (existing) this sweep's: its manifest (if it has none) and
+    ``sweep.json`` (written atomically and listed, when missing or different); returns the
+    sweep's id."""
+    from ...files import write_text
+    from ..outputs import read_manifest, record_files, write_manifest
+    from .spec import spec_json
+
+    out = Path(out_dir)
+    if read_manifest(out) is None:
+        write_manifest(out, "sweep")
+    text = spec_json(spec)
+    meta = out / "sweep.json"
+    if not meta.is_file() or meta.read_bytes() != text.encode():  # (re)built from the spec
+        write_text(meta, text)
+        record_files(out, ["sweep.json"])
+    return sweep_id(text)
 
 
 def _parts(out_dir) -> list[Path]:
@@ -77,8 +96,6 @@ def read_parts(out_dir, *, expected_id: str | None = None, n_points: int | None 
     directory's ``sweep.json``; without one, all parts must agree), and its point ids lie
     in ``range(n_points)`` (default: the sweep.json's points) and appear in no earlier part.
     """
-    import hashlib as _h
-
     import pandas as pd
     import xarray as xr
 
@@ -101,7 +118,7 @@ def read_parts(out_dir, *, expected_id: str | None = None, n_points: int | None 
             bad.append(BadPart(part, "foreign", "was not written by this sweep (not in its "
                                                 "manifest)"))
             continue
-        if _h.sha256(data).hexdigest() != listed[part.name]:
+        if hashlib.sha256(data).hexdigest() != listed[part.name]:
             bad.append(BadPart(part, "unreadable", "is damaged (its checksum differs from the "
                                                    "one recorded when it was written)"))
             continue
