@@ -1,7 +1,7 @@
 """Benchmark: the blind search's noise floors of every peak, for records of growing length.
 
 16 records of white noise sampled at 200 Hz, 15 s, 60 s and 300 s; every peak below 40 Hz
-(``find_peaks``, one ZERO_PAD apart) gets its floor (`driveby.detection.blind_floors`,
+(``find_peaks``, one ZERO_PAD apart) gets its floor (`driveby.analysis._detection.blind_floors`,
 half-band max(1.5 Hz, 20/T), own line 2/T, one excluded window). Each source tree runs in
 its own subprocess; best of 5:
 
@@ -18,8 +18,8 @@ from pathlib import Path
 CODE = r"""
 import time, numpy as np
 from scipy.signal import find_peaks
-from driveby.detection import ZERO_PAD, blind_floors
-from driveby.spectra import stacked_spectra
+from driveby.analysis._detection import ZERO_PAD, blind_floors
+from driveby.analysis._spectra import stacked_spectra
 out = []
 for T in (15, 60, 300):
     rng = np.random.default_rng(8)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from driveby import presets
-from driveby.presets import PAPER_BRIDGE
+from driveby.model.presets import PAPER_BRIDGE
 
 #: f_b,n = (n pi / L)^2 sqrt(EI / mbar) / (2 pi) (Euler-Bernoulli beam theory).
 _L, _EI, _MBAR = PAPER_BRIDGE["length"], PAPER_BRIDGE["E"] * PAPER_BRIDGE["I"], \

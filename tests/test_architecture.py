@@ -113,3 +113,57 @@ def test_version_on_the_command_line(capsys):
 
     assert cli.main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"driveby {driveby.__version__}"
+
+
+#: The packages in layer order: each may import the top-level modules and the packages
+#: before it, never one after it.
+LAYERS = ["driveby.model", "driveby.io", "driveby.analysis", "driveby.solver", "driveby.app"]
+TOP_LEVEL = {"driveby", "driveby.validation", "driveby.version"}
+#: Modules that are namespaces a user reaches (db.presets, db.closed_form).
+PUBLIC_MODULES = {"driveby.model.presets", "driveby.analysis.closed_form"}
+
+
+def _layer(module: str) -> int:
+    for i, pkg in enumerate(LAYERS):
+        if module == pkg or module.startswith(pkg + "."):
+            return i
+    return -1  # top level
+
+
+def test_layers_import_downwards_only():
+    bad = [(src, dst) for src, dst, _ in _edges()
+           if src != "driveby" and _layer(dst) > _layer(src)]
+    assert not bad, bad
+
+
+def test_the_top_holds_only_errors_and_version():
+    top = {_module(p) for p in PKG.glob("*.py")}
+    packages = {f"driveby.{p.name}" for p in PKG.iterdir() if (p / "__init__.py").is_file()}
+    assert top == TOP_LEVEL
+    assert packages == set(LAYERS)
+
+
+def test_implementation_modules_are_private():
+    # in the library packages every module is private (reached through its package's
+    # __init__) except the namespaces users reach on purpose
+    public = sorted(m for p in PKG.rglob("*.py") if (m := _module(p)) and
+                    0 <= _layer(m) < LAYERS.index("driveby.app") and m not in LAYERS
+                    and not m.rsplit(".", 1)[1].startswith("_") and m not in PUBLIC_MODULES)
+    assert not public, public
+
+
+def test_the_namespace_is_what_a_user_needs():
+    import types
+
+    import driveby
+
+    names = [n for n in driveby.__all__ if not n.startswith("__")
+             and not isinstance(getattr(driveby, n), types.ModuleType)]
+    # the README's names are there; internal types are one package away
+    for n in ("simulate", "simulate_batch", "identify", "identify_batch", "subtract_pair",
+              "Truck", "Bridge", "RoadProfile", "InputError"):
+        assert n in names
+    for n in ("VBISystem", "BatchChunk", "StepMatrices", "Harmonics", "Peak"):
+        assert n not in names
+    assert 30 <= len(names) <= 40, len(names)
+    assert all(hasattr(driveby, n) for n in driveby.__all__)

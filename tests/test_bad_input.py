@@ -123,13 +123,13 @@ def test_numpy_scalars_are_real_numbers():
 
 # ------------------------------------------------------------ trucks that cannot stand
 def _axle(x, body="a"):
-    from driveby.trucks import Axle
+    from driveby.model._trucks import Axle
 
     return Axle(x, body, 100.0, 1e5, 0.0, 1e6)
 
 
 def _two_bodies(**kw):
-    from driveby.trucks import Body
+    from driveby.model._trucks import Body
 
     return (Body("a", 1e3, 1e3, 1.0), Body("b", 1e3, 1e3, 5.0))
 
@@ -147,7 +147,7 @@ def _two_bodies(**kw):
      "axle 2 at x = 500 m"),
 ])
 def test_trucks_that_cannot_stand_are_refused(make, match):
-    from driveby.trucks import Body, Hinge, Truck
+    from driveby.model._trucks import Body, Hinge, Truck
 
     with pytest.raises(db.InputError, match=match):
         make(Truck, Body, Hinge)

@@ -82,7 +82,7 @@ def test_modal_kernel_equals_the_banded_one(monkeypatch, kind):
     # the modal batch kernel is the banded one in the bridge's modal coordinates (all modes
     # kept): vehicle histories equal to round-off (measured ~1e-10 of the peak; 1e-8 as in
     # the batch-vs-single check above), on one span, three spans and a two-body truck
-    import driveby.solver.batch as batch_module
+    import driveby.solver._batch as batch_module
 
     if kind == "continuous, damped":
         bridge = db.Bridge.continuous([20.0, 25.0, 20.0], 3e10, 0.9, 5000.0, 1.5, 6,
@@ -98,7 +98,7 @@ def test_modal_kernel_equals_the_banded_one(monkeypatch, kind):
                     db.QuarterCar(500.0, 60.0, 90e3, 1e3, 8e5, 50.0)]
         offsets = [0.0, 4.0]
     roads = [db.RoadProfile.iso8608("B", seed=s) for s in range(3)]
-    system = db.assemble(bridge, vehicles, 6.0, offsets, roads)
+    system = db.solver.assemble(bridge, vehicles, 6.0, offsets, roads)
     assert batch_module.modal_basis(system) is not None  # the modal path applies
     runs = {}
     for modal in (True, False):
@@ -115,10 +115,10 @@ def test_modal_basis_refuses_a_damping_its_modes_do_not_diagonalise():
     # used (None), while the bridge's own Rayleigh damping is diagonal in them
     from types import SimpleNamespace
 
-    from driveby.solver.batch import modal_basis
+    from driveby.solver._batch import modal_basis
 
     bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 8, damping_ratio=0.02)
-    system = db.assemble(bridge, db.SprungMass(1000.0, 170e3), 4.0,
+    system = db.solver.assemble(bridge, db.SprungMass(1000.0, 170e3), 4.0,
                          roads=[db.RoadProfile.smooth()])
     phi, d, c, to_modal = modal_basis(system)
     nb = system.n_bridge_dof

@@ -5,7 +5,7 @@ from numpy.testing import assert_allclose
 from scipy.linalg import eigh
 
 import driveby as db
-from driveby.bridge import hermite
+from driveby.model._bridge import hermite
 
 
 def test_paper_bridge_frequencies_within_0p1_percent(paper_bridge):

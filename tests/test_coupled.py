@@ -53,7 +53,7 @@ def test_the_sparse_path_of_a_large_mesh_equals_the_dense_one(monkeypatch):
     # a mesh above DENSE_EIGEN_LIMIT takes shift-invert Lanczos on sparse matrices; forced
     # here on a small mesh, it must give the dense eigensolver's frequencies to round-off
     # (both solve the same eigenproblem to machine precision: 1e-9 relative is ample)
-    from driveby import coupled
+    from driveby.analysis import _coupled as coupled
 
     bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
     fleet = [db.SprungMass(1000.0, 170e3), db.Truck.preset("vbi2d-2A3-A01")]

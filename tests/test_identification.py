@@ -5,7 +5,7 @@ import pytest
 from scipy.stats import binom
 
 import driveby as db
-from driveby.identification import threshold_db
+from driveby.analysis._identification import threshold_db
 from driveby.validation import InputError
 
 T_REC, DT = 15.0, 1e-3
@@ -138,8 +138,8 @@ def test_windowed_floor_equals_the_whole_spectrum_mask():
     # the floor looks only at its window's slice; the result must be that of a mask over
     # the whole spectrum (median of |A| within the band, exclusions removed), exactly, for
     # every record of a stack
-    from driveby.detection import HANN_CORRELATION, ZERO_PAD, floor_rows
-    from driveby.spectra import stacked_spectra
+    from driveby.analysis._detection import HANN_CORRELATION, ZERO_PAD, floor_rows
+    from driveby.analysis._spectra import stacked_spectra
 
     rng = np.random.default_rng(5)
     t = np.arange(0, 12, 0.005)
@@ -160,8 +160,8 @@ def test_blind_floors_are_medians_on_the_grid_of_independent_cells():
     # the sliding-window floors of all peaks of all records (in any order) against a mask
     # and a median per peak over every ZERO_PAD-th bin (the cells ~1/T apart), written out
     # directly: the same numbers exactly
-    from driveby.detection import HANN_CORRELATION, ZERO_PAD, blind_floors
-    from driveby.spectra import stacked_spectra
+    from driveby.analysis._detection import HANN_CORRELATION, ZERO_PAD, blind_floors
+    from driveby.analysis._spectra import stacked_spectra
 
     rng = np.random.default_rng(8)
     t = np.arange(0, 10, 0.005)
@@ -249,7 +249,7 @@ def test_modes_are_computed_once_and_handed_out_as_copies():
 def test_a_batch_larger_than_one_stack_is_identified_in_pieces(monkeypatch):
     # STACK_VALUES bounds the spectra held at once: with room for two records a stack, five
     # records go in three pieces and each result is still identify's for its record
-    import driveby.identification as ident
+    import driveby.analysis._identification as ident
 
     t = np.arange(0, 8, 0.005)
     monkeypatch.setattr(ident, "STACK_VALUES", 2 * ident.ZERO_PAD * t.size)
@@ -269,7 +269,7 @@ def test_a_resampled_batch_equals_each_record_resampled():
     # (seed 6): the rows must still be interpolated onto it, as identify does for each
     t = np.arange(0, 15, 0.005)
     jittered = np.sort(t + np.random.default_rng(6).uniform(-2e-4, 2e-4, t.size))
-    tu, _ = db.identification.check_record(jittered, np.zeros(t.size), resample=True)
+    tu, _ = db.analysis._identification.check_record(jittered, np.zeros(t.size), resample=True)
     assert tu.size == t.size  # the case that must not be mistaken for "not resampled"
     rng = np.random.default_rng(2)
     recs = [np.sin(2 * np.pi * f * jittered) + 0.2 * rng.normal(size=t.size) for f in (3.9, 3.7)]

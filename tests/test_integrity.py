@@ -530,7 +530,7 @@ def test_force_over_a_read_only_output_changes_nothing(workdir, monkeypatch, cap
 def test_report_one_liners(tmp_path, monkeypatch, capsys):
     from test_sweep_storage import _fake_sweep as _full_fake_sweep
 
-    from driveby import files
+    from driveby.io import _files as files
 
     d = _full_fake_sweep(tmp_path)
     assert cli.main(["report", str(d), "--x", "speed", "--y", "speed"]) == 2
@@ -606,7 +606,7 @@ def test_a_huge_driving_harmonics_costs_nothing():
 
 
 def test_command_line_input_one_liners(tmp_path, monkeypatch, capsys):
-    from driveby.app import records
+    from driveby.io import _records as records
 
     one = tmp_path / "one.csv"
     one.write_text("time,acceleration\n" + "".join(f"{i * 0.01},{(i % 7) * 0.1}\n"

@@ -7,7 +7,7 @@ from reference import fryba_midspan_moment
 
 import driveby as db
 from driveby import presets
-from driveby.internal_forces import section_forces, static_displacements, support_reactions
+from driveby.analysis._internal_forces import section_forces, static_displacements, support_reactions
 
 L, EI, MBAR = 30.0, 27.5e9 * 0.175, 1000.0
 

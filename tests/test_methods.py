@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from driveby import methods as dm
+from driveby.analysis import _methods as dm
 from driveby.app import report, sweep
 from driveby.app.sweep import run as sweep_run
 from driveby.app.sweep import storage
@@ -20,7 +20,7 @@ def test_the_band_holds_the_coupled_frequency_at_every_position():
 
     bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
     car = db.SprungMass(1000.0, 1000.0 * (2 * np.pi * 6.0) ** 2)  # above f_b,1: pulls it down
-    low, high = db.coupled_frequency_band(bridge, [car, car], [0.0, 3.0], 3)
+    low, high = db.analysis.coupled_frequency_band(bridge, [car, car], [0.0, 3.0], 3)
     mean = db.expected_identified_frequencies(bridge, [car, car], [0.0, 3.0], 3)
     x = np.linspace(0.0, 30.0, 41)
     along = db.coupled_frequencies(bridge, [car, car], np.stack([x, x + 3.0]), 3)
@@ -116,10 +116,10 @@ def test_a_trucks_record_lasts_until_its_rear_axle_leaves():
     truck = db.Truck.preset("vbi2d-2A3-A01")
     x = np.linspace(-10.0, 60.0, 7001)  # front contact, 1 cm apart
     t = x / 10.0
-    crossing = dm.Crossing((t, np.sin(t), x), None, truck, 30.0)
+    crossing = dm.Measurement((t, np.sin(t), x), None, truck, 30.0)
     tt, _ = dm.methods()[0].record(crossing)
     front = tt * 10.0
     assert front[0] == pytest.approx(0.0, abs=1e-9)
     assert front[-1] == pytest.approx(30.0 + truck.length, abs=0.01)  # one sample spacing
-    res_rule = db.bridge.vehicle_on_bridge(x, x - truck.length, 30.0)
+    res_rule = db.model.vehicle_on_bridge(x, x - truck.length, 30.0)
     assert res_rule.sum() == tt.size

@@ -119,7 +119,7 @@ def test_example4_spacings_give_the_first_mode(paper_bridge):
 
 # ------------------------------------------------------------------ contact point
 def _lowpass(t, y, cutoff):
-    from driveby.contact_point import lowpass_taper
+    from driveby.analysis._contact_point import lowpass_taper
 
     n = y.size
     spec = np.fft.rfft(y - y.mean(), 2 * n)

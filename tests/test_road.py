@@ -4,7 +4,7 @@ from numpy.testing import assert_allclose
 from scipy.signal import welch
 
 import driveby as db
-from driveby.road import ISO_GEOMETRIC_MEAN, PAPER_GD0
+from driveby.model._road import ISO_GEOMETRIC_MEAN, PAPER_GD0
 
 
 @pytest.mark.parametrize("convention, reading", [("iso", "standard"), ("paper", "literal"),
@@ -162,14 +162,14 @@ def test_the_last_sample_is_on_the_bridge_within_one_tolerance():
     bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
     e, xi = bridge.locate(np.array([30.0 + 4e-15, 30.0 + 1e-6, -4e-15]))
     assert e.tolist() == [19, -1, 0] and xi[0] == 1.0 and xi[2] == 0.0
-    assert db.bridge.on_bridge(30.0 + 4e-15, 30.0) and not db.bridge.on_bridge(30.0 + 1e-6, 30.0)
+    assert db.model._bridge.on_bridge(30.0 + 4e-15, 30.0) and not db.model._bridge.on_bridge(30.0 + 1e-6, 30.0)
 
 
 def test_many_roads_evaluated_together_equal_one_at_a_time():
     # derivatives_of_many stacks the local grids of harmonic roads on one wavenumber grid
     # (chirp-z in pieces); every other road goes its own way. Each result must be exactly
     # what the road's own derivatives(..., release=True) gives.
-    from driveby.road import derivatives_of_many
+    from driveby.model._road import derivatives_of_many
 
     x = np.linspace(-3.0, 33.0, 4001)[None, :] + np.array([[0.0], [4.0]])
     xs = np.linspace(-10.0, 50.0, 601)

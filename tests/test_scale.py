@@ -14,7 +14,7 @@ def test_sparse_eigen_path_matches_beam_theory():
     # 400 elements = 800 DOFs > DENSE_EIGEN_LIMIT: shift-invert Lanczos. Discretisation
     # error ~ (h/L)^4 < 1e-9 here; round-off ~0.02 eps n^4 ~ 1e-7: 1e-6 bounds both.
     bridge = presets.paper_bridge(n_elements=400)
-    assert bridge.flexural_dofs.size > db.bridge.DENSE_EIGEN_LIMIT
+    assert bridge.flexural_dofs.size > db.model._bridge.DENSE_EIGEN_LIMIT
     np.testing.assert_allclose(bridge.frequencies(3), PAPER_ANALYTIC_FREQUENCIES, rtol=1e-6)
     shapes = bridge.modal_analysis(2).vertical_shapes
     x = bridge.node_positions
@@ -70,7 +70,7 @@ def test_progress_in_pieces_gives_the_same_run(paper_bridge):
 
 
 def test_runs_beyond_the_time_limit_are_refused_before_they_start(paper_bridge):
-    from driveby.solver.system import time_estimate
+    from driveby.solver._system import time_estimate
 
     # the estimate follows the measured step cost (bench/bench_case1.py: 0.042 s for Case 1,
     # 0.65 s for 400 elements): within a factor 2 of both

@@ -197,7 +197,7 @@ def test_approach_start_begins_at_rest_on_the_road():
 def test_time_step_rule_and_warning(paper_bridge, case1_vehicle):
     rule = db.time_step_rule(paper_bridge, [case1_vehicle], 2.0, db.RoadProfile.smooth())
     w3 = 2 * np.pi * paper_bridge.frequencies(3)[-1]
-    assert db.newmark.period_error(w3 * rule.bridge) == pytest.approx(1e-3, rel=1e-6)
+    assert db.model._newmark.period_error(w3 * rule.bridge) == pytest.approx(1e-3, rel=1e-6)
     assert rule.vehicle == pytest.approx(1 / (20 * case1_vehicle.frequency))
     paper_road = db.RoadProfile.iso8608("B", seed=1, convention="paper")  # standard reading
     rough = db.time_step_rule(paper_bridge, [case1_vehicle], 2.0, paper_road)
@@ -208,7 +208,7 @@ def test_time_step_rule_and_warning(paper_bridge, case1_vehicle):
 
 def test_newmark_period_error_formula_against_a_newmark_oscillator():
     w, dt = 2 * np.pi, 0.05
-    c = db.AVERAGE_ACCELERATION.constants(dt)
+    c = db.model.AVERAGE_ACCELERATION.constants(dt)
     u, v, a = 1.0, 0.0, -(w**2)
     keff = w**2 + c[0]
     us = [u]
@@ -223,7 +223,7 @@ def test_newmark_period_error_formula_against_a_newmark_oscillator():
     t_up = (ups + -us[ups] / (us[ups + 1] - us[ups])) * dt
     period = np.mean(np.diff(t_up))
     # zero crossings by linear interpolation: error << the 8e-3 elongation measured
-    assert period / 1.0 - 1 == pytest.approx(db.newmark.period_error(w * dt), rel=1e-3)
+    assert period / 1.0 - 1 == pytest.approx(db.model._newmark.period_error(w * dt), rel=1e-3)
 
 
 def test_stale_kernel_caches_are_dropped(tmp_path):

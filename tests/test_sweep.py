@@ -9,8 +9,8 @@ import time
 import pytest
 
 import driveby as db
+from driveby.analysis._methods import methods
 from driveby.app import cli, sweep
-from driveby.methods import methods
 
 SPEC = """
 [vehicle]

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import driveby as db
+from driveby.analysis._methods import methods
 from driveby.app import cli, sweep
 from driveby.app.sweep import run as sweep_run
-from driveby.methods import methods
 
 # 6 cheap points: a 10 m span of 5 elements crossed at 10 m/s
 TINY = """

@@ -27,7 +27,7 @@ def half_car_runs():
 
 def test_a_system_assembled_once_runs_any_road(half_car_runs):
     bridge, car, road, kw, single, _ = half_car_runs
-    system = db.assemble(bridge, car, 8.0, roads=[road], options=db.RunOptions(**kw))
+    system = db.solver.assemble(bridge, car, 8.0, roads=[road], options=db.RunOptions(**kw))
     assert system.time.size == single.time.size and system.dt == single.dt
     again = run(system, road)
     # the same system and road through the same kernel: bit-identical
@@ -54,7 +54,7 @@ def test_old_contact_names_are_gone_and_old_files_still_read(half_car_runs, tmp_
     # per contact, with contact_vehicle) still gives each vehicle's front contact
     import xarray as xr
 
-    from driveby.app.records import read_record
+    from driveby.io._records import read_record
 
     _, _, _, _, single, batch = half_car_runs
     for obj, name in ((single, "contact_position"), (single, "contact_positions"),
@@ -87,16 +87,18 @@ def test_run_options_are_validated_with_the_name(kw, match):
 
 def test_system_is_immutable(half_car_runs):
     bridge, car, road, kw, _, _ = half_car_runs
-    system = db.assemble(bridge, car, 8.0, roads=[road], options=db.RunOptions(**kw))
+    system = db.solver.assemble(bridge, car, 8.0, roads=[road], options=db.RunOptions(**kw))
     with pytest.raises(AttributeError):
         system.dt = 1.0  # type: ignore[misc]
 
 
-PUBLIC_MODULES = ["driveby.presets", "driveby.solver.simulate", "driveby.solver.batch",
-                  "driveby.solver.system", "driveby.spectra", "driveby.contact_point",
-                  "driveby.identification", "driveby.pair", "driveby.sources", "driveby.time_step",
-                  "driveby.trucks", "driveby.coupled", "driveby.detection",
-                  "driveby.sensor"]
+# modules whose docstrings carry examples (doctest runs them)
+PUBLIC_MODULES = ["driveby.model.presets", "driveby.model._trucks", "driveby.model._sensor",
+                  "driveby.solver._simulate", "driveby.solver._batch", "driveby.solver._system",
+                  "driveby.solver._sources", "driveby.solver._time_step",
+                  "driveby.analysis._spectra", "driveby.analysis._contact_point",
+                  "driveby.analysis._identification", "driveby.analysis._pair",
+                  "driveby.analysis._coupled", "driveby.analysis._detection"]
 
 
 @pytest.mark.parametrize("module", PUBLIC_MODULES)

@@ -8,7 +8,7 @@ from reference import modal_vbi
 
 import driveby as db
 from driveby import presets
-from driveby.trucks import Axle, AxleGroup, Body, Hinge, Truck
+from driveby.model._trucks import Axle, AxleGroup, Body, Hinge, Truck
 
 # VBI-2D's own numbers for its example trucks (their matrices on a rigid flat road,
 # g = 9.81; listed in docs/verification.md)
@@ -32,7 +32,7 @@ VBI2D = {
 
 @pytest.mark.parametrize("name", ["example-rigid-3axle-26t", "example-tractor-2tandem-40t"])
 def test_example_trucks_say_they_are_examples(name):
-    from driveby.trucks import PRESET_SOURCES
+    from driveby.model._trucks import PRESET_SOURCES
 
     assert "EXAMPLE" in Truck.preset(name).name and "not a measured vehicle" in \
         Truck.preset(name).name

@@ -272,9 +272,9 @@ def _identify(args) -> int:
 
     import numpy as np
 
-    from ..identification import identify
+    from ..analysis._identification import identify
+    from ..io._records import read_record
     from ..validation import InputError
-    from .records import read_record
 
     if args.out is not None:  # refuse a bad --out before any work or output
         from .outputs import check_output_dir
@@ -287,7 +287,7 @@ def _identify(args) -> int:
             expected = [float(x) for x in args.expected.split(",")]
         except ValueError:
             raise InputError(f"--expected must be comma-separated numbers, got {args.expected!r}.") from None
-    from ..methods import methods
+    from ..analysis._methods import methods
 
     # without a bridge and vehicle model there is no coupled prediction to judge the
     # frequencies against: "identified" here is the detection (Identification.identified)
@@ -303,7 +303,7 @@ def _identify(args) -> int:
                          "vehicle of a pair).")
     label = declared["single"].title
     if acc.shape[0] == 2:
-        from ..pair import subtract_records
+        from ..analysis._pair import subtract_records
 
         if rec.position is not None:
             xr, xf = rec.position
@@ -318,8 +318,8 @@ def _identify(args) -> int:
     if args.mass is not None or args.stiffness is not None:
         if args.mass is None or args.stiffness is None:
             raise InputError("the contact-point response needs both --mass and --stiffness.")
-        from ..contact_point import contact_point_acceleration
-        from ..vehicles import SprungMass
+        from ..analysis._contact_point import contact_point_acceleration
+        from ..model._vehicles import SprungMass
 
         a = contact_point_acceleration(t, a, SprungMass(args.mass, args.stiffness, args.damping))
         label += ", " + declared["contact"].title
@@ -335,7 +335,7 @@ def _identify(args) -> int:
         print(f"vehicle frequency: {idn.vehicle_frequency:.3f} Hz")
     print("blind candidates (Hz): " + (", ".join(f"{f:.3f}" for f in idn.candidates[:8]) or "none"))
     if args.out is not None:
-        from ..files import write_csv, write_text
+        from ..io._files import write_csv, write_text
         from .outputs import output_dir
 
         with output_dir(args.out, force=args.force, command="identify",

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import write_text
-from ..presets import PAPER_SPEED, case1_vehicle, paper_bridge
-from ..road import RoadProfile
+from ..analysis._spectra import Spectrum, expected_frequencies
+from ..io._files import write_text
+from ..model._road import RoadProfile
+from ..model.presets import PAPER_SPEED, case1_vehicle, paper_bridge
 from ..solver import simulate
-from ..spectra import Spectrum, expected_frequencies
 
 __all__ = ["PAPER_CASE1", "SEED", "SPEED", "case1", "run"]
 

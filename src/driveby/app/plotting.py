@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..results import SimulationResult
-from ..spectra import ExpectedFrequencies, Spectrum
+from ..analysis._spectra import ExpectedFrequencies, Spectrum
+from ..solver._response import SimulationResult
 
 __all__ = ["png_base64", "response_figure", "save", "spectrum_axes"]
 
@@ -64,7 +64,7 @@ def save(fig, path) -> None:
     """Save a figure atomically (temporary file, then rename) and close it."""
     import matplotlib.pyplot as plt
 
-    from ..files import atomic_path
+    from ..io._files import atomic_path
 
     try:
         with atomic_path(path) as tmp:

@@ -17,19 +17,19 @@ from typing import Any
 
 import numpy as np
 
-from ..bridge import vehicle_on_bridge
-from ..identification import identify
-from ..pair import PairWarning, spacing_factor, subtract_pair
-from ..presets import (
+from ..analysis._identification import identify
+from ..analysis._pair import PairWarning, spacing_factor, subtract_pair
+from ..model._bridge import vehicle_on_bridge
+from ..model._road import RoadProfile
+from ..model._vehicles import SprungMass
+from ..model.presets import (
     CASE1_VEHICLE,
     CASE2_VEHICLE,
     EXAMPLE3_LIGHT_VEHICLE,
     paper_bridge,
 )
-from ..road import RoadProfile
 from ..solver import simulate
-from ..sources import separate_sources
-from ..vehicles import SprungMass
+from ..solver._sources import separate_sources
 
 __all__ = [
     "AMBIGUITIES", "CONVENTIONS", "READINGS", "SEED", "TABLE2",
@@ -307,8 +307,8 @@ def readings(bridge, seeds=range(1, 6)) -> Section:
 def realistic(bridge, seeds=range(1, 6)) -> Section:
     """Examples 1-2 off the idealisation: approach start, with and without suspension
     damping, sensor noise."""
-    from ..pair import subtract_records
-    from ..sensor import Sensor
+    from ..analysis._pair import subtract_records
+    from ..model._sensor import Sensor
 
     sec = Section("realistic", "Examples 1-2, realistic variant",
                   "Not in the paper: approach start (10 m), suspension damping 0 or 5 kN s/m "
@@ -376,7 +376,7 @@ SWEEP_288_HIGH, SWEEP_288_LOW = "0.44", "0.06"
 
 def identifiability(seeds=range(1, 5)) -> Section:
     """A small study: single / pair / contact over classes, vehicle frequency and seeds."""
-    from ..methods import methods
+    from ..analysis._methods import methods
     from .report import map_figure
     from .sweep import evaluate_point, parse_spec
 
@@ -493,7 +493,7 @@ def _case_verdicts(sections: list[Section]) -> None:
 
 def write(sections: list[Section], out_dir: Path) -> dict:
     """report.html, summary.json and table2.csv into ``out_dir``."""
-    from ..files import write_csv, write_text
+    from ..io._files import write_csv, write_text
 
     summary = {s.key: {"title": s.title, "numbers": s.numbers,
                        "verdicts": [{"claim": c, "verdict": v, "numbers": w}

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..presets import CASE1_VEHICLE, PAPER_BRIDGE
+from ..model.presets import CASE1_VEHICLE, PAPER_BRIDGE
 from ..validation import InputError
 
 __all__ = [
@@ -137,7 +137,7 @@ class Scenario:
 
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario file."""
-    from ..files import read_toml
+    from ..io._files import read_toml
 
     p = Path(path)
     data = read_toml(p, "scenario file")
@@ -164,9 +164,9 @@ def _wrap(where: str, make):
 
 def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
     """Build a Scenario from a parsed TOML dict (see `EXAMPLE`)."""
-    from ..bridge import Bridge
-    from ..kinematics import ConstantAcceleration, ConstantSpeed
-    from ..road import RoadProfile
+    from ..model._bridge import Bridge
+    from ..model._kinematics import ConstantAcceleration, ConstantSpeed
+    from ..model._road import RoadProfile
 
     for key in data:
         if key not in (*SCHEMA, "vehicles"):
@@ -265,7 +265,7 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
                     tuple(inputs))
 
 
-#: Keys of a truck's part tables (driveby.trucks), each typed.
+#: Keys of a truck's part tables (driveby.model._trucks), each typed.
 TRUCK_PARTS: dict[str, dict[str, type | tuple]] = {
     "bodies": {"name": str, "mass": float, "pitch_inertia": float, "cg": float},
     "hinges": {"x": float, "front": str, "rear": str},
@@ -281,7 +281,7 @@ def vehicle_from_table(where: str, v, extra: tuple[str, ...] = ()):
     """A vehicle from a TOML table: ``type`` = sprung_mass (default), quarter_car, half_car
     with their parameters (``VEHICLE_SCHEMA``), or truck (``preset`` or parts); keys in
     ``extra`` are left to the caller. Errors name ``where`` and the key."""
-    from ..vehicles import HalfCar, QuarterCar, SprungMass
+    from ..model._vehicles import HalfCar, QuarterCar, SprungMass
 
     if not isinstance(v, dict):
         raise InputError(f"{where} must be a table.")
@@ -307,7 +307,7 @@ def vehicle_from_table(where: str, v, extra: tuple[str, ...] = ()):
 def _truck(where: str, v: dict):
     """A truck from a [[vehicles]] table: ``preset = "name"``, or its parts as arrays of
     tables (``bodies``, ``axles``, ``groups``, ``hinges``)."""
-    from ..trucks import Axle, AxleGroup, Body, Hinge, Truck
+    from ..model._trucks import Axle, AxleGroup, Body, Hinge, Truck
 
     allowed = {"type", "offset", "preset", "name", *TRUCK_PARTS}
     for key in v:
@@ -345,7 +345,7 @@ def _truck(where: str, v: dict):
 
 def read_csv_columns(path, names) -> tuple[np.ndarray, ...]:
     """Named columns of a CSV file with a header line, as float arrays (clear errors)."""
-    from .records import read_csv_table
+    from ..io._records import read_csv_table
 
     table = read_csv_table(path)
     missing = [n for n in names if n not in table]
@@ -360,10 +360,10 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
     ``progress(fraction)`` is called as the integration proceeds."""
     import json
 
-    from ..files import write_csv, write_text
+    from ..io._files import write_csv, write_text
     from ..solver import RunOptions, assemble, run
-    from ..solver.system import check_memory
-    from ..solver.threads import single_threaded_blas
+    from ..solver._system import check_memory
+    from ..solver._threads import single_threaded_blas
 
     with single_threaded_blas():
         system = assemble(sc.bridge, list(sc.vehicles), sc.speed, list(sc.offsets), [sc.road],
@@ -418,10 +418,10 @@ def _report(sc: Scenario, res, out_dir: Path) -> str:
     import base64
     import html
 
-    from ..coupled import coupled_frequency_band, expected_identified_frequencies
-    from ..identification import identify
-    from ..methods import accepted, outcome
-    from ..spectra import expected_frequencies
+    from ..analysis._coupled import coupled_frequency_band, expected_identified_frequencies
+    from ..analysis._identification import identify
+    from ..analysis._methods import accepted, outcome
+    from ..analysis._spectra import expected_frequencies
     from .html_page import figure_png, page, table
 
     n = 3
@@ -478,7 +478,7 @@ def _report(sc: Scenario, res, out_dir: Path) -> str:
 def _plots(res, out_dir: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from ..spectra import expected_frequencies
+    from ..analysis._spectra import expected_frequencies
     from .plotting import response_figure, save
 
     v = float(res.speed.speed(0.0))

@@ -1,16 +1,25 @@
 """The VBI solver: a typed system assembled once, integrated by a compiled step loop.
 
-- [assemble][driveby.solver.system.assemble] → [VBISystem][driveby.VBISystem]: the model
-  of a run without its road (system.py);
-- [simulate][driveby.simulate]: one road (simulate.py); [simulate_batch][driveby.simulate_batch]:
-  many roads as multiple right-hand sides (batch.py);
-- the step algebra, written once (``_steps.py``), and its two thin loops (``_kernel.py``,
-  ``_batch_kernel.py``); BLAS thread control (threads.py).
+- [assemble][driveby.solver.assemble] → [VBISystem][driveby.solver.VBISystem]: the model
+  of a run without its road (``_system.py``), its time step by the accuracy rule
+  (``_time_step.py``);
+- [simulate][driveby.simulate]: one road (``_simulate.py``);
+  [simulate_batch][driveby.simulate_batch]: many roads as multiple right-hand sides
+  (``_batch.py``); the results (``_response.py``); the two excitation sources of Section 5
+  taken apart by two runs (``_sources.py``);
+- the step algebra, written once (``_steps.py``), and its thin loops (``_kernel.py``,
+  ``_batch_kernel.py``, ``_modal_kernel.py``); BLAS thread control (``_threads.py``).
 """
 
-from .batch import KEEPABLE, BatchChunk, BatchResult, simulate_batch
-from .simulate import run, simulate
-from .system import RunOptions, Start, StepMatrices, VBISystem, assemble
+from ..model._run import RunOptions, Start
+from ._batch import KEEPABLE, BatchChunk, BatchResult, simulate_batch
+from ._response import Amplification, Crossing, SimulationResult, VehicleResponse
+from ._simulate import run, simulate
+from ._sources import SourceSeparation, separate_sources
+from ._system import StepMatrices, VBISystem, assemble
+from ._time_step import TimeStepRule, time_step_rule
 
-__all__ = ["KEEPABLE", "BatchChunk", "BatchResult", "RunOptions", "Start", "StepMatrices",
-           "VBISystem", "assemble", "run", "simulate", "simulate_batch"]
+__all__ = ["KEEPABLE", "Amplification", "BatchChunk", "BatchResult", "Crossing", "RunOptions",
+           "SimulationResult", "SourceSeparation", "Start", "StepMatrices", "TimeStepRule",
+           "VBISystem", "VehicleResponse", "assemble", "run", "separate_sources", "simulate",
+           "simulate_batch", "time_step_rule"]

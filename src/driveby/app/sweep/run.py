@@ -25,7 +25,7 @@ SCHEDULER_TIMEOUT = 10
 
 
 def _road(point: dict, road_class: str, seed: int):
-    from ...road import RoadProfile
+    from ...model._road import RoadProfile
 
     return RoadProfile.iso8608(road_class, seed=seed, convention=point["convention"],
                                reading=point["reading"])
@@ -33,7 +33,7 @@ def _road(point: dict, road_class: str, seed: int):
 
 def _speed(point: dict):
     """The point's speed (m/s), or a constant acceleration from it."""
-    from ...kinematics import ConstantAcceleration
+    from ...model._kinematics import ConstantAcceleration
 
     if point.get("acceleration", 0.0):
         return ConstantAcceleration(point["speed"], point["acceleration"])
@@ -67,7 +67,7 @@ class _Histories:
 
 def _sensor(point: dict, dt: float):
     """The point's sensor (None without one); ``dt`` the simulation's time step (s)."""
-    from ...sensor import Sensor
+    from ...model._sensor import Sensor
 
     if point["sampling_rate"] > 0 or point["noise_rms"] > 0:
         rate = point["sampling_rate"] or 1.0 / dt
@@ -117,7 +117,7 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
     """
     import numba
 
-    from ...road import ISO_GEOMETRIC_MEAN, PAPER_GD0, RoadProfile
+    from ...model._road import ISO_GEOMETRIC_MEAN, PAPER_GD0, RoadProfile
     from ...solver import simulate_batch
 
     groups: dict[tuple, list[dict]] = {}
@@ -172,7 +172,7 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
 
 @functools.lru_cache(maxsize=64)
 def _coupled_cached(bridge, vehicles: tuple, offsets: tuple, n: int) -> tuple:
-    from ...coupled import coupled_crossing
+    from ...analysis._coupled import coupled_crossing
 
     along = coupled_crossing(bridge, list(vehicles), list(offsets), n)
     return tuple(along.mean), tuple(along.low), tuple(along.high)
@@ -200,8 +200,8 @@ class _Measured:
 def _measure(spec: SweepSpec, point: dict, bridge, car, one: _Histories,
              two: _Histories) -> _Measured:
     """Measure (sensor) and subtract: the records of one point, ready to identify."""
-    from ...methods import Crossing, methods
-    from ...pair import spacing_factor
+    from ...analysis._methods import Measurement, methods
+    from ...analysis._pair import spacing_factor
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
@@ -223,7 +223,7 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: _Histories,
     row["vehicle_frequency"] = f_v
     row["frequency_ratio"] = f_v / fb[0]
     # the noise of each record drawn in this order: single, rear, front
-    crossing = Crossing(measured(one, 0), (measured(two, 0), measured(two, 1)), car,
+    crossing = Measurement(measured(one, 0), (measured(two, 0), measured(two, 1)), car,
                         bridge.length)
     # each method's record, or the reason why there is none
     records: dict[str, tuple[np.ndarray, np.ndarray] | str] = {}
@@ -250,8 +250,8 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     records on one time base at one speed stacked into one ``identify_batch`` call; returns
     the finished rows. A batch that cannot be identified (an ``InputError``) is identified
     record by record, so each row carries its own reason."""
-    from ...identification import identify, identify_batch, records_per_stack
-    from ...methods import accepted, methods, outcome
+    from ...analysis._identification import identify, identify_batch, records_per_stack
+    from ...analysis._methods import accepted, methods, outcome
 
     n = spec.n_modes
     fb = bridge.frequencies(n)

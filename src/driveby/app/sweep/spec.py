@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ...presets import CASE1_VEHICLE, PAPER_BRIDGE
+from ...model.presets import CASE1_VEHICLE, PAPER_BRIDGE
 from ...validation import InputError
 
 __all__ = [
@@ -116,7 +116,7 @@ def _check_section(name: str, table: Any, allowed: set[str]) -> dict:
 
 def load_spec(path) -> SweepSpec:
     """Read and validate a sweep file (errors name the key and what is expected)."""
-    from ...files import read_toml
+    from ...io._files import read_toml
 
     p = Path(path)
     data = read_toml(p, "sweep file")
@@ -192,7 +192,7 @@ def _refuse_ignored(vehicle: dict, grid: dict, models: dict, raw: dict) -> None:
 
 def check_values(spec: SweepSpec) -> None:
     """Every value of every point, checked before any work starts (errors name the key)."""
-    from ...road import ISO_CLASSES
+    from ...model._road import ISO_CLASSES
     from ...validation import choice, non_negative, positive, positive_int, real
 
     def at(where: str, check) -> Any:
@@ -272,8 +272,8 @@ def _check_dt(spec: SweepSpec, bridge, dt: float) -> None:
     """A sweep's fixed ``dt`` may not be coarser than the accuracy rule's step for any of
     its vehicles at its highest speed on its roughest road (a single run warns; a sweep,
     whose runs are not watched, refuses)."""
-    from ...road import RoadProfile
-    from ...time_step import time_step_rule
+    from ...model._road import RoadProfile
+    from ...solver._time_step import time_step_rule
 
     v_max = max(spec.grid.get("speed", [spec.defaults["speed"]]))
     v_max += max(0.0, *spec.grid.get("acceleration", [0.0])) * 10.0  # a few s of speeding up
@@ -304,7 +304,7 @@ def _stiffest(spec: SweepSpec) -> dict:
 def base_bridge(spec: SweepSpec, point: dict | None = None):
     """The [bridge] section's simple span, with a point's ``span_length`` and
     ``bridge_damping`` (Rayleigh ratio of modes 1 and 2) where the grid sets them."""
-    from ...bridge import Bridge
+    from ...model._bridge import Bridge
 
     b = dict(PAPER_BRIDGE) | dict(n_elements=20, damping_ratio=0.0) | spec.bridge
     if point is not None:
@@ -317,8 +317,8 @@ def base_bridge(spec: SweepSpec, point: dict | None = None):
 def point_vehicle(spec: SweepSpec, point: dict):
     """The vehicle of a point: the [vehicle] section's sprung mass (with the point's
     frequency, stiffness or damping) or, with ``type = "truck"``, a truck preset."""
-    from ...trucks import Truck
-    from ...vehicles import SprungMass
+    from ...model._trucks import Truck
+    from ...model._vehicles import SprungMass
 
     if point.get("vehicle_model") is not None:
         from ..scenario import vehicle_from_table

@@ -19,7 +19,7 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
 
 
 def _method(name: str):
-    from ...methods import methods
+    from ...analysis._methods import methods
 
     for m in methods():
         if m.name == name:

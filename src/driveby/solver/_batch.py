@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from ..kinematics import SpeedProfile
-from ..newmark import AVERAGE_ACCELERATION, Newmark
-from ..results import Crossing
-from ..road import RoadProfile, derivatives_of_many
+from ..model._kinematics import SpeedProfile
+from ..model._newmark import AVERAGE_ACCELERATION, Newmark
+from ..model._road import RoadProfile, derivatives_of_many
+from ..model._vehicles import GRAVITY, Vehicle, convoy
 from ..validation import InputError, positive_int
-from ..vehicles import GRAVITY, Vehicle, convoy
-from .system import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start, assemble
-from .threads import single_threaded_blas
+from ._response import Crossing
+from ._system import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start, assemble
+from ._threads import single_threaded_blas
 
 __all__ = ["KEEPABLE", "BatchChunk", "BatchResult", "simulate_batch"]
 
@@ -36,7 +36,7 @@ class BatchResult(Crossing):
     """Histories of many realizations (leading axis: road).
 
     The time grid and contact positions are those of every realization
-    ([Crossing][driveby.Crossing]).
+    ([Crossing][driveby.solver.Crossing]).
 
     Attributes
     ----------
@@ -97,7 +97,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
         Arrays kept for all realizations ((n_roads, n_vehicles, nt) each); keep nothing and
         pass ``reduce`` to stream.
     reduce : callable, optional
-        Called with each [BatchChunk][driveby.BatchChunk] as it finishes; its returns are
+        Called with each [BatchChunk][driveby.solver.BatchChunk] as it finishes; its returns are
         collected in ``BatchResult.reduced``.
     chunk_size : int
         Realizations integrated (and roads evaluated) at a time.

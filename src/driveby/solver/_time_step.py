@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bridge import Bridge
-from .newmark import max_omega_dt
-from .road import RoadProfile
-from .vehicles import Vehicle
+from ..model._bridge import Bridge
+from ..model._newmark import max_omega_dt
+from ..model._road import RoadProfile
+from ..model._vehicles import Vehicle
 
 __all__ = ["PERIOD_ERROR_TOLERANCE", "STEPS_PER_PERIOD", "TimeStepRule", "time_step_rule"]
 
@@ -45,7 +45,7 @@ class TimeStepRule:
 def time_step_rule(bridge: Bridge, vehicles: Sequence[Vehicle], max_speed: float,
                    road: RoadProfile, *, n_modes: int = 3, rigid_bridge: bool = False,
                    ) -> TimeStepRule:
-    """The accuracy rule for the time step (see [TimeStepRule][driveby.TimeStepRule]).
+    """The accuracy rule for the time step (see [TimeStepRule][driveby.solver.TimeStepRule]).
 
     Parameters
     ----------

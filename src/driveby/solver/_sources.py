@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .results import SimulationResult
-from .road import RoadProfile
-from .solver import simulate
-from .spectra import Spectrum
+from ..analysis._spectra import Spectrum
+from ..model._road import RoadProfile
+from ._response import SimulationResult
+from ._simulate import simulate
 
 __all__ = ["SourceSeparation", "separate_sources"]
 

@@ -1,7 +1,7 @@
 """The parts of an identification, each reusable by a new estimator: the validated settings,
 the search windows of the expected modes, the estimates in them, and the blind search.
 
-``identify`` / ``identify_batch`` (driveby.identification) run them in order on a stack of
+``identify`` / ``identify_batch`` (driveby.analysis._identification) run them in order on a stack of
 records' spectra; the definitions (windows, floors, thresholds, shift corrections) are in
 that module's docstring and docs/identification.md.
 """
@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .detection import CELLS_PER_BIN, ZERO_PAD, blind_floors, floor_rows, threshold_db, thresholds_db
-from .validation import InputError, finite_array, positive
+from ..validation import InputError, finite_array, positive
+from ._detection import CELLS_PER_BIN, ZERO_PAD, blind_floors, floor_rows, threshold_db, thresholds_db
 
 __all__ = ["BlindPeaks", "ModeEstimates", "Settings", "blind_search", "expected_modes",
            "refine_at", "settings", "shift", "vehicle_peak"]
@@ -176,7 +176,7 @@ class ModeEstimates:
 
 def expected_modes(f: np.ndarray, amps: np.ndarray, s: Settings) -> ModeEstimates:
     """The peak, visibility, threshold and estimate of every expected mode of every record
-    (the shift correction: module docstring of driveby.identification)."""
+    (the shift correction: module docstring of driveby.analysis._identification)."""
     n_rec, n_exp = amps.shape[0], s.expected.size
     rows = np.arange(n_rec)
     res, duration = s.resolution, s.duration

@@ -20,7 +20,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .validation import (
+from ..validation import (
     InputError,
     MeshWarning,
     finite_array,

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import InputError, finite_array, positive, real
+from ..validation import InputError, finite_array, positive, real
 
 __all__ = ["ConstantAcceleration", "ConstantSpeed", "SpeedHistory", "SpeedProfile", "as_speed_profile"]
 

@@ -34,9 +34,9 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from .bridge import Bridge
-from .validation import InputError
-from .vehicles import SprungMass
+from ..validation import InputError
+from ._bridge import Bridge
+from ._vehicles import SprungMass
 
 __all__ = ["CASE1_VEHICLE", "CASE2_VEHICLE", "EXAMPLE3_LIGHT_VEHICLE", "PAPER_BRIDGE",
            "PAPER_SPEED", "V01_BRIDGE", "V01_SPEED", "V01_VEHICLE", "NamedModel",
@@ -108,7 +108,7 @@ class NamedModel:
 
 def models() -> dict[str, NamedModel]:
     """Every named model, by name, with its source."""
-    from .trucks import PRESET_SOURCES, Truck
+    from ._trucks import PRESET_SOURCES, Truck
 
     out = [NamedModel("paper-bridge", "bridge", f"{_PAPER}, Section 4", paper_bridge),
            NamedModel("paper-case1-vehicle", "vehicle", f"{_PAPER}, Case 1 (f_v = 2.07 Hz)",

@@ -12,13 +12,13 @@ from typing import Any
 
 import numpy as np
 
-from .bridge import ON_BRIDGE_TOLERANCE, Bridge, hermite, vehicle_on_bridge
-from .kinematics import SpeedProfile
-from .road import RoadProfile
-from .spectra import Spectrum, amplitude_spectrum
-from .time_step import TimeStepRule
-from .validation import InputError
-from .vehicles import GRAVITY, Vehicle
+from ..analysis._spectra import Spectrum, amplitude_spectrum
+from ..model._bridge import ON_BRIDGE_TOLERANCE, Bridge, hermite, vehicle_on_bridge
+from ..model._kinematics import SpeedProfile
+from ..model._road import RoadProfile
+from ..model._vehicles import GRAVITY, Vehicle
+from ..validation import InputError
+from ._time_step import TimeStepRule
 
 __all__ = ["ON_BRIDGE_TOLERANCE", "Amplification", "Crossing", "SimulationResult", "VehicleResponse"]
 
@@ -114,7 +114,7 @@ class Crossing:
 class SimulationResult(Crossing):
     """Time histories of a VBI run (see the module docstring for units and signs).
 
-    Besides the fields of [Crossing][driveby.Crossing]:
+    Besides the fields of [Crossing][driveby.solver.Crossing]:
 
     Attributes
     ----------
@@ -249,15 +249,15 @@ class SimulationResult(Crossing):
 
     def bending_moment(self, x: float) -> np.ndarray:
         """(nt,) bending moment (N m, sagging positive) at the section x (m), by equilibrium
-        with the elements' consistent loads (see [driveby.internal_forces][])."""
-        from .internal_forces import section_forces
+        with the elements' consistent loads (see [driveby.analysis._internal_forces][])."""
+        from ..analysis._internal_forces import section_forces
 
         u, ud, udd = self._histories("bending_moment")
         return section_forces(self.bridge, x, u, ud, udd, self.contact_x, self.contact_force)[0]
 
     def shear_force(self, x: float) -> np.ndarray:
         """(nt,) shear force V = dM/dx (N) at the section x (m)."""
-        from .internal_forces import section_forces
+        from ..analysis._internal_forces import section_forces
 
         u, ud, udd = self._histories("shear_force")
         return section_forces(self.bridge, x, u, ud, udd, self.contact_x, self.contact_force)[1]
@@ -266,7 +266,7 @@ class SimulationResult(Crossing):
     def support_reactions(self) -> np.ndarray:
         """(n_supports, nt) force of each support on the bridge (N, upward positive),
         supports in the order of ``bridge.support_positions``."""
-        from .internal_forces import support_reactions
+        from ..analysis._internal_forces import support_reactions
 
         u, ud, udd = self._histories("support_reactions")
         return support_reactions(self.bridge, u, ud, udd, self.contact_x, self.contact_force)
@@ -284,7 +284,7 @@ class SimulationResult(Crossing):
         -------
         Amplification
         """
-        from .internal_forces import section_forces, static_displacements
+        from ..analysis._internal_forces import section_forces, static_displacements
 
         xs = self.bridge.midspans if x is None else np.atleast_1d(np.asarray(x, dtype=float))
         self._histories("dynamic_amplification")
@@ -373,7 +373,7 @@ class SimulationResult(Crossing):
     def to_netcdf(self, path) -> None:
         """Write [to_dataset][driveby.SimulationResult.to_dataset] to a NetCDF file
         (atomically: temporary file, rename)."""
-        from .files import atomic_path
+        from ..io._files import atomic_path
 
         with atomic_path(path) as tmp:
             self.to_dataset().to_netcdf(tmp, engine="scipy")

@@ -19,7 +19,7 @@ The outcome of a method for a mode is one of `OUTCOMES`, the same everywhere:
 
 The accepted band is ``[f_low - TOLERANCE_CELLS / T, f_high + TOLERANCE_CELLS / T]``:
 f_low and f_high the lowest and highest coupled frequency of the mode during the crossing
-(`driveby.coupled_frequency_band`: the carrier sweeps through them, so the record's peak
+(`driveby.analysis.coupled_frequency_band`: the carrier sweeps through them, so the record's peak
 lies between them), widened by one frequency-resolution cell 1/T of the record (T its
 duration, s; a peak of a finite record is not located better than that). A peak outside
 it belongs to something else: the mode's band is a few percent wide at most (Case 1: 3.829
@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
-from .validation import InputError
+from ..validation import InputError
 
-__all__ = ["MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "Column", "Crossing", "Method",
+__all__ = ["MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "Column", "Measurement", "Method",
            "accepted", "methods", "outcome", "register", "unregister"]
 
 #: The outcomes of a method for a mode, in the order maps and tables show them.
@@ -88,7 +88,7 @@ MODE_QUANTITIES: tuple[tuple[str, str, str], ...] = (
 
 
 @dataclass(frozen=True)
-class Crossing:
+class Measurement:
     """What one grid point measured, from which each method makes its record.
 
     Attributes
@@ -110,20 +110,20 @@ class Crossing:
     bridge_length: float
 
 
-def _on_bridge(crossing: Crossing, t, a, x):
-    from .bridge import vehicle_on_bridge
+def _on_bridge(crossing: Measurement, t, a, x):
+    from ..model._bridge import vehicle_on_bridge
 
     # the contacts follow one path: the rear one is the vehicle's length behind the front
     on = vehicle_on_bridge(x, x - crossing.vehicle.length, crossing.bridge_length)
     return t[on], a[on]
 
 
-def _single(c: Crossing):
+def _single(c: Measurement):
     return _on_bridge(c, *c.single)
 
 
-def _contact(c: Crossing):
-    from .contact_point import contact_point_acceleration
+def _contact(c: Measurement):
+    from ._contact_point import contact_point_acceleration
 
     t, a, x = c.single
     try:
@@ -133,10 +133,10 @@ def _contact(c: Crossing):
     return _on_bridge(c, t, ac, x)
 
 
-def _pair(c: Crossing):
+def _pair(c: Measurement):
     import warnings
 
-    from .pair import PairWarning, subtract_records
+    from ._pair import PairWarning, subtract_records
 
     (tr, ar, xr), (tf, af, xf) = c.pair
     with warnings.catch_warnings():
@@ -164,7 +164,7 @@ class Method:
         The coupled prediction its frequencies are judged against: the vehicle alone, or
         the pair at its spacing.
     record : callable
-        ``record(crossing) -> (time, acceleration)``: its record from a `Crossing`;
+        ``record(crossing) -> (time, acceleration)``: its record from a `Measurement`;
         raises `InputError` with the reason when it cannot be made (the mode outcomes are
         then ``unavailable`` and the reason is the row's ``{name}_status``).
     """
@@ -173,7 +173,7 @@ class Method:
     title: str
     needs: str
     coupled: str
-    record: Callable[[Crossing], tuple[np.ndarray, np.ndarray]] = field(repr=False)
+    record: Callable[[Measurement], tuple[np.ndarray, np.ndarray]] = field(repr=False)
 
     def column(self, quantity: str, mode: int | None = None) -> str:
         """The name of a column of this method (``mode`` 1-based; None for ``status``)."""

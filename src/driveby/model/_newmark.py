@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import InputError, positive
+from ..validation import InputError, positive
 
 __all__ = ["AVERAGE_ACCELERATION", "Newmark", "max_omega_dt", "period_error"]
 

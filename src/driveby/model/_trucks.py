@@ -3,14 +3,14 @@
 A [Truck][driveby.Truck] is built from parts, all positions x in metres **behind the
 front axle** (horizontal):
 
-- [Body][driveby.trucks.Body]: a rigid body (mass, pitch inertia about its centre of
+- [Body][driveby.model._trucks.Body]: a rigid body (mass, pitch inertia about its centre of
   gravity at ``cg``) with bounce z (m, up) and pitch phi (rad, nose-up positive: a point
   a distance d ahead of the CG moves z + d phi);
-- [Hinge][driveby.trucks.Hinge]: joins two bodies at a point (a fifth wheel): equal
+- [Hinge][driveby.model._trucks.Hinge]: joins two bodies at a point (a fifth wheel): equal
   vertical displacement there, no moment; the rear body's bounce becomes dependent;
-- [Axle][driveby.trucks.Axle]: an unsprung mass (hop DOF) on a suspension spring and
+- [Axle][driveby.model._trucks.Axle]: an unsprung mass (hop DOF) on a suspension spring and
   dashpot below a body, on one tyre;
-- [AxleGroup][driveby.trucks.AxleGroup]: a walking beam / bogie (bounce and rotation
+- [AxleGroup][driveby.model._trucks.AxleGroup]: a walking beam / bogie (bounce and rotation
   DOFs, mass, pitch inertia) hung from a body by one suspension at its centre, carrying
   two or more wheels, each on a tyre.
 
@@ -32,8 +32,8 @@ from functools import cached_property
 
 import numpy as np
 
-from .validation import InputError, non_negative, positive, real
-from .vehicles import GRAVITY, Contacts, Vehicle
+from ..validation import InputError, non_negative, positive, real
+from ._vehicles import GRAVITY, Contacts, Vehicle
 
 __all__ = ["PRESET_SOURCES", "Axle", "AxleGroup", "Body", "Hinge", "Truck"]
 
@@ -199,7 +199,7 @@ class Truck(Vehicle):
                            ("hinges", Hinge)):
             items = tuple(getattr(self, attr))
             if not all(isinstance(i, kind) for i in items):
-                raise InputError(f"`{attr}` must hold driveby.trucks.{kind.__name__} objects.")
+                raise InputError(f"`{attr}` must hold driveby.model._trucks.{kind.__name__} objects.")
             object.__setattr__(self, attr, items)
         if not self.bodies:
             raise InputError("`bodies` must hold at least one Body.")

@@ -1,6 +1,6 @@
 """Fast evaluation of a harmonic sum r(x) = sum_i d_i cos(k_i x + theta_i), vectorised.
 
-The random road profiles of `driveby.road` are such sums (paper Eqs. 1-3) with equally
+The random road profiles of `driveby.model._road` are such sums (paper Eqs. 1-3) with equally
 spaced wavenumbers k_i = k_0 + i dk. `HarmonicGrid` writes r(x) = Re[exp(i k_0 x) S(x)]
 with a slowly varying complex envelope S, computes S and its derivatives on a grid (one
 inverse FFT over the period 2 pi / dk, or a chirp-z transform onto a local window) and

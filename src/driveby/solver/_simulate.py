@@ -1,6 +1,6 @@
 """One VBI run: [simulate][driveby.simulate] (paper Section 3).
 
-The model is assembled by [assemble][driveby.assemble] (bridge matrices
+The model is assembled by [assemble][driveby.solver.assemble] (bridge matrices
 factored once, shape functions and road under every contact at every step, vectorised);
 the step loop is the compiled kernel of `driveby.solver._kernel`.
 """
@@ -11,13 +11,13 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ..kinematics import SpeedProfile
-from ..newmark import AVERAGE_ACCELERATION, Newmark
-from ..results import SimulationResult
-from ..road import RoadProfile
+from ..model._kinematics import SpeedProfile
+from ..model._newmark import AVERAGE_ACCELERATION, Newmark
+from ..model._road import RoadProfile
+from ..model._vehicles import GRAVITY, Vehicle
 from ..validation import InputError
-from ..vehicles import GRAVITY, Vehicle
-from .system import (
+from ._response import SimulationResult
+from ._system import (
     DEFAULT_MEMORY_LIMIT,
     DEFAULT_TIME_LIMIT,
     RunOptions,
@@ -26,7 +26,7 @@ from .system import (
     assemble,
     check_memory,
 )
-from .threads import single_threaded_blas
+from ._threads import single_threaded_blas
 
 __all__ = ["check_finite", "run", "simulate"]
 

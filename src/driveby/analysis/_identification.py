@@ -41,8 +41,9 @@ from typing import Any
 
 import numpy as np
 
-from .detection import CELLS_PER_BIN, HANN_CORRELATION, MEDIAN_EFFICIENCY, ZERO_PAD, threshold_db
-from .search import (
+from ..validation import InputError, steps_uniform
+from ._detection import CELLS_PER_BIN, HANN_CORRELATION, MEDIAN_EFFICIENCY, ZERO_PAD, threshold_db
+from ._search import (
     BlindPeaks,
     ModeEstimates,
     Settings,
@@ -52,8 +53,7 @@ from .search import (
     shift,
     vehicle_peak,
 )
-from .spectra import Spectrum, stacked_spectra
-from .validation import InputError, steps_uniform
+from ._spectra import Spectrum, stacked_spectra
 
 __all__ = [
     "CELLS_PER_BIN", "HANN_CORRELATION", "MAX_ABS_ACCELERATION", "MEDIAN_EFFICIENCY",
@@ -361,7 +361,7 @@ def _identify_stack(t: np.ndarray, accelerations: np.ndarray, speed, bridge_leng
                     vehicle_frequency, false_alarm, band, search_width,
                     driving_harmonics) -> list[Identification]:
     """The identification of every row of ``accelerations`` (checked records on the
-    uniform time base ``t``), in the parts of driveby.search: settings, the vehicle's
+    uniform time base ``t``), in the parts of driveby.analysis._search: settings, the vehicle's
     peak, the expected modes, the blind search; then each record's result."""
     s = settings(t, speed, bridge_length, expected, vehicle_frequency, false_alarm, band,
                  search_width, driving_harmonics)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .validation import InputError
+from ..validation import InputError
 
 __all__ = ["CELLS_PER_BIN", "HANN_CORRELATION", "MEDIAN_EFFICIENCY", "ZERO_PAD", "blind_floors",
            "floor_rows", "threshold_db", "thresholds_db"]
@@ -52,7 +52,7 @@ def threshold_db(false_alarm: float, cells: float, floor_cells: float = np.inf) 
 
     Examples
     --------
-    >>> from driveby.detection import threshold_db
+    >>> from driveby.analysis._detection import threshold_db
     >>> round(threshold_db(0.01, 10, 30), 1), round(threshold_db(0.5, 1), 2)
     (11.1, 0.0)
     """
@@ -104,7 +104,7 @@ def blind_floors(f: np.ndarray, amps: np.ndarray, rows: np.ndarray, idx: np.ndar
     peak, its own line (``own`` either side) and the ``exclude`` windows left out; its
     cell count is the number of grid bins times their spacing over 1/T, over the Hann
     correlation. The window slides along each record's peaks in frequency order, its
-    members kept in rank order (`driveby._detection_kernel.window_medians`): O(n log n) a
+    members kept in rank order (`driveby.analysis._detection_kernel.window_medians`): O(n log n) a
     record of n cells, however long the record and its windows.
     """
     from ._detection_kernel import window_medians

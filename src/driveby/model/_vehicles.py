@@ -27,7 +27,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .validation import InputError, non_negative, positive
+from ..validation import InputError, non_negative, positive
 
 __all__ = ["GRAVITY", "Contacts", "HalfCar", "QuarterCar", "SprungMass", "Vehicle", "convoy"]
 
@@ -92,7 +92,7 @@ class Vehicle(ABC):
 
     @abstractmethod
     def contacts(self) -> Contacts:
-        """The vehicle's contacts, front first (see [Contacts][driveby.Contacts])."""
+        """The vehicle's contacts, front first (see [Contacts][driveby.model.Contacts])."""
 
     @cached_property
     def _contacts(self) -> Contacts:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import InputError, choice, finite_array, positive, positive_int, uniform_step
+from ..validation import InputError, choice, finite_array, positive, positive_int, uniform_step
 
 __all__ = ["ExpectedFrequencies", "Spectrum", "amplitude_spectrum", "expected_frequencies",
            "stacked_spectra"]
@@ -143,7 +143,7 @@ def stacked_spectra(time, signals, *, window: str | None = None, zero_pad: int =
     --------
     >>> import numpy as np, driveby as db
     >>> t = np.arange(0, 10, 0.01)
-    >>> f, amp, res = db.spectra.stacked_spectra(t, [np.sin(2 * np.pi * 3 * t),
+    >>> f, amp, res = db.analysis.stacked_spectra(t, [np.sin(2 * np.pi * 3 * t),
     ...                                              np.sin(2 * np.pi * 5 * t)], window="hann")
     >>> [round(float(f[i]), 1) for i in np.argmax(amp, axis=1)], res
     ([3.0, 5.0], 0.1)
@@ -240,7 +240,7 @@ def expected_frequencies(bridge, vehicles, speed: float, road=None, *,
     """
     v = positive("speed", speed)
     n = positive_int("n_modes", n_modes)
-    from .vehicles import convoy
+    from ..model._vehicles import convoy
 
     fleet = convoy(vehicles)
     fv = np.unique(np.concatenate([veh.frequencies() for veh in fleet]))

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import InputError, finite_array, positive
+from ..validation import InputError, finite_array, positive
 
 __all__ = [
     "FREQUENCY_TOLERANCE", "NULL_FACTOR", "PairResponse", "PairWarning", "recommend_spacings",
@@ -240,7 +240,7 @@ def subtract_pair(result, rear: int = 0, front: int = 1, *, response: str = "bod
     >>> pair.acceleration.shape == pair.time.shape
     True
     """
-    from .contact_point import contact_point_acceleration
+    from ._contact_point import contact_point_acceleration
 
     for i in (rear, front):
         result._check_vehicle(i)

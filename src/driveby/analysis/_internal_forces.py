@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bridge import Bridge, hermite
-from .validation import InputError, finite_array
+from ..model._bridge import Bridge, hermite
+from ..validation import InputError, finite_array
 
 __all__ = ["section_forces", "static_displacements", "support_reactions"]
 

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bridge import DENSE_EIGEN_LIMIT, Bridge
-from .validation import InputError, finite_array, positive_int
-from .vehicles import Vehicle, convoy
+from ..model._bridge import DENSE_EIGEN_LIMIT, Bridge
+from ..model._vehicles import Vehicle, convoy
+from ..validation import InputError, finite_array, positive_int
 
 __all__ = ["CoupledCrossing", "coupled_crossing", "coupled_frequencies", "coupled_frequency_band",
            "expected_identified_frequencies"]
@@ -188,7 +188,7 @@ def coupled_frequency_band(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle]
 
     The carrier of mode n sweeps through this band as the vehicle crosses; the peak of the
     record lies in it, to the record's resolution (the accepted band of an
-    identification, driveby.methods).
+    identification, driveby.analysis._methods).
 
     Parameters
     ----------
@@ -216,7 +216,7 @@ def coupled_frequency_band(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle]
     --------
     >>> import driveby as db
     >>> bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
-    >>> low, high = db.coupled_frequency_band(bridge, db.SprungMass(1000.0, 170e3))
+    >>> low, high = db.analysis.coupled_frequency_band(bridge, db.SprungMass(1000.0, 170e3))
     >>> [round(float(low[0]), 3), round(float(high[0]), 3)]   # bare at the ends, up at midspan
     [3.829, 3.881]
     """

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import (
+from ..validation import (
     InputError,
     as_generator,
     finite_array,

@@ -19,7 +19,7 @@ with n_i at the *centre* of the i-th frequency bin of width dn and theta_i unifo
   n in cycle/m), i.e. the standard profile stretched by 2 pi along x.
 
 The harmonics are synthesised on a grid with one inverse FFT and evaluated between grid
-points by cubic Hermite interpolation (`driveby.harmonic_grid`): the cost of evaluating
+points by cubic Hermite interpolation (`driveby.model._harmonic_grid`): the cost of evaluating
 a profile at 15 000 points is a few milliseconds, and the values agree with the direct sum
 of cosines to about 1e-5 of the profile's amplitude.
 """
@@ -33,8 +33,8 @@ from typing import Literal
 
 import numpy as np
 
-from .harmonic_grid import HarmonicGrid, Harmonics, local_grids
-from .validation import InputError, as_generator, choice, finite_array, non_negative, positive
+from ..validation import InputError, as_generator, choice, finite_array, non_negative, positive
+from ._harmonic_grid import HarmonicGrid, Harmonics, local_grids
 
 __all__ = [
     "ISO_CLASSES", "ISO_DEFAULT_BAND", "ISO_DEFAULT_DN", "ISO_GEOMETRIC_MEAN",
@@ -91,7 +91,7 @@ def derivatives_of_many(roads, x, orders) -> list[list[np.ndarray]]:
     Examples
     --------
     >>> import numpy as np, driveby as db
-    >>> from driveby.road import derivatives_of_many
+    >>> from driveby.model._road import derivatives_of_many
     >>> roads = [db.RoadProfile.iso8608("B", seed=s) for s in (1, 2)]
     >>> x = np.linspace(0.0, 30.0, 301)
     >>> many = derivatives_of_many(roads, x, (0, 1))

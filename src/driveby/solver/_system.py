@@ -1,6 +1,6 @@
 """The assembled VBI system of a run: everything the step loop needs except the road.
 
-[assemble][driveby.assemble] validates a run's inputs once and returns a [VBISystem][driveby.VBISystem], an
+[assemble][driveby.solver.assemble] validates a run's inputs once and returns a [VBISystem][driveby.solver.VBISystem], an
 immutable object shared by [simulate][driveby.simulate] and [simulate_batch][driveby.simulate_batch].
 
 Equations (paper Eq. 4, generalised to any vehicle with contacts j): with
@@ -32,37 +32,25 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
-from ..bridge import Bridge
-from ..kinematics import SpeedProfile, as_speed_profile
-from ..newmark import AVERAGE_ACCELERATION, Newmark
-from ..road import RoadProfile
-from ..time_step import TimeStepRule, time_step_rule
+from ..model._bridge import Bridge
+from ..model._kinematics import SpeedProfile, as_speed_profile
+from ..model._road import RoadProfile
+from ..model._run import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start
+from ..model._vehicles import Vehicle, convoy
 from ..validation import (
     InputError,
     TimeStepWarning,
-    choice,
     finite_array,
-    non_negative,
-    positive,
-    positive_int,
 )
-from ..vehicles import GRAVITY, Vehicle, convoy
+from ._time_step import TimeStepRule, time_step_rule
 
 __all__ = ["DEFAULT_MEMORY_LIMIT", "DEFAULT_TIME_LIMIT", "SECONDS_PER_DOF_STEP", "RunOptions",
            "Start", "StepMatrices", "VBISystem", "assemble", "check_memory", "check_time",
            "memory_estimate", "time_estimate"]
-
-Start = Literal["on-bridge", "approach"]
-
-#: Bytes a run may allocate unless told otherwise (``memory_limit``).
-DEFAULT_MEMORY_LIMIT = 4e9
-#: Seconds a run may be estimated to take unless told otherwise (``time_limit``).
-DEFAULT_TIME_LIMIT = 3600.0
-
 
 def memory_estimate(nt: int, n_contacts: int, n_vehicle_dof: int, n_bridge_dof: int, *,
                     store_bridge: bool, n_roads: int = 1, kept: int = 0) -> dict[str, float]:
@@ -117,66 +105,6 @@ def check_memory(estimate: dict[str, float], options: RunOptions) -> None:
         "shorter run or fewer elements, store_bridge=False, or raise memory_limit.")
 
 
-@dataclass(frozen=True)
-class RunOptions:
-    """How a run is set up and integrated (validated on construction).
-
-    Parameters
-    ----------
-    start : {"on-bridge", "approach"}
-        Start convention (module docstring).
-    approach_length, exit_length : float
-        Rigid road (m) before the bridge for the front vehicle, and after the bridge for
-        the rear vehicle (``"approach"`` only).
-    dt : float, optional
-        Time step (s). Default: [time_step_rule][driveby.time_step_rule], shortened so that a whole
-        number of steps spans the run.
-    rigid_bridge : bool
-        Infinitely stiff bridge: the vehicle is excited by the road alone (Section 5).
-    gravity : float
-        g (m/s^2).
-    newmark : Newmark
-        Integration parameters (default constant average acceleration).
-    n_modes : int
-        Bridge modes of interest for the time-step rule.
-    memory_limit : float
-        Bytes a run may allocate (default 4 GB); a run estimated to need more is refused
-        before anything is allocated.
-    time_limit : float
-        Seconds a run may be estimated to take (default 3600); a longer one is refused
-        before it starts (``time_estimate``).
-    """
-
-    start: Start = "on-bridge"
-    approach_length: float = 0.0
-    exit_length: float = 0.0
-    dt: float | None = None
-    rigid_bridge: bool = False
-    gravity: float = GRAVITY
-    newmark: Newmark = AVERAGE_ACCELERATION
-    n_modes: int = 3
-    memory_limit: float = DEFAULT_MEMORY_LIMIT
-    time_limit: float = DEFAULT_TIME_LIMIT
-
-    def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "start", choice("start", self.start, ("on-bridge", "approach")))
-        set_(self, "approach_length", non_negative("approach_length", self.approach_length))
-        set_(self, "exit_length", non_negative("exit_length", self.exit_length))
-        if self.start == "on-bridge" and (self.approach_length > 0 or self.exit_length > 0):
-            raise InputError("`approach_length` and `exit_length` apply to start='approach' only.")
-        if self.dt is not None:
-            set_(self, "dt", positive("dt", self.dt))
-        if not isinstance(self.rigid_bridge, bool | np.bool_):
-            raise InputError(f"`rigid_bridge` must be True or False, got {self.rigid_bridge!r}.")
-        set_(self, "gravity", positive("gravity", self.gravity))
-        if not isinstance(self.newmark, Newmark):
-            raise InputError(f"`newmark` must be a driveby.Newmark, got {self.newmark!r}.")
-        set_(self, "n_modes", positive_int("n_modes", self.n_modes))
-        set_(self, "memory_limit", positive("memory_limit", self.memory_limit))
-        set_(self, "time_limit", positive("time_limit", self.time_limit))
-
-
 class StepMatrices(NamedTuple):
     """The arrays of the compiled step loop (see `driveby.solver._steps`).
 
@@ -214,7 +142,7 @@ class StepMatrices(NamedTuple):
 
 @dataclass(frozen=True, eq=False)
 class VBISystem:
-    """The assembled model of one run, without the road (build it with [assemble][driveby.assemble]).
+    """The assembled model of one run, without the road (build it with [assemble][driveby.solver.assemble]).
 
     Attributes
     ----------
@@ -359,7 +287,7 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
              speed: float | SpeedProfile, offsets: Sequence[float] | None = None,
              roads: Sequence[RoadProfile] = (), options: RunOptions | None = None,
              *, store_bridge: bool = False, kept: int = 0) -> VBISystem:
-    """Validate a run's inputs and assemble its [VBISystem][driveby.VBISystem].
+    """Validate a run's inputs and assemble its [VBISystem][driveby.solver.VBISystem].
 
     Parameters
     ----------
@@ -395,7 +323,7 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
     --------
     >>> import driveby as db
     >>> bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 10)
-    >>> system = db.assemble(bridge, db.SprungMass(1000.0, 170e3), 10.0)
+    >>> system = db.solver.assemble(bridge, db.SprungMass(1000.0, 170e3), 10.0)
     >>> system.n_bridge_dof, system.n_vehicle_dof
     (20, 1)
     """

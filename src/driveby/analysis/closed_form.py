@@ -34,10 +34,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bridge import Bridge
-from .road import RoadProfile
-from .validation import InputError, finite_array, positive, positive_int
-from .vehicles import GRAVITY, SprungMass, convoy
+from ..model._bridge import Bridge
+from ..model._road import RoadProfile
+from ..model._vehicles import GRAVITY, SprungMass, convoy
+from ..validation import InputError, finite_array, positive, positive_int
 
 __all__ = [
     "Components", "bridge_displacement", "bridge_modal_response", "roughness_acceleration",

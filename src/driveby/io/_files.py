@@ -64,7 +64,7 @@ def read_toml(path, what: str) -> dict:
     """Parse a TOML file, with one-line errors naming ``what`` it is (e.g. "sweep file")."""
     import tomllib
 
-    from .validation import InputError
+    from ..validation import InputError
 
     p = Path(path)
     if not p.is_file():

@@ -1,0 +1,58 @@
+"""The analysis: what a record says about the bridge, and what theory predicts it says.
+
+Spectra and the detection threshold; identification of the bridge's frequencies from one
+record or a stack (its parts: the expected windows and the blind search); the methods of
+identification declared once (`Method`, `register`: their records, columns and outcomes);
+the two-vehicle residual and the contact-point response; the coupled vehicle-bridge
+frequencies (the prediction an identification is judged against); the closed-form theory
+of the paper's Section 6 (`closed_form`); internal forces from bridge displacements.
+It reads model objects and plain arrays and never runs the solver.
+"""
+
+from . import closed_form
+from ._contact_point import contact_point_acceleration
+from ._coupled import (
+    CoupledCrossing,
+    coupled_crossing,
+    coupled_frequencies,
+    coupled_frequency_band,
+    expected_identified_frequencies,
+)
+from ._identification import Identification, Peak, identify, identify_batch
+from ._methods import (
+    MODE_QUANTITIES,
+    OUTCOMES,
+    Column,
+    Measurement,
+    Method,
+    accepted,
+    methods,
+    outcome,
+    register,
+    unregister,
+)
+from ._pair import (
+    PairResponse,
+    PairWarning,
+    recommend_spacings,
+    spacing_factor,
+    subtract_axles,
+    subtract_pair,
+    subtract_records,
+)
+from ._spectra import (
+    ExpectedFrequencies,
+    Spectrum,
+    amplitude_spectrum,
+    expected_frequencies,
+    stacked_spectra,
+)
+
+__all__ = ["MODE_QUANTITIES", "OUTCOMES", "Column", "CoupledCrossing", "ExpectedFrequencies",
+           "Identification", "Measurement", "Method", "PairResponse", "PairWarning", "Peak",
+           "Spectrum", "accepted", "amplitude_spectrum", "closed_form",
+           "contact_point_acceleration", "coupled_crossing", "coupled_frequencies",
+           "coupled_frequency_band", "expected_frequencies", "expected_identified_frequencies",
+           "identify", "identify_batch", "methods", "outcome", "recommend_spacings", "register",
+           "spacing_factor", "stacked_spectra", "subtract_axles", "subtract_pair",
+           "subtract_records", "unregister"]
