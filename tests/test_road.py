@@ -162,7 +162,8 @@ def test_the_last_sample_is_on_the_bridge_within_one_tolerance():
     bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 20)
     e, xi = bridge.locate(np.array([30.0 + 4e-15, 30.0 + 1e-6, -4e-15]))
     assert e.tolist() == [19, -1, 0] and xi[0] == 1.0 and xi[2] == 0.0
-    assert db.model._bridge.on_bridge(30.0 + 4e-15, 30.0) and not db.model._bridge.on_bridge(30.0 + 1e-6, 30.0)
+    on_bridge = db.model._bridge.on_bridge
+    assert on_bridge(30.0 + 4e-15, 30.0) and not on_bridge(30.0 + 1e-6, 30.0)
 
 
 def test_many_roads_evaluated_together_equal_one_at_a_time():

@@ -1,7 +1,8 @@
 """The assembled VBI system of a run: everything the step loop needs except the road.
 
-[assemble][driveby.solver.assemble] validates a run's inputs once and returns a [VBISystem][driveby.solver.VBISystem], an
-immutable object shared by [simulate][driveby.simulate] and [simulate_batch][driveby.simulate_batch].
+[assemble][driveby.solver.assemble] validates a run's inputs once and returns a
+[VBISystem][driveby.solver.VBISystem], an immutable object shared by
+[simulate][driveby.simulate] and [simulate_batch][driveby.simulate_batch].
 
 Equations (paper Eq. 4, generalised to any vehicle with contacts j): with
 u_c,j = N_j^T q_b + r(x_j) and u_c,j' = N_j^T q_b' + v N_j'^T q_b + v r'(x_j),
