@@ -163,7 +163,7 @@ def test_the_namespace_is_what_a_user_needs():
     for n in ("simulate", "simulate_batch", "identify", "identify_batch", "subtract_pair",
               "Truck", "Bridge", "RoadProfile", "InputError"):
         assert n in names
-    for n in ("VBISystem", "BatchChunk", "StepMatrices", "Harmonics", "Peak"):
+    for n in ("VBISystem", "VehicleResponse", "StepMatrices", "Harmonics", "Peak"):
         assert n not in names
     assert 30 <= len(names) <= 40, len(names)
     assert all(hasattr(driveby, n) for n in driveby.__all__)

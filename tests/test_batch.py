@@ -56,7 +56,7 @@ def test_reduce_streams_without_keeping(setting):
     bridge, cars, roads = setting
     peaks = db.simulate_batch(bridge, cars, 4.0, offsets=[0.0, 4.0], roads=roads, keep=(),
                               chunk_size=2,
-                              reduce=lambda c: (c.start, np.max(np.abs(c.vehicle_acceleration),
+                              reduce=lambda c: (c.first_road, np.max(np.abs(c.vehicle_acceleration),
                                                                 axis=2)))
     assert peaks.vehicle_acceleration is None
     assert [start for start, _ in peaks.reduced] == [0, 2, 4]

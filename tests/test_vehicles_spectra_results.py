@@ -210,3 +210,27 @@ def test_speed_history_equals_constant_acceleration(paper_bridge):
     b = db.simulate(paper_bridge, car, const, dt=5e-4)
     assert_allclose(a.front_contact_x, b.front_contact_x, atol=1e-9)
     assert_allclose(a.vehicle_acceleration, b.vehicle_acceleration, atol=1e-9)
+
+
+def test_one_response_type_per_thing():
+    # a single run's vehicles carry their DOFs by name; a batch's chunks handed to reduce
+    # are BatchResults of those roads (the same numbers as the kept arrays: same kernel,
+    # same chunk); amplification is the analysis function's, which the method calls
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 8)
+    car = db.QuarterCar(500.0, 60.0, 90e3, 1e3, 8e5, 50.0)
+    res = db.simulate(bridge, car, 10.0)
+    states = res.vehicle_states[0]
+    assert isinstance(states, db.solver.VehicleResponse)
+    assert states.dof_names == ("body", "axle")
+    assert np.array_equal(states.acceleration[0], res.vehicle_acceleration[0])
+    amp = db.analysis.dynamic_amplification(res)
+    assert np.array_equal(amp.deflection, res.dynamic_amplification().deflection)
+    roads = [db.RoadProfile.iso8608("B", seed=s) for s in range(5)]
+    seen = []
+    batch = db.simulate_batch(bridge, car, 10.0, roads=roads, chunk_size=2, threads=1,
+                              keep=("vehicle_acceleration",), reduce=seen.append)
+    assert [c.first_road for c in seen] == [0, 2, 4] and [c.n_roads for c in seen] == [2, 2, 1]
+    assert all(isinstance(c, db.BatchResult) for c in seen)
+    got = np.concatenate([c.vehicle_acceleration for c in seen])
+    assert np.array_equal(got, batch.vehicle_acceleration)
+    assert np.array_equal(seen[1].front_contact_x, batch.front_contact_x)

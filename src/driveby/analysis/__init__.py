@@ -19,6 +19,7 @@ from ._coupled import (
     expected_identified_frequencies,
 )
 from ._identification import Identification, Peak, identify, identify_batch
+from ._internal_forces import Amplification, deflection_at, dynamic_amplification
 from ._methods import (
     MODE_QUANTITIES,
     OUTCOMES,
@@ -48,11 +49,41 @@ from ._spectra import (
     stacked_spectra,
 )
 
-__all__ = ["MODE_QUANTITIES", "OUTCOMES", "Column", "CoupledCrossing", "ExpectedFrequencies",
-           "Identification", "Measurement", "Method", "PairResponse", "PairWarning", "Peak",
-           "Spectrum", "accepted", "amplitude_spectrum", "closed_form",
-           "contact_point_acceleration", "coupled_crossing", "coupled_frequencies",
-           "coupled_frequency_band", "expected_frequencies", "expected_identified_frequencies",
-           "identify", "identify_batch", "methods", "outcome", "recommend_spacings", "register",
-           "spacing_factor", "stacked_spectra", "subtract_axles", "subtract_pair",
-           "subtract_records", "unregister"]
+__all__ = [
+    "MODE_QUANTITIES",
+    "OUTCOMES",
+    "Amplification",
+    "Column",
+    "CoupledCrossing",
+    "ExpectedFrequencies",
+    "Identification",
+    "Measurement",
+    "Method",
+    "PairResponse",
+    "PairWarning",
+    "Peak",
+    "Spectrum",
+    "accepted",
+    "amplitude_spectrum",
+    "closed_form",
+    "contact_point_acceleration",
+    "coupled_crossing",
+    "coupled_frequencies",
+    "coupled_frequency_band",
+    "deflection_at",
+    "dynamic_amplification",
+    "expected_frequencies",
+    "expected_identified_frequencies",
+    "identify",
+    "identify_batch",
+    "methods",
+    "outcome",
+    "recommend_spacings",
+    "register",
+    "spacing_factor",
+    "stacked_spectra",
+    "subtract_axles",
+    "subtract_pair",
+    "subtract_records",
+    "unregister",
+]

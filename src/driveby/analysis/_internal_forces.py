@@ -24,12 +24,16 @@ so M = P a b / L under a static load to round-off [`test_static_point_load_momen
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 from ..model._bridge import Bridge, hermite
 from ..validation import InputError, finite_array
 
-__all__ = ["section_forces", "static_displacements", "support_reactions"]
+__all__ = ["Amplification", "deflection_at", "dynamic_amplification", "section_forces",
+           "static_displacements", "support_reactions"]
 
 _GAUSS_X = np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)])
 _GAUSS_W = np.array([5.0, 8.0, 5.0]) / 9.0
@@ -151,3 +155,72 @@ def static_displacements(bridge: Bridge, contact_x: np.ndarray, loads: np.ndarra
 
         return splu(k.tocsc()).solve(f.T).T
     return cho_solve(cho_factor(k.toarray()), f.T).T
+
+
+def deflection_at(bridge: Bridge, x, history: np.ndarray) -> np.ndarray:
+    """Histories of the bridge's deflection (or of any DOF history's interpolation: velocity,
+    acceleration) at position(s) x (m), by the elements' Hermite shape functions.
+
+    ``history`` is (nt, n_bridge_dof); returns (nt,) for a scalar x, else (len(x), nt).
+    """
+    xa = np.atleast_1d(np.asarray(x, dtype=float))
+    if not np.all((xa >= 0) & (xa <= bridge.length)):  # NaN included
+        raise InputError(f"`x` must lie on the bridge [0, {bridge.length}] m, got {x!r}.")
+    e, xi = bridge.locate(xa)
+    le = np.diff(bridge.node_positions)[e]
+    n, _, _ = hermite(xi, le)
+    dofs = bridge.element_dofs[e]
+    out = np.zeros((xa.size, history.shape[0]))
+    for p in range(xa.size):
+        for q in range(4):
+            if dofs[p, q] >= 0:
+                out[p] += n[p, q] * history[:, dofs[p, q]]
+    return out[0] if np.ndim(x) == 0 else out
+
+
+@dataclass(frozen=True, eq=False)
+class Amplification:
+    """Dynamic amplification at sections ``x`` (m): ``deflection`` and ``moment`` are
+    max |dynamic| / max |static| over the run; ``max_deflection`` (m) and ``max_moment``
+    (N m) the dynamic maxima."""
+
+    x: np.ndarray
+    deflection: np.ndarray
+    moment: np.ndarray
+    max_deflection: np.ndarray
+    max_moment: np.ndarray
+
+
+def dynamic_amplification(result: Any, x=None) -> Amplification:
+    """Dynamic amplification of deflection and bending moment of a run at sections x
+    (default: every midspan): max |dynamic| / max |static| over the run, the static response
+    being that of the vehicles' static axle loads standing at each step's positions.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run with its bridge histories (``store_bridge=True``).
+    x : float or array_like, optional
+        Sections (m).
+
+    Returns
+    -------
+    Amplification
+    """
+    bridge = result.bridge
+    xs = bridge.midspans if x is None else np.atleast_1d(np.asarray(x, dtype=float))
+    loads = result.static_loads()[:, None] * np.ones(result.time.size)
+    us = static_displacements(bridge, result.contact_x, loads)
+    zero = np.zeros_like(us)
+    w_dyn = np.atleast_2d(result.bridge_displacement(xs))
+    w_st = np.atleast_2d(deflection_at(bridge, xs, us))
+    m_dyn = np.array([result.bending_moment(xi) for xi in xs])
+    m_st = np.array([section_forces(bridge, xi, us, zero, zero, result.contact_x, loads)[0]
+                     for xi in xs])
+
+    def ratio(dynamic, static):
+        return np.max(np.abs(dynamic), axis=1) / np.max(np.abs(static), axis=1)
+
+    return Amplification(x=xs, deflection=ratio(w_dyn, w_st), moment=ratio(m_dyn, m_st),
+                         max_deflection=np.max(np.abs(w_dyn), axis=1),
+                         max_moment=np.max(np.abs(m_dyn), axis=1))

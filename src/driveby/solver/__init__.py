@@ -12,14 +12,14 @@
 """
 
 from ..model._run import RunOptions, Start
-from ._batch import KEEPABLE, BatchChunk, BatchResult, simulate_batch
-from ._response import Amplification, Crossing, SimulationResult, VehicleResponse
+from ._batch import KEEPABLE, simulate_batch
+from ._response import BatchResult, Crossing, SimulationResult, VehicleResponse
 from ._simulate import run, simulate
 from ._sources import SourceSeparation, separate_sources
 from ._system import StepMatrices, VBISystem, assemble
 from ._time_step import TimeStepRule, time_step_rule
 
-__all__ = ["KEEPABLE", "Amplification", "BatchChunk", "BatchResult", "Crossing", "RunOptions",
+__all__ = ["KEEPABLE", "BatchResult", "Crossing", "RunOptions",
            "SimulationResult", "SourceSeparation", "Start", "StepMatrices", "TimeStepRule",
            "VBISystem", "VehicleResponse", "assemble", "run", "separate_sources", "simulate",
            "simulate_batch", "time_step_rule"]

@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -22,53 +21,13 @@ from ..model._newmark import AVERAGE_ACCELERATION, Newmark
 from ..model._road import RoadProfile, derivatives_of_many
 from ..model._vehicles import GRAVITY, Vehicle, convoy
 from ..validation import InputError, positive_int
-from ._response import Crossing
+from ._response import BatchResult
 from ._system import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start, assemble
 from ._threads import single_threaded_blas
 
-__all__ = ["KEEPABLE", "BatchChunk", "BatchResult", "simulate_batch"]
+__all__ = ["KEEPABLE", "simulate_batch"]
 
 KEEPABLE = ("vehicle_acceleration", "vehicle_displacement")
-
-
-@dataclass(frozen=True, eq=False)
-class BatchResult(Crossing):
-    """Histories of many realizations (leading axis: road).
-
-    The time grid and contact positions are those of every realization
-    ([Crossing][driveby.solver.Crossing]).
-
-    Attributes
-    ----------
-    vehicle_acceleration : ndarray or None
-        (n_roads, n_vehicles, nt) body acceleration (m/s^2), if kept.
-    vehicle_displacement : ndarray or None
-        (n_roads, n_vehicles, nt) body displacement (m), if kept.
-    reduced : list
-        What ``reduce`` returned for each chunk, in order (empty without ``reduce``).
-    n_roads : int
-        Realizations integrated.
-    """
-
-    vehicle_acceleration: np.ndarray | None
-    vehicle_displacement: np.ndarray | None
-    reduced: list
-    n_roads: int
-
-
-@dataclass(frozen=True, eq=False)
-class BatchChunk:
-    """One chunk of realizations, as handed to ``reduce``: roads ``start`` to
-    ``start + n - 1`` and their (n, n_vehicles, nt) body accelerations and displacements.
-
-    ``front_contact_x`` is each vehicle's front-contact x (n_vehicles, nt), m.
-    """
-
-    start: int
-    time: np.ndarray
-    front_contact_x: np.ndarray
-    vehicle_acceleration: np.ndarray
-    vehicle_displacement: np.ndarray
 
 
 def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
@@ -79,7 +38,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                    rigid_bridge: bool = False, gravity: float = GRAVITY,
                    newmark: Newmark = AVERAGE_ACCELERATION, n_modes: int = 3,
                    keep: Sequence[str] = ("vehicle_acceleration",),
-                   reduce: Callable[[BatchChunk], Any] | None = None,
+                   reduce: Callable[[BatchResult], Any] | None = None,
                    chunk_size: int = 128, threads: int | None = None,
                    memory_limit: float = DEFAULT_MEMORY_LIMIT,
                    time_limit: float = DEFAULT_TIME_LIMIT) -> BatchResult:
@@ -97,8 +56,9 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
         Arrays kept for all realizations ((n_roads, n_vehicles, nt) each); keep nothing and
         pass ``reduce`` to stream.
     reduce : callable, optional
-        Called with each [BatchChunk][driveby.solver.BatchChunk] as it finishes; its returns are
-        collected in ``BatchResult.reduced``.
+        Called with each chunk as it finishes, a [BatchResult][driveby.BatchResult] of
+        its roads (``first_road`` the index of the first, ``n_roads`` how many, both
+        body histories); its returns are collected in ``BatchResult.reduced``.
     chunk_size : int
         Realizations integrated (and roads evaluated) at a time.
     threads : int, optional
@@ -160,7 +120,6 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
         serial, parallel = _modal_kernel.integrate_modal_serial, _modal_kernel.integrate_modal
     body = system.body_dofs
     n_veh = len(system.vehicles)
-    front_x = system.contact_x[system.front_contacts]
     kept = {name: np.empty((len(roads), n_veh, nt)) for name in keep}
     reduced: list = []
     pool = ThreadPoolExecutor(max_workers=n_threads)
@@ -217,7 +176,11 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
             if not direct and "vehicle_displacement" in kept:
                 kept["vehicle_displacement"][lo:lo + n] = disp
             if reduce is not None:
-                reduced.append(reduce(BatchChunk(lo, system.time, front_x, acc, disp)))
+                reduced.append(reduce(BatchResult(
+                    time=system.time, dt=system.dt, time_step_rule=system.time_step_rule,
+                    bridge_length=system.bridge.length, contact_vehicle=system.contact_vehicle,
+                    contact_x=system.contact_x, vehicle_acceleration=acc,
+                    vehicle_displacement=disp, reduced=[], n_roads=n, first_road=lo)))
     finally:
         pool.shutdown()
     return BatchResult(

@@ -1,4 +1,16 @@
-"""The result of a simulation, and its export to NetCDF.
+"""The results of a crossing: one response type per genuinely different thing.
+
+- `Crossing`: what every result has (the time grid, where every contact is, "on the
+  bridge");
+- `SimulationResult`: one road, every history (vehicles' DOFs by name, contacts, the
+  bridge's DOFs);
+- `BatchResult`: many roads, the vehicles' body histories with a leading realization
+  axis; what ``simulate_batch(reduce=...)`` hands over a chunk at a time is a
+  `BatchResult` of that chunk (``first_road`` says which roads).
+
+The results hold histories and thin methods: internal forces and dynamic amplification
+are computed by `driveby.analysis` (``_internal_forces``), NetCDF is written by
+`driveby.io` (``_netcdf``).
 
 Units: s, m, m/s, m/s^2, N. Displacements and accelerations positive upward; vehicle
 DOFs measured from static equilibrium on a flat road; contact forces are the force on
@@ -13,32 +25,20 @@ from typing import Any
 import numpy as np
 
 from ..analysis._spectra import Spectrum, amplitude_spectrum
-from ..model._bridge import ON_BRIDGE_TOLERANCE, Bridge, hermite, vehicle_on_bridge
+from ..model._bridge import ON_BRIDGE_TOLERANCE, Bridge, vehicle_on_bridge
 from ..model._kinematics import SpeedProfile
 from ..model._road import RoadProfile
 from ..model._vehicles import GRAVITY, Vehicle
 from ..validation import InputError
 from ._time_step import TimeStepRule
 
-__all__ = ["ON_BRIDGE_TOLERANCE", "Amplification", "Crossing", "SimulationResult", "VehicleResponse"]
-
-
-@dataclass(frozen=True, eq=False)
-class Amplification:
-    """Dynamic amplification at sections ``x`` (m): ``deflection`` and ``moment`` are
-    max |dynamic| / max |static| over the run; ``max_deflection`` (m) and ``max_moment``
-    (N m) the dynamic maxima."""
-
-    x: np.ndarray
-    deflection: np.ndarray
-    moment: np.ndarray
-    max_deflection: np.ndarray
-    max_moment: np.ndarray
+__all__ = ["ON_BRIDGE_TOLERANCE", "BatchResult", "Crossing", "SimulationResult", "VehicleResponse"]
 
 
 @dataclass(frozen=True, eq=False)
 class VehicleResponse:
-    """Every DOF of one vehicle: (n_dof, nt) arrays, DOFs named by ``dof_names``."""
+    """Every DOF of one vehicle: (n_dof, nt) displacement (m or rad), velocity (m/s or
+    rad/s) and acceleration (m/s^2 or rad/s^2), DOFs named by ``dof_names``."""
 
     dof_names: tuple[str, ...]
     displacement: np.ndarray
@@ -139,7 +139,7 @@ class SimulationResult(Crossing):
     contact_velocity: np.ndarray
     contact_acceleration: np.ndarray
     road_elevation: np.ndarray
-    vehicle_states: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...] = field(repr=False)
+    vehicle_states: tuple[VehicleResponse, ...] = field(repr=False)
     bridge_dof_displacement: np.ndarray | None = field(default=None, repr=False)
     bridge_dof_acceleration: np.ndarray | None = field(default=None, repr=False)
     bridge_dof_velocity: np.ndarray | None = field(default=None, repr=False)
@@ -151,34 +151,33 @@ class SimulationResult(Crossing):
     def vehicle(self, i: int) -> VehicleResponse:
         """All DOFs of vehicle ``i`` (0 = rear)."""
         self._check_vehicle(i)
-        d, v, a = self.vehicle_states[i]
-        return VehicleResponse(self.vehicles[i].dof_names, d, v, a)
+        return self.vehicle_states[i]
 
-    def _body(self, k: int) -> np.ndarray:
-        return np.stack([s[k][veh.body_dof] for s, veh in
+    def _body(self, name: str) -> np.ndarray:
+        return np.stack([getattr(s, name)[veh.body_dof] for s, veh in
                          zip(self.vehicle_states, self.vehicles, strict=True)])
 
     @property
     def vehicle_displacement(self) -> np.ndarray:
         """(n_vehicles, nt) body (sprung mass) vertical displacement (m)."""
-        return self._body(0)
+        return self._body("displacement")
 
     @property
     def vehicle_velocity(self) -> np.ndarray:
         """(n_vehicles, nt) body vertical velocity (m/s)."""
-        return self._body(1)
+        return self._body("velocity")
 
     @property
     def vehicle_acceleration(self) -> np.ndarray:
         """(n_vehicles, nt) body (sprung mass) vertical acceleration (m/s^2)."""
-        return self._body(2)
+        return self._body("acceleration")
 
     def wheel_acceleration(self, i: int = 0) -> np.ndarray:
         """(n_contacts of vehicle i, nt) vertical acceleration (m/s^2, up) of the points the
         contact springs hang from (each wheel's axle point; a group wheel moves with its
         group's bounce and rotation), front to rear."""
         self._check_vehicle(i)
-        return self.vehicles[i].contact_attachment @ self.vehicle_states[i][2]
+        return self.vehicles[i].contact_attachment @ self.vehicle_states[i].acceleration
 
     def dof_acceleration(self, i: int, dof: str | int) -> np.ndarray:
         """(nt,) acceleration of vehicle i's DOF ``dof`` (a name from its ``dof_names`` or
@@ -194,7 +193,7 @@ class SimulationResult(Crossing):
         else:
             raise InputError(f"`dof` must be a name or an index in 0..{len(names) - 1}, got "
                              f"{dof!r}.")
-        return self.vehicle_states[i][2][k]
+        return self.vehicle_states[i].acceleration[k]
 
     @property
     def lift_off(self) -> np.ndarray:
@@ -214,19 +213,9 @@ class SimulationResult(Crossing):
             return np.zeros((np.size(x), self.time.size)).squeeze()
         if history is None:
             raise InputError(f"`{name}` needs the bridge history: simulate(..., store_bridge=True).")
-        xa = np.atleast_1d(np.asarray(x, dtype=float))
-        if not np.all((xa >= 0) & (xa <= self.bridge.length)):  # NaN included
-            raise InputError(f"`x` must lie on the bridge [0, {self.bridge.length}] m, got {x!r}.")
-        e, xi = self.bridge.locate(xa)
-        le = np.diff(self.bridge.node_positions)[e]
-        n, _, _ = hermite(xi, le)
-        dofs = self.bridge.element_dofs[e]
-        out = np.zeros((xa.size, self.time.size))
-        for p in range(xa.size):
-            for q in range(4):
-                if dofs[p, q] >= 0:
-                    out[p] += n[p, q] * history[:, dofs[p, q]]
-        return out[0] if np.ndim(x) == 0 else out
+        from ..analysis._internal_forces import deflection_at
+
+        return deflection_at(self.bridge, x, history)
 
     def bridge_displacement(self, x) -> np.ndarray:
         """Vertical displacement history (m) at position(s) x (m): (nt,) or (len(x), nt)."""
@@ -275,7 +264,7 @@ class SimulationResult(Crossing):
         """(n_contacts,) static load of each contact on the surface (N, up: -W_j)."""
         return -np.concatenate([v.static_contact_loads(self.gravity) for v in self.vehicles])
 
-    def dynamic_amplification(self, x=None) -> Amplification:
+    def dynamic_amplification(self, x=None):
         """Dynamic amplification of deflection and bending moment at sections x (default:
         every midspan): max |dynamic| / max |static| over the run, the static response being
         that of the vehicles' static axle loads standing at each step's positions.
@@ -283,25 +272,12 @@ class SimulationResult(Crossing):
         Returns
         -------
         Amplification
+            See [driveby.analysis.dynamic_amplification][].
         """
-        from ..analysis._internal_forces import section_forces, static_displacements
+        from ..analysis._internal_forces import dynamic_amplification
 
-        xs = self.bridge.midspans if x is None else np.atleast_1d(np.asarray(x, dtype=float))
         self._histories("dynamic_amplification")
-        loads = self.static_loads()[:, None] * np.ones(self.time.size)
-        us = static_displacements(self.bridge, self.contact_x, loads)
-        zero = np.zeros_like(us)
-        w_dyn = np.atleast_2d(self.bridge_displacement(xs))
-        w_st = np.atleast_2d(self._bridge_at(xs, us, "static"))
-        m_dyn = np.array([self.bending_moment(xi) for xi in xs])
-        m_st = np.array([section_forces(self.bridge, xi, us, zero, zero, self.contact_x,
-                                        loads)[0] for xi in xs])
-        def ratio(dynamic, static):
-            return np.max(np.abs(dynamic), axis=1) / np.max(np.abs(static), axis=1)
-
-        return Amplification(x=xs, deflection=ratio(w_dyn, w_st), moment=ratio(m_dyn, m_st),
-                             max_deflection=np.max(np.abs(w_dyn), axis=1),
-                             max_moment=np.max(np.abs(m_dyn), axis=1))
+        return dynamic_amplification(self, x)
 
     @property
     def midspan_displacement(self) -> np.ndarray:
@@ -323,57 +299,45 @@ class SimulationResult(Crossing):
         }
 
     def to_dataset(self):
-        """An `xarray.Dataset` with every history, units in the attributes."""
-        import xarray as xr
+        """An `xarray.Dataset` with every history, units in the attributes
+        (`driveby.io` writes it)."""
+        from ..io._netcdf import result_dataset
 
-        t = {"time": ("time", self.time, {"units": "s"})}
-        data: dict[str, Any] = {
-            "vehicle_acceleration": (("vehicle", "time"), self.vehicle_acceleration,
-                                     {"units": "m s-2", "long_name": "body acceleration, up"}),
-            "vehicle_displacement": (("vehicle", "time"), self.vehicle_displacement,
-                                     {"units": "m", "long_name": "body displacement, up"}),
-            "contact_x": (("contact", "time"), self.contact_x, {"units": "m"}),
-            "front_contact_x": (("vehicle", "time"), self.front_contact_x,
-                                {"units": "m", "long_name": "x of each vehicle's front contact"}),
-            "contact_force": (("contact", "time"), self.contact_force,
-                              {"units": "N", "long_name": "force on the surface, up"}),
-            "contact_displacement": (("contact", "time"), self.contact_displacement,
-                                     {"units": "m"}),
-            "contact_acceleration": (("contact", "time"), self.contact_acceleration,
-                                     {"units": "m s-2"}),
-            "road_elevation": (("contact", "time"), self.road_elevation, {"units": "m"}),
-            "contact_vehicle": ("contact", self.contact_vehicle.astype(np.int32)),
-        }
-        for i, veh in enumerate(self.vehicles):
-            d, _, a = self.vehicle_states[i]
-            dim = f"dof_{i}"
-            data[f"vehicle_{i}_displacement"] = ((dim, "time"), d, {"units": "m or rad"})
-            data[f"vehicle_{i}_acceleration"] = ((dim, "time"), a, {"units": "m s-2 or rad s-2"})
-            data[f"vehicle_{i}_dof_names"] = (dim, np.array(veh.dof_names))
-        coords: dict[str, Any] = dict(t)
-        if not self.rigid_bridge and self.bridge_dof_displacement is not None:
-            mids = self.bridge.midspans
-            coords["midspan_x"] = ("span", mids, {"units": "m"})
-            data["midspan_displacement"] = (("span", "time"), self.midspan_displacement,
-                                            {"units": "m"})
-            data["midspan_acceleration"] = (("span", "time"),
-                                            np.atleast_2d(self.bridge_acceleration(mids)),
-                                            {"units": "m s-2"})
-            data["midspan_bending_moment"] = (
-                ("span", "time"), np.array([self.bending_moment(m) for m in mids]),
-                {"units": "N m", "long_name": "bending moment, sagging positive"})
-            coords["support_x"] = ("support", np.asarray(self.bridge.support_positions),
-                                   {"units": "m"})
-            data["support_reaction"] = (("support", "time"), self.support_reactions,
-                                        {"units": "N", "long_name": "support force, up"})
-        attrs = {k: (str(v) if isinstance(v, list) else v) for k, v in self.parameters().items()}
-        attrs["conventions"] = "SI units; displacements and forces positive upward"
-        return xr.Dataset(data, coords=coords, attrs=attrs)
+        return result_dataset(self)
 
     def to_netcdf(self, path) -> None:
         """Write [to_dataset][driveby.SimulationResult.to_dataset] to a NetCDF file
         (atomically: temporary file, rename)."""
-        from ..io._files import atomic_path
+        from ..io._netcdf import write_dataset
 
-        with atomic_path(path) as tmp:
-            self.to_dataset().to_netcdf(tmp, engine="scipy")
+        write_dataset(self.to_dataset(), path)
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult(Crossing):
+    """Histories of many realizations (leading axis: road).
+
+    The time grid and contact positions are those of every realization
+    ([Crossing][driveby.solver.Crossing]). ``simulate_batch(reduce=...)`` hands each chunk
+    over as a `BatchResult` of that chunk: ``first_road`` is then the index of its first
+    road, ``n_roads`` its size.
+
+    Attributes
+    ----------
+    vehicle_acceleration : ndarray or None
+        (n_roads, n_vehicles, nt) body acceleration (m/s^2), if kept.
+    vehicle_displacement : ndarray or None
+        (n_roads, n_vehicles, nt) body displacement (m), if kept.
+    reduced : list
+        What ``reduce`` returned for each chunk, in order (empty without ``reduce``).
+    n_roads : int
+        Realizations integrated.
+    first_road : int
+        Index of the first realization held (0 but for a chunk).
+    """
+
+    vehicle_acceleration: np.ndarray | None
+    vehicle_displacement: np.ndarray | None
+    reduced: list
+    n_roads: int
+    first_road: int = 0

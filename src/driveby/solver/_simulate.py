@@ -16,7 +16,7 @@ from ..model._newmark import AVERAGE_ACCELERATION, Newmark
 from ..model._road import RoadProfile
 from ..model._vehicles import GRAVITY, Vehicle
 from ..validation import InputError
-from ._response import SimulationResult
+from ._response import SimulationResult, VehicleResponse
 from ._system import (
     DEFAULT_MEMORY_LIMIT,
     DEFAULT_TIME_LIMIT,
@@ -173,8 +173,9 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
     check_finite(system, out_qdd, out_f, out_ub)
     starts = system.vehicle_dof_start
     per_vehicle = tuple(
-        (out_q[:, a:b].T.copy(), out_qd[:, a:b].T.copy(), out_qdd[:, a:b].T.copy())
-        for a, b in zip(starts[:-1], starts[1:], strict=True)
+        VehicleResponse(veh.dof_names, out_q[:, a:b].T.copy(), out_qd[:, a:b].T.copy(),
+                        out_qdd[:, a:b].T.copy())
+        for veh, a, b in zip(system.vehicles, starts[:-1], starts[1:], strict=True)
     )
     opts = system.options
     return SimulationResult(

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...io import Record
 from ...validation import InputError
 from .spec import GRID_KEYS, SweepSpec, base_bridge, point_vehicle
 from .storage import mark_sweep, next_part_index, read_parts, set_aside, write_part
@@ -51,20 +52,6 @@ def _run_options(spec: SweepSpec, point: dict) -> dict:
     return kw
 
 
-@dataclass(frozen=True)
-class _Histories:
-    """What a row needs of a run: time (s), body accelerations and front-contact x of
-    each vehicle (n_vehicles, nt), the simulation's time step (s), and whether the
-    accelerations (and x) are already through the point's sensor filter and sampling (its
-    noise not yet added; ``time`` is then the sensor's)."""
-
-    time: np.ndarray
-    vehicle_acceleration: np.ndarray
-    front_contact_x: np.ndarray
-    dt: float
-    sampled: bool = False
-
-
 def _sensor(point: dict, dt: float):
     """The point's sensor (None without one); ``dt`` the simulation's time step (s)."""
     from ...model._sensor import Sensor
@@ -90,8 +77,8 @@ def evaluate_point(spec: SweepSpec, point: dict) -> dict:
         two = simulate(bridge, [car, car], _speed(point), offsets=[0.0, point["spacing"]],
                        **kw)
     pending = _measure(spec, point, bridge, car,
-                       _Histories(one.time, one.vehicle_acceleration, one.front_contact_x, one.dt),
-                       _Histories(two.time, two.vehicle_acceleration, two.front_contact_x, two.dt))
+                       Record(one.time, one.vehicle_acceleration, one.front_contact_x),
+                       Record(two.time, two.vehicle_acceleration, two.front_contact_x), one.dt)
     return _identify_rows(spec, bridge, car, [pending])[0]
 
 
@@ -159,12 +146,10 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
         for p in group:
             k = 1 + seeds.index(p["seed"])
             a = float(np.sqrt(table[p["road_class"]] / table[ref_class]))
-            hist = []
-            for batch, (t, acc, x) in zip((one, two), sampled, strict=True):
-                smooth, ref = acc[0], acc[k]
-                hist.append(_Histories(t, smooth + a * (ref - smooth), x, batch.dt,
-                                       sampled=sensor is not None))
-            pending.append(_measure(spec, p, bridge, car, *hist))
+            single, pair = (Record(t, acc[0] + a * (acc[k] - acc[0]), x)
+                            for t, acc, x in sampled)
+            pending.append(_measure(spec, p, bridge, car, single, pair, one.dt,
+                                    sampled=sensor is not None))
         for p, row in zip(group, _identify_rows(spec, bridge, car, pending), strict=True):
             rows_by_point[p["point"]] = row
     return [rows_by_point[p["point"]] for p in points]
@@ -197,23 +182,28 @@ class _Measured:
     coupled: dict
 
 
-def _measure(spec: SweepSpec, point: dict, bridge, car, one: _Histories,
-             two: _Histories) -> _Measured:
-    """Measure (sensor) and subtract: the records of one point, ready to identify."""
+def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record, dt: float,
+             sampled: bool = False) -> _Measured:
+    """Measure (sensor) and subtract: the records of one point, ready to identify.
+
+    ``one``, ``two``: the single vehicle's and the pair's body accelerations and front-contact
+    x; ``dt`` the simulation's time step (s); ``sampled``: the records are through the
+    point's sensor filter and sampling already (its noise not yet added)."""
     from ...analysis._methods import Measurement, methods
     from ...analysis._pair import spacing_factor
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
     v, s = point["speed"], point["spacing"]
-    sensor = _sensor(point, one.dt)
+    sensor = _sensor(point, dt)
     rng = np.random.default_rng([point["seed"], point["point"]])
 
-    def measured(res, i):
-        t, a, x = res.time, res.vehicle_acceleration[i], res.front_contact_x[i]
+    def measured(res: Record, i):
+        assert res.position is not None
+        t, a, x = res.time, res.acceleration[i], res.position[i]
         if sensor is None:
             return t, a, x
-        if res.sampled:  # filtered and sampled already: the noise, from the point's seed
+        if sampled:  # filtered and sampled already: the noise, from the point's seed
             return t, a + sensor.noise(t.size, rng), x
         t2, a = sensor.record(t, a, seed=rng)
         return t2, a, np.interp(t2, t, x)
