@@ -167,3 +167,21 @@ def test_the_namespace_is_what_a_user_needs():
         assert n not in names
     assert 30 <= len(names) <= 40, len(names)
     assert all(hasattr(driveby, n) for n in driveby.__all__)
+
+
+def test_defaults_are_written_once():
+    # the default mesh, speed and false-alarm probability are each one constant: no other
+    # literal default of them in the code (docstring examples aside)
+    import re
+
+    pattern = re.compile(r"(n_elements|elements_per_span)\W*(int\s*)?=\s*20\b|"
+                         r"\"n_elements\",\s*20\)|false_alarm\W*(float\s*)?=\s*0\.01\b|"
+                         r"get\(\"false_alarm\", 0\.01\)|get\(\"speed\", 2\.0\)|"
+                         r"\"speed\": 2\.0")
+    bad = []
+    for path in PKG.rglob("*.py"):
+        for i, line in enumerate(path.read_text().splitlines(), 1):
+            if pattern.search(line) and not line.lstrip().startswith((">>>", "#")):
+                bad.append(f"{path.relative_to(PKG)}:{i}: {line.strip()}")
+    # (the example files a user is shown are made from the constants: f-strings)
+    assert not bad, bad

@@ -14,8 +14,12 @@ import numpy as np
 
 from ..validation import InputError
 
-__all__ = ["CELLS_PER_BIN", "HANN_CORRELATION", "MEDIAN_EFFICIENCY", "ZERO_PAD", "blind_floors",
-           "floor_rows", "threshold_db", "thresholds_db"]
+__all__ = ["CELLS_PER_BIN", "FALSE_ALARM", "HANN_CORRELATION", "MEDIAN_EFFICIENCY", "ZERO_PAD",
+           "blind_floors", "floor_rows", "threshold_db", "thresholds_db"]
+
+#: False-alarm probability per mode unless told otherwise (identify, the command line,
+#: sweeps, reproduce).
+FALSE_ALARM = 0.01
 
 ZERO_PAD = 8
 #: Cells per resolution bandwidth in the false-alarm count (see the module docstring).

@@ -42,7 +42,14 @@ from typing import Any
 import numpy as np
 
 from ..validation import InputError, steps_uniform
-from ._detection import CELLS_PER_BIN, HANN_CORRELATION, MEDIAN_EFFICIENCY, ZERO_PAD, threshold_db
+from ._detection import (
+    CELLS_PER_BIN,
+    FALSE_ALARM,
+    HANN_CORRELATION,
+    MEDIAN_EFFICIENCY,
+    ZERO_PAD,
+    threshold_db,
+)
 from ._search import (
     BlindPeaks,
     ModeEstimates,
@@ -253,7 +260,7 @@ def records_per_stack(n_samples: int) -> int:
 
 def identify(time, acceleration, speed: float | None = None, bridge_length: float | None = None,
              expected=None, vehicle_frequency: float | None = None, *,
-             false_alarm: float = 0.01, band: tuple[float, float] | None = None,
+             false_alarm: float = FALSE_ALARM, band: tuple[float, float] | None = None,
              search_width: float | None = None, resample: bool = False,
              driving_harmonics: int = 10) -> Identification:
     """Bridge frequencies in a vehicle's acceleration record (see the module docstring).
@@ -309,7 +316,7 @@ def identify(time, acceleration, speed: float | None = None, bridge_length: floa
 
 def identify_batch(time, accelerations, speed: float | None = None,
                    bridge_length: float | None = None, expected=None,
-                   vehicle_frequency: float | None = None, *, false_alarm: float = 0.01,
+                   vehicle_frequency: float | None = None, *, false_alarm: float = FALSE_ALARM,
                    band: tuple[float, float] | None = None, search_width: float | None = None,
                    resample: bool = False, driving_harmonics: int = 10) -> list[Identification]:
     """[identify][driveby.identify] for many records on one time base, at once.

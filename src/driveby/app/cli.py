@@ -109,7 +109,8 @@ def _parser() -> argparse.ArgumentParser:
     ide.add_argument("--mass", type=float, default=None, help="contact point: vehicle mass (kg)")
     ide.add_argument("--stiffness", type=float, default=None, help="contact point: k (N/m)")
     ide.add_argument("--damping", type=float, default=0.0, help="contact point: c (N s/m)")
-    ide.add_argument("--false-alarm", type=float, default=0.01, help="per mode")
+    ide.add_argument("--false-alarm", type=float, default=None,
+                     help="per mode (default: identify's)")
     ide.add_argument("--out", type=_dir, default=None, help="write spectrum.png, summary.json/.csv")
     ide.add_argument("--force", action="store_true", help="replace an existing directory")
     return p
@@ -323,8 +324,8 @@ def _identify(args) -> int:
 
         a = contact_point_acceleration(t, a, SprungMass(args.mass, args.stiffness, args.damping))
         label += ", " + declared["contact"].title
-    idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency,
-                   false_alarm=args.false_alarm)
+    fa = {} if args.false_alarm is None else {"false_alarm": args.false_alarm}
+    idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency, **fa)
     rows = idn.mode_rows()
     print(f"{label}: {t.size} samples, {t[-1] - t[0]:.3g} s, resolution {idn.resolution:.3g} Hz")
     print(f"{'mode':>4} {'expected':>9} {'found':>9} {'vis dB':>7} {'thr dB':>7}  detected")

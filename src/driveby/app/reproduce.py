@@ -425,7 +425,7 @@ def identifiability(seeds=range(1, 5)) -> Section:
 
 def build(progress=None) -> list[Section]:
     """Every section of the report (runs the simulations)."""
-    bridge = paper_bridge(n_elements=20)
+    bridge = paper_bridge()  # the paper's mesh, 20 elements
     steps = [
         ("Fig. 2", fig2),
         ("Fig. 3", lambda: _case(bridge, dict(CASE1_VEHICLE), "fig3",

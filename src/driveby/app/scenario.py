@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.presets import CASE1_VEHICLE, PAPER_BRIDGE
+from ..model._bridge import DEFAULT_ELEMENTS
+from ..model.presets import CASE1_VEHICLE, PAPER_BRIDGE, PAPER_SPEED
 from ..validation import InputError
 
 __all__ = [
@@ -21,7 +22,7 @@ __all__ = [
     "read_csv_columns", "run_scenario", "vehicle_from_table",
 ]
 
-EXAMPLE = """\
+EXAMPLE = f"""\
 # driveby scenario: one simulation. SI units; see docs/conventions.md.
 [bridge]
 type = "simply_supported"   # or "continuous" (then give spans = [25.0, 25.0])
@@ -30,7 +31,7 @@ E = 27.5e9                  # Pa
 I = 0.175                   # m^4
 mass_per_length = 1000.0    # kg/m
 area = 2.0                  # m^2
-n_elements = 20             # per span
+n_elements = {DEFAULT_ELEMENTS:<14d} # per span
 damping_ratio = 0.0         # Rayleigh, modes 1 and 2
 
 [[vehicles]]                # rear vehicle first
@@ -55,7 +56,7 @@ reading = "standard"        # "standard" (2 pi) or "literal" (Eq. 3 as printed)
 tyre_envelope = 0.0         # m (moving average), 0 = none
 
 [motion]
-speed = 2.0                 # m/s at t = 0
+speed = {PAPER_SPEED:<19} # m/s at t = 0
 acceleration = 0.0          # m/s^2 (constant)
 start = "on-bridge"         # or "approach"
 approach_length = 0.0       # m (approach only)
@@ -192,7 +193,7 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
             raise InputError(f"[bridge] spans must be a non-empty list of numbers (m), got "
                              f"{spans!r}.")
     common = {k: b.get(k, PAPER_BRIDGE[k]) for k in ("E", "I", "mass_per_length", "area")}
-    ne = b.get("n_elements", 20)
+    ne = b.get("n_elements", DEFAULT_ELEMENTS)
     damping = b.get("damping_ratio", 0.0)
     if kind == "simply_supported":
         bridge = _wrap("[bridge]", lambda: Bridge.simply_supported(
@@ -249,7 +250,7 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
         road = _wrap("[road] tyre_envelope", lambda: road.with_tyre_envelope(r["tyre_envelope"]))
 
     m = _section(data, "motion")
-    v0, acc = m.get("speed", 2.0), m.get("acceleration", 0.0)
+    v0, acc = m.get("speed", PAPER_SPEED), m.get("acceleration", 0.0)
     speed = _wrap("[motion]", lambda: ConstantSpeed(v0) if acc == 0.0
                   else ConstantAcceleration(v0, acc))
     s = _section(data, "solver")

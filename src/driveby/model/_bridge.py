@@ -30,9 +30,13 @@ from ..validation import (
     positive_int,
 )
 
-__all__ = ["DENSE_EIGEN_LIMIT", "DENSE_LIMIT", "FINE_MESH", "MAX_ELEMENTS_PER_SPAN",
+__all__ = ["DEFAULT_ELEMENTS", "DENSE_EIGEN_LIMIT", "DENSE_LIMIT", "FINE_MESH", "MAX_ELEMENTS_PER_SPAN",
            "MIN_MASS_PER_LENGTH", "ON_BRIDGE_TOLERANCE", "Bridge", "ModalResult",
            "hermite", "on_bridge", "vehicle_on_bridge"]
+
+#: Elements per span unless told otherwise: the paper's mesh (every default mesh of
+#: driveby, its scenario and sweep files and the named models, is this one).
+DEFAULT_ELEMENTS = 20
 
 
 #: Largest number of DOFs returned as dense matrices by ``Bridge.matrices`` (0.6 GB for K,
@@ -181,7 +185,7 @@ class Bridge:
         I: float,
         mass_per_length: float,
         area: float,
-        n_elements: int = 20,
+        n_elements: int = DEFAULT_ELEMENTS,
         *,
         damping_ratio: float | tuple[float, float] = 0.0,
         damping_modes: tuple[int, int] = (1, 2),
@@ -216,7 +220,7 @@ class Bridge:
         I: float,
         mass_per_length: float,
         area: float,
-        elements_per_span: int = 20,
+        elements_per_span: int = DEFAULT_ELEMENTS,
         *,
         damping_ratio: float | tuple[float, float] = 0.0,
         damping_modes: tuple[int, int] = (1, 2),

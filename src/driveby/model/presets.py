@@ -35,7 +35,7 @@ from types import MappingProxyType
 from typing import Any
 
 from ..validation import InputError
-from ._bridge import Bridge
+from ._bridge import DEFAULT_ELEMENTS, Bridge
 from ._vehicles import SprungMass
 
 __all__ = ["CASE1_VEHICLE", "CASE2_VEHICLE", "EXAMPLE3_LIGHT_VEHICLE", "PAPER_BRIDGE",
@@ -64,7 +64,7 @@ V01_VEHICLE = MappingProxyType(dict(mass=5750.0, stiffness=1.595e6))
 V01_SPEED = 25.0
 
 
-def paper_bridge(n_elements: int = 20, **kw) -> Bridge:
+def paper_bridge(n_elements: int = DEFAULT_ELEMENTS, **kw) -> Bridge:
     """The paper's 30 m bridge with ``n_elements`` elements (keywords of
     [Bridge.simply_supported][driveby.Bridge.simply_supported] may add damping)."""
     return Bridge.simply_supported(n_elements=n_elements, **(dict(PAPER_BRIDGE) | kw))

@@ -9,29 +9,8 @@ Each point reduces to one row. Points run on Dask (a local cluster by default, o
 existing scheduler); finished rows are written in parts (NetCDF, atomic), so a run that is
 interrupted resumes where it stopped, and every point is recorded exactly once.
 
-Example file (``driveby example-sweep`` prints it)::
-
-    [bridge]
-    length = 30.0
-    E = 27.5e9
-    I = 0.175
-    mass_per_length = 1000.0
-    area = 2.0
-    n_elements = 20
-
-    [vehicle]
-    mass = 1000.0
-    stiffness = 170e3
-
-    [run]
-    convention = "paper"
-    reading = "literal"
-    false_alarm = 0.01
-
-    [grid]
-    road_class = ["A", "B", "C"]
-    speed = [1.0, 2.0, 4.0]
-    seed = [1, 2, 3]
+An example file: ``driveby example-sweep`` prints it (`spec.EXAMPLE`, made from the
+library's defaults); docs/sweeps.md describes every key.
 """
 
 from .run import connect, evaluate_point, evaluate_points, run_sweep

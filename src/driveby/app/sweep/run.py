@@ -246,7 +246,9 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     n = spec.n_modes
     fb = bridge.frequencies(n)
     f_v = float(car.frequencies()[0])
-    fp = float(spec.run.get("false_alarm", 0.01))
+    from ...analysis._detection import FALSE_ALARM
+
+    fp = float(spec.run.get("false_alarm", FALSE_ALARM))
     stacks: dict[tuple, list[tuple[int, str]]] = {}
     # per record its mode rows (Identification.mode_rows) or a status string; the
     # identifications themselves (each with its spectrum) are not kept

@@ -9,7 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from ...model.presets import CASE1_VEHICLE, PAPER_BRIDGE
+from ...analysis._detection import FALSE_ALARM
+from ...model._bridge import DEFAULT_ELEMENTS
+from ...model.presets import CASE1_VEHICLE, PAPER_BRIDGE, PAPER_SPEED
 from ...validation import InputError
 
 __all__ = [
@@ -18,7 +20,7 @@ __all__ = [
     "spec_json",
 ]
 
-EXAMPLE = """\
+EXAMPLE = f"""\
 # driveby sweep file: a base case and a grid (the sweep is the product of the lists).
 [bridge]                 # simply supported span (SI units)
 length = 30.0            # m
@@ -26,7 +28,7 @@ E = 27.5e9               # Pa
 I = 0.175                # m^4
 mass_per_length = 1000.0 # kg/m
 area = 2.0               # m^2
-n_elements = 20
+n_elements = {DEFAULT_ELEMENTS}
 
 [vehicle]                # sprung mass
 mass = 1000.0            # kg
@@ -36,7 +38,7 @@ damping = 0.0            # N s/m
 [run]
 convention = "paper"     # road preset: "iso" or "paper"
 reading = "literal"      # Eq. (3): "standard" (2 pi) or "literal"
-false_alarm = 0.01       # per mode
+false_alarm = {FALSE_ALARM:<10g} # per mode
 start = "on-bridge"      # used where approach_length = 0
 
 [grid]                   # any of: speed, acceleration, vehicle_frequency, stiffness,
@@ -55,7 +57,7 @@ GRID_KEYS = {
     "span_length": float, "bridge_damping": float, "acceleration": float,
     "convention": str, "reading": str, "vehicle_model": str,
 }
-DEFAULTS = {"speed": 2.0, "spacing": 3.0, "approach_length": 0.0, "vehicle_damping": 0.0,
+DEFAULTS = {"speed": PAPER_SPEED, "spacing": 3.0, "approach_length": 0.0, "vehicle_damping": 0.0,
             "seed": 1, "noise_rms": 0.0, "sampling_rate": 0.0, "road_class": "A"}
 BRIDGE_KEYS = {"length", "E", "I", "mass_per_length", "area", "n_elements", "damping_ratio"}
 VEHICLE_KEYS = {"type", "preset", "mass", "stiffness", "damping", "frequency"}
@@ -208,7 +210,7 @@ def check_values(spec: SweepSpec) -> None:
                                        ("standard", "literal")))
     at("[run] start", lambda: choice("start", run.get("start", "on-bridge"),
                                      ("on-bridge", "approach")))
-    fa = at("[run] false_alarm", lambda: real("false_alarm", run.get("false_alarm", 0.01)))
+    fa = at("[run] false_alarm", lambda: real("false_alarm", run.get("false_alarm", FALSE_ALARM)))
     if not 0.0 < fa < 1.0:
         raise InputError(f"[run] false_alarm must lie in (0, 1), got {fa}.")
     at("[run] n_modes", lambda: positive_int("n_modes", run.get("n_modes", 3)))
@@ -306,7 +308,7 @@ def base_bridge(spec: SweepSpec, point: dict | None = None):
     ``bridge_damping`` (Rayleigh ratio of modes 1 and 2) where the grid sets them."""
     from ...model._bridge import Bridge
 
-    b = dict(PAPER_BRIDGE) | dict(n_elements=20, damping_ratio=0.0) | spec.bridge
+    b = dict(PAPER_BRIDGE) | dict(n_elements=DEFAULT_ELEMENTS, damping_ratio=0.0) | spec.bridge
     if point is not None:
         b["length"] = point.get("span_length", b["length"])
         b["damping_ratio"] = point.get("bridge_damping", b["damping_ratio"])
