@@ -108,6 +108,8 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
     with single_threaded_blas():
         system = assemble(bridge, vehicles, speed, offsets, roads, options,
                           kept=len(keep) * n_vehicles)
+    if len(roads) == 1:  # one road: the single-road kernel (faster than a column of one)
+        return _one_road(system, roads[0], keep, reduce)
     nt, nc = system.time.size, system.contact_vehicle.size
     modes = modal_basis(system) if MODAL else None
     serial: Any
@@ -191,6 +193,27 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
         vehicle_displacement=kept.get("vehicle_displacement"), reduced=reduced,
         n_roads=len(roads),
     )
+
+
+def _one_road(system, road: RoadProfile, keep: Sequence[str],
+              reduce: Callable[[BatchResult], Any] | None) -> BatchResult:
+    """A batch of one road, integrated by `run` (the single-road kernel: measured faster
+    than the column kernels for one column, and the same numbers to round-off)."""
+    from ._simulate import run
+
+    res = run(system, road, store_bridge=False)
+    hist: dict[str, Any] = {"vehicle_acceleration": res.vehicle_acceleration[None],
+                            "vehicle_displacement": res.vehicle_displacement[None]}
+    common: dict[str, Any] = dict(time=system.time, dt=system.dt, time_step_rule=system.time_step_rule,
+                  bridge_length=system.bridge.length, contact_vehicle=system.contact_vehicle,
+                  contact_x=system.contact_x)
+    reduced = [] if reduce is None else [reduce(BatchResult(**common, **hist, reduced=[],
+                                                            n_roads=1))]
+    return BatchResult(**common, vehicle_acceleration=hist["vehicle_acceleration"]
+                       if "vehicle_acceleration" in keep else None,
+                       vehicle_displacement=hist["vehicle_displacement"]
+                       if "vehicle_displacement" in keep else None,
+                       reduced=reduced, n_roads=1)
 
 
 #: Use the modal batch kernel where it applies (``modal_basis``); a switch for tests.
