@@ -11,6 +11,7 @@ nav:
   - Sweeps and Monte Carlo: sweeps.md
   - Verification: verification.md
   - Command line, outputs and bad input: command-line.md
+  - Architecture (where a change goes): architecture.md
   - API reference: api.md
 plugins:
   - search
