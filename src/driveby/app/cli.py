@@ -320,9 +320,13 @@ def _identify(args) -> int:
         if args.mass is None or args.stiffness is None:
             raise InputError("the contact-point response needs both --mass and --stiffness.")
         from ..analysis._contact_point import contact_point_acceleration
-        from ..model._vehicles import SprungMass
+        from ..io._schema import vehicle_from_table
 
-        a = contact_point_acceleration(t, a, SprungMass(args.mass, args.stiffness, args.damping))
+        # the flags are a vehicle table of the model vocabulary (errors name the flag)
+        car = vehicle_from_table("--mass/--stiffness/--damping", {
+            "type": "sprung_mass", "mass": args.mass, "stiffness": args.stiffness,
+            "damping": args.damping})
+        a = contact_point_acceleration(t, a, car)
         label += ", " + declared["contact"].title
     fa = {} if args.false_alarm is None else {"false_alarm": args.false_alarm}
     idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency, **fa)

@@ -201,7 +201,13 @@ def _one_road(system, road: RoadProfile, keep: Sequence[str],
     than the column kernels for one column, and the same numbers to round-off)."""
     from ._simulate import run
 
-    res = run(system, road, store_bridge=False)
+    try:
+        res = run(system, road, store_bridge=False)
+    except InputError as exc:  # name the road as a batch does ("the ... of road 0 is not finite")
+        message = str(exc)
+        if "overflowed" not in message:
+            raise
+        raise InputError(message.replace(" is not finite", " of road 0 is not finite", 1)) from None
     hist: dict[str, Any] = {"vehicle_acceleration": res.vehicle_acceleration[None],
                             "vehicle_displacement": res.vehicle_displacement[None]}
     common: dict[str, Any] = dict(time=system.time, dt=system.dt, time_step_rule=system.time_step_rule,

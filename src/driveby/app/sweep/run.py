@@ -208,7 +208,7 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
         t2, a = sensor.record(t, a, seed=rng)
         return t2, a, np.interp(t2, t, x)
 
-    row: dict = {k: point[k] for k in (*GRID_KEYS, "point") if k in point}
+    row: dict = {k: point[k] for k in (*GRID_KEYS, *spec.grid, "point") if k in point}
     f_v = float(car.frequencies()[0])  # the lowest (body bounce) frequency of any vehicle
     row["vehicle_frequency"] = f_v
     row["frequency_ratio"] = f_v / fb[0]

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ...analysis._detection import FALSE_ALARM
+from ...io._schema import SCHEMA, TRUCK_PARTS, VEHICLE_SCHEMA, check_table, set_field
 from ...model._bridge import DEFAULT_ELEMENTS
 from ...model.presets import CASE1_VEHICLE, PAPER_BRIDGE, PAPER_SPEED
 from ...validation import InputError
@@ -59,8 +60,18 @@ GRID_KEYS = {
 }
 DEFAULTS = {"speed": PAPER_SPEED, "spacing": 3.0, "approach_length": 0.0, "vehicle_damping": 0.0,
             "seed": 1, "noise_rms": 0.0, "sampling_rate": 0.0, "road_class": "A"}
-BRIDGE_KEYS = {"length", "E", "I", "mass_per_length", "area", "n_elements", "damping_ratio"}
-VEHICLE_KEYS = {"type", "preset", "mass", "stiffness", "damping", "frequency"}
+#: The [bridge] keys: the model vocabulary's (driveby.io's schema), the same as a scenario's.
+BRIDGE_KEYS = set(SCHEMA["bridge"])
+#: The [vehicle] keys of a sweep's vehicle: any vehicle table of the schema.
+VEHICLE_KEYS = {"type", "preset", "name", *TRUCK_PARTS,
+                *(k for keys in VEHICLE_SCHEMA.values() for k in keys)}
+#: The grid keys that name a model field (a dotted path into the same tables can be swept
+#: too: ``bridge.E``, ``vehicle.pitch_inertia``, ``models.NAME.axles.0.tyre_stiffness``).
+FIELD_OF = {"span_length": "bridge.length", "bridge_damping": "bridge.damping_ratio",
+            "vehicle_frequency": "vehicle.frequency", "stiffness": "vehicle.stiffness",
+            "vehicle_damping": "vehicle.damping"}
+#: The tables a dotted grid key may reach.
+FIELD_TABLES = ("bridge", "vehicle", "models")
 RUN_KEYS = {"convention", "reading", "false_alarm", "n_modes", "dt", "start"}
 
 
@@ -107,6 +118,11 @@ class SweepSpec:
         return out
 
 
+def is_field(key: str) -> bool:
+    """A grid key that names a model field by its path (``bridge.E``)."""
+    return "." in key and key.split(".", 1)[0] in FIELD_TABLES
+
+
 def _check_section(name: str, table: Any, allowed: set[str]) -> dict:
     if not isinstance(table, dict):
         raise InputError(f"[{name}] must be a table, got {type(table).__name__}.")
@@ -135,14 +151,27 @@ def parse_spec(data: dict) -> SweepSpec:
     if not isinstance(models, dict) or not all(isinstance(m, dict) for m in models.values()):
         raise InputError("[models] must hold named vehicle tables ([models.NAME] with type = "
                          "... and its parameters).")
-    bridge = _check_section("bridge", data.get("bridge", {}), BRIDGE_KEYS)
+    bridge = check_table("bridge", data.get("bridge", {}))
     vehicle = _check_section("vehicle", data.get("vehicle", {}), VEHICLE_KEYS)
     run = _check_section("run", data.get("run", {}), RUN_KEYS)
-    grid_in = _check_section("grid", data.get("grid", {}), set(GRID_KEYS))
+    grid_in = data.get("grid", {})
+    if not isinstance(grid_in, dict):
+        raise InputError(f"[grid] must be a table, got {type(grid_in).__name__}.")
     grid = {}
     for key, values in grid_in.items():
+        if key not in GRID_KEYS and not is_field(key):
+            raise InputError(f"[grid] has an unknown key {key!r}; accepted: {sorted(GRID_KEYS)}, "
+                             "or a model field by its path (bridge.E, vehicle.pitch_inertia, "
+                             "models.NAME.axles.0.tyre_stiffness).")
         if not isinstance(values, list) or not values:
             raise InputError(f"[grid] {key} must be a non-empty list, got {values!r}.")
+        if is_field(key):  # a model field: its values as written (the schema types them)
+            for v in values:
+                if not isinstance(v, int | float | str | bool):
+                    raise InputError(f"[grid] {key} entries must be numbers or strings, got "
+                                     f"{v!r}.")
+            grid[key] = list(values)
+            continue
         kind = GRID_KEYS[key]
         for v in values:
             ok = isinstance(v, str) if kind is str else (
@@ -152,6 +181,9 @@ def parse_spec(data: dict) -> SweepSpec:
         grid[key] = [kind(v) for v in values]
     if "vehicle_frequency" in grid and "stiffness" in grid:
         raise InputError("[grid] give vehicle_frequency or stiffness, not both.")
+    for name, path in FIELD_OF.items():
+        if name in grid and path in grid:
+            raise InputError(f"[grid] {name} and {path} name the same field; give one of them.")
     _refuse_ignored(vehicle, grid, models, grid_in)
     n_points = int(np.prod([len(v) for v in grid.values()], dtype=float))
     if n_points > MAX_POINTS:
@@ -245,6 +277,22 @@ def check_values(spec: SweepSpec) -> None:
             elif key == "seed" and value > MAX_SEED:
                 raise InputError(f"{where}: `seed` must be <= {MAX_SEED} (2**31 - 1: rows are "
                                  f"stored as 32-bit integers), got {value}.")
+    for key, values in spec.grid.items():  # model fields by their path: built to be checked
+        if not is_field(key):
+            continue
+        table = key.split(".", 1)[0]
+        for i, value in enumerate(values):
+            point = spec.defaults | {key: value}
+            if table == "models":
+                point["vehicle_model"] = key.split(".")[1]
+            where = f"[grid] {key}[{i}] = {value!r}"
+            if table == "bridge":
+                b = at(where, lambda p=point: base_bridge(spec, p))
+                if spec.n_modes > b.flexural_dofs.size:
+                    raise InputError(f"{where}: this mesh has {b.flexural_dofs.size} flexural "
+                                     f"modes, fewer than [run] n_modes = {spec.n_modes}.")
+            else:
+                at(where, lambda p=point: point_vehicle(spec, p))
     for name in spec.grid.get("vehicle_model", []):
         at(f"[grid] vehicle_model {name!r}",
            lambda n=name: point_vehicle(spec, spec.defaults | {"vehicle_model": n}))
@@ -303,62 +351,76 @@ def _stiffest(spec: SweepSpec) -> dict:
     return {}
 
 
-def base_bridge(spec: SweepSpec, point: dict | None = None):
-    """The [bridge] section's simple span, with a point's ``span_length`` and
-    ``bridge_damping`` (Rayleigh ratio of modes 1 and 2) where the grid sets them."""
-    from ...model._bridge import Bridge
+def _tables(spec: SweepSpec, point: dict | None) -> dict:
+    """The model tables of a point: the sweep's [bridge], [vehicle] and [models] with the
+    point's fields set: first its named keys (``span_length`` and ``bridge_damping``, which
+    every point holds, the section's value by default; ``vehicle_frequency`` and
+    ``stiffness`` where swept), then its fields by path (``bridge.E``)."""
+    tables: dict = {"bridge": dict(spec.bridge), "vehicle": dict(spec.vehicle),
+                    "models": {k: dict(v) for k, v in spec.models.items()}}
+    if point is None:
+        return tables
+    if "span_length" in point and "spans" not in spec.bridge:
+        tables["bridge"]["length"] = point["span_length"]
+    if "bridge_damping" in point:
+        tables["bridge"]["damping_ratio"] = point["bridge_damping"]
+    fields = [(FIELD_OF[k], point[k]) for k in ("vehicle_frequency", "stiffness") if k in point]
+    fields += [(k, v) for k, v in point.items() if is_field(k)]
+    for path, value in fields:
+        if path == "vehicle.frequency":
+            tables["vehicle"].pop("stiffness", None)
+        elif path == "vehicle.stiffness":
+            tables["vehicle"].pop("frequency", None)
+        try:
+            tables = set_field(tables, path, value)
+        except InputError as exc:
+            raise InputError(f"[grid] {exc}") from None
+    return tables
 
-    b = dict(PAPER_BRIDGE) | dict(n_elements=DEFAULT_ELEMENTS, damping_ratio=0.0) | spec.bridge
-    if point is not None:
-        b["length"] = point.get("span_length", b["length"])
-        b["damping_ratio"] = point.get("bridge_damping", b["damping_ratio"])
-    return Bridge.simply_supported(b["length"], b["E"], b["I"], b["mass_per_length"],
-                                   b["area"], b["n_elements"], damping_ratio=b["damping_ratio"])
+
+def base_bridge(spec: SweepSpec, point: dict | None = None):
+    """The [bridge] table's bridge (the schema's: simply supported or continuous), with a
+    point's fields set where the grid sets them (``span_length``, ``bridge_damping``,
+    ``bridge.KEY``)."""
+    from ...io._schema import bridge_from_table
+
+    return bridge_from_table(check_table("bridge", _tables(spec, point)["bridge"]))
 
 
 def point_vehicle(spec: SweepSpec, point: dict):
-    """The vehicle of a point: the [vehicle] section's sprung mass (with the point's
-    frequency, stiffness or damping) or, with ``type = "truck"``, a truck preset."""
-    from ...model._trucks import Truck
-    from ...model._vehicles import SprungMass
+    """The vehicle of a point: the [vehicle] table (any vehicle of the schema: a sprung mass
+    by default, the paper's Case 1 where a key is left out) or its [models.NAME] table
+    with ``vehicle_model``, with the point's fields set."""
+    from ...io._schema import vehicle_from_table
 
+    tables = _tables(spec, point)
+    named = ("vehicle_frequency", "stiffness", "vehicle_damping")
     if point.get("vehicle_model") is not None:
-        from ..scenario import vehicle_from_table
-
         name = point["vehicle_model"]
         if name not in spec.models:
             raise InputError(f"[grid] vehicle_model {name!r}: no [models.{name}] table; "
                              f"models: {sorted(spec.models)}.")
-        for key in ("vehicle_frequency", "stiffness", "vehicle_damping"):
+        for key in named:
             if key in spec.grid:
                 raise InputError(f"[grid] {key}: has no effect with vehicle_model (give the "
                                  "parameters in the [models] tables).")
-        return vehicle_from_table(f"[models.{name}]", spec.models[name])
-    vtype = spec.vehicle.get("type", "sprung_mass")
-    if vtype == "truck":
-        extra = sorted(set(spec.vehicle) - {"type", "preset"})
-        if extra or "preset" not in spec.vehicle:
-            raise InputError(f"[vehicle] type = \"truck\" takes preset = NAME only (of "
-                             f"{Truck.presets()}); got keys {sorted(spec.vehicle)}.")
-        for key in ("vehicle_frequency", "stiffness", "vehicle_damping"):
+        return vehicle_from_table(f"[models.{name}]", tables["models"][name])
+    v = tables["vehicle"]
+    vtype = v.get("type", "sprung_mass")
+    if vtype != "sprung_mass":
+        for key in named:
             if key in spec.grid:
-                raise InputError(f"[grid] {key}: has no effect for a truck preset.")
-        return Truck.preset(spec.vehicle["preset"])
-    if vtype != "sprung_mass" or "preset" in spec.vehicle:
-        raise InputError(f"[vehicle] type must be \"sprung_mass\" (default) or \"truck\" "
-                         f"(with preset), got {vtype!r}.")
-    v = dict(CASE1_VEHICLE) | dict(damping=0.0) | {k: x for k, x in spec.vehicle.items()
-                                                   if k != "type"}
-    mass = float(v["mass"])
+                what = "a truck preset" if "preset" in v else f"a {vtype}"
+                raise InputError(f"[grid] {key}: has no effect for {what} (sweep its field by "
+                                 "its path, e.g. vehicle.suspension_stiffness).")
+        return vehicle_from_table("[vehicle]", v)
+    base = dict(CASE1_VEHICLE) | {"damping": 0.0}
     if "frequency" in v:
-        v["stiffness"] = mass * (2 * np.pi * float(v["frequency"])) ** 2
-    if "vehicle_frequency" in point:
-        v["stiffness"] = mass * (2 * np.pi * point["vehicle_frequency"]) ** 2
-    if "stiffness" in point:
-        v["stiffness"] = point["stiffness"]
-    # the point's value always (a grid value of 0.0 included); the section's otherwise
-    damping = point["vehicle_damping"] if "vehicle_damping" in point else v.get("damping", 0.0)
-    return SprungMass(mass, float(v["stiffness"]), float(damping))
+        base.pop("stiffness")
+    v = base | v
+    if "vehicle_damping" in point:  # the point's value always (0.0 included)
+        v["damping"] = point["vehicle_damping"]
+    return vehicle_from_table("[vehicle]", v)
 
 
 def spec_json(spec: SweepSpec) -> str:
