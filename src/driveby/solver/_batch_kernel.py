@@ -24,6 +24,7 @@ from ._steps import (
     coupling,
     dimensions,
     effective_cols,
+    known_contact_load,
     newmark_update_cols,
     record_cols,
     state_cols,
@@ -76,7 +77,8 @@ def _chunk(lo, hi, s, rr, rp, u0, ud0, udd0, body, out_acc, out_disp):
                     d = s.edofs[e, q]
                     if d >= 0:
                         for r in range(nr):
-                            rb[d, r] += s.nw[j, m, q] * (-s.wc[j] - road[r] - s.cc[j] * delta[r])
+                            rb[d, r] += s.nw[j, m, q] * known_contact_load(
+                                s.wc[j], s.cc[j], road[r], delta[r])
         chol_solve_cols(s.chol, rb, y0)
         vehicle_solve_cols(s, kappa, rv, yv, h)
         for j in range(nc):

@@ -12,7 +12,17 @@ import numpy as np
 from numba import njit
 
 from ._cache import drop_stale
-from ._steps import band_matvec, chol_solve, contact_kappa, coupling, dimensions, lu_solve_cols
+from ._steps import (
+    band_matvec,
+    chol_solve,
+    contact_kappa,
+    coupling,
+    dimensions,
+    known_contact_load,
+    lu_solve_cols,
+    road_load,
+    tyre_force,
+)
 
 drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
 
@@ -55,7 +65,7 @@ def _contact_outputs(m, nb, u, ud, udd, s, rr, rp, rpp, out_uc, out_vc, out_ac, 
         out_uc[j, m] = uc
         out_vc[j, m] = vc
         out_ac[j, m] = ac
-        out_f[j, m] = -s.wc[j] + s.kc[j] * (qa - uc) + s.cc[j] * (qad - vc)
+        out_f[j, m] = tyre_force(s.wc[j], s.kc[j], s.cc[j], qa - uc, qad - vc)
 
 
 @njit(cache=True)
@@ -139,11 +149,11 @@ def integrate(s, rr, rp, rpp, u, ud, udd,
                     d = s.edofs[e, q]
                     if d >= 0:
                         delta -= s.nw[j, m, q] * hc[d]
-            road = s.kc[j] * rr[j, m] + s.cc[j] * vs * rp[j, m]
+            road = road_load(s.kc[j], s.cc[j], vs, rr[j, m], rp[j, m])
             for k in range(nv):
                 rv[k] += s.att[j, k] * (road + s.cc[j] * delta)
             if on[j]:
-                fb = -s.wc[j] - road - s.cc[j] * delta
+                fb = known_contact_load(s.wc[j], s.cc[j], road, delta)
                 for q in range(4):
                     d = s.edofs[e, q]
                     if d >= 0:

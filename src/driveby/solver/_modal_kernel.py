@@ -27,6 +27,7 @@ from ._steps import (
     coupling_matrix,
     dimensions,
     effective_cols,
+    known_contact_load,
     newmark_update_cols,
     record_cols,
     state_cols,
@@ -130,7 +131,8 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
                     delta[r] -= dsum[j, r]
             vehicle_contact_cols(s, j, rv, road, delta)
             for r in range(nr):
-                load[j, r] = (-s.wc[j] - road[r] - s.cc[j] * delta[r]) if on[j] else 0.0
+                load[j, r] = known_contact_load(s.wc[j], s.cc[j], road[r],
+                                                delta[r]) if on[j] else 0.0
         vehicle_solve_cols(s, kappa, rv, yv, h)
         add_py_cols(py, load, g)  # g = P y0 + P Y load (py is zero off the bridge)
         add_py_cols(py, h, g)

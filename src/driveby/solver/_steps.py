@@ -30,12 +30,32 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "add_py_cols", "band_matvec", "band_matvec_cols", "chol_solve", "chol_solve_cols",
-    "contact_column", "contact_forces_cols", "contact_inputs_cols", "contact_kappa",
-    "coupling", "coupling_matrix", "dimensions", "effective_cols", "lu_factor",
-    "lu_solve_cols", "newmark_update_cols", "record_cols", "state_cols",
-    "vehicle_contact_cols", "vehicle_displacement_cols", "vehicle_load_cols",
-    "vehicle_solve_cols", "work_cols",
+    "add_py_cols",
+    "band_matvec",
+    "band_matvec_cols",
+    "chol_solve",
+    "chol_solve_cols",
+    "contact_column",
+    "contact_forces_cols",
+    "contact_inputs_cols",
+    "contact_kappa",
+    "coupling",
+    "coupling_matrix",
+    "dimensions",
+    "effective_cols",
+    "known_contact_load",
+    "lu_factor",
+    "lu_solve_cols",
+    "newmark_update_cols",
+    "record_cols",
+    "road_load",
+    "state_cols",
+    "tyre_force",
+    "vehicle_contact_cols",
+    "vehicle_displacement_cols",
+    "vehicle_load_cols",
+    "vehicle_solve_cols",
+    "work_cols",
 ]
 
 
@@ -316,6 +336,35 @@ def vehicle_load_cols(s, hm, hc, nb, rv):
             rv[k, r] = acc
 
 
+# ---- the tyre contact law, written once (paper Eq. 4): contact j is a spring k_j and a
+# dashpot c_j between its attachment a_j^T q and the surface beneath it, u_c,j = N_j^T q_b
+# + r(x_j), u_c,j' = N_j^T q_b' + v N_j'^T q_b + v r'(x_j). Every kernel, the initial state
+# and the recorded contact forces use these three (scalars in the loops, arrays in NumPy).
+
+
+@njit(cache=True)
+def tyre_force(wc, kc, cc, stretch, stretch_rate):
+    """F_j = -W_j + k_j (a_j^T q - u_c,j) + c_j (a_j^T q' - u_c,j'): the force of contact j
+    on the surface beneath it (N, up; a weight is negative), from the spring's stretch
+    a_j^T q - u_c,j (m) and its rate (m/s)."""
+    return -wc + kc * stretch + cc * stretch_rate
+
+
+@njit(cache=True)
+def road_load(kc, cc, v, r, rp):
+    """k_j r + c_j v r': the road's part of the contact law, from the elevation r (m) and
+    slope r' under the contact at speed v (m/s)."""
+    return kc * r + cc * v * rp
+
+
+@njit(cache=True)
+def known_contact_load(wc, cc, road, delta):
+    """What a Newmark step knows of F_j before its solve: -W_j - (k_j r + c_j v r') - c_j
+    delta, delta the dashpot's history term (a_j^T hc_v - N_j^T hc_b); the rest of the law
+    (kappa_j and the bridge's slope term) is in the coupling (`coupling`)."""
+    return -wc - road - cc * delta
+
+
 @njit(cache=True)
 def contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road):
     """Contact j at step m: the vehicles' part of its dashpot term (delta, the bridge's
@@ -327,7 +376,7 @@ def contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road):
         for k in range(nv):
             acc += s.att[j, k] * hc[nb + k, r]
         delta[r] = acc
-        road[r] = s.kc[j] * rr[lo + r, j, m] + s.cc[j] * vs * rp[lo + r, j, m]
+        road[r] = road_load(s.kc[j], s.cc[j], vs, rr[lo + r, j, m], rp[lo + r, j, m])
 
 
 @njit(cache=True)

@@ -235,7 +235,11 @@ class VBISystem:
             u[:, nb:] = np.linalg.solve(ktot, s.att.T @ (s.kc * r).T).T
         q, qd = u[:, nb:], ud[:, nb:]
         # bridge at rest and undeformed: u_c = r, u_c' = v r'
-        force = -s.wc + s.kc * (q @ s.att.T - r) + s.cc * (qd @ s.att.T - s.vel[0] * rp)
+        from ._steps import tyre_force
+
+        # the kernels' contact law, evaluated by NumPy (its Python function: no compilation)
+        force = tyre_force.py_func(s.wc, s.kc, s.cc, q @ s.att.T - r,
+                                   qd @ s.att.T - s.vel[0] * rp)
         udd = np.zeros((n, nb + nv))
         rhs = -qd @ s.cv.T - q @ self.vehicle_stiffness.T - (force + s.wc) @ s.att
         udd[:, nb:] = np.linalg.solve(s.mv, rhs.T).T
