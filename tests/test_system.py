@@ -98,7 +98,8 @@ PUBLIC_MODULES = ["driveby.model.presets", "driveby.model._trucks", "driveby.mod
                   "driveby.solver._sources", "driveby.solver._time_step",
                   "driveby.analysis._spectra", "driveby.analysis._contact_point",
                   "driveby.analysis._identification", "driveby.analysis._pair",
-                  "driveby.analysis._coupled", "driveby.analysis._detection"]
+                  "driveby.analysis._coupled", "driveby.analysis._detection",
+                  "driveby.analysis._modal_state"]
 
 
 @pytest.mark.parametrize("module", PUBLIC_MODULES)

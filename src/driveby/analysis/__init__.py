@@ -3,8 +3,9 @@
 Spectra and the detection threshold; identification of the bridge's frequencies from one
 record or a stack (its parts: the expected windows and the blind search); the methods of
 identification declared once (`Method`, `register`: their records, columns and outcomes);
-the two-vehicle residual and the contact-point response; the coupled vehicle-bridge
-frequencies (the prediction an identification is judged against); the closed-form theory
+the two-vehicle residual and the contact-point response; the bridge's mode shapes and
+damping from a record (`mode_shapes`, `damping_ratios`); the coupled vehicle-bridge
+frequencies and damping (the prediction an identification is judged against); the closed-form theory
 of the paper's Section 6 (`closed_form`); internal forces from bridge displacements.
 It reads model objects and plain arrays and never runs the solver.
 """
@@ -14,6 +15,7 @@ from ._contact_point import contact_point_acceleration
 from ._coupled import (
     CoupledCrossing,
     coupled_crossing,
+    coupled_damping,
     coupled_frequencies,
     coupled_frequency_band,
     expected_identified_frequencies,
@@ -32,6 +34,7 @@ from ._methods import (
     register,
     unregister,
 )
+from ._modal_state import DampingEstimate, ModeShapes, damping_ratios, mac, mode_shapes
 from ._pair import (
     PairResponse,
     PairWarning,
@@ -49,41 +52,12 @@ from ._spectra import (
     stacked_spectra,
 )
 
-__all__ = [
-    "MODE_QUANTITIES",
-    "OUTCOMES",
-    "Amplification",
-    "Column",
-    "CoupledCrossing",
-    "ExpectedFrequencies",
-    "Identification",
-    "Measurement",
-    "Method",
-    "PairResponse",
-    "PairWarning",
-    "Peak",
-    "Spectrum",
-    "accepted",
-    "amplitude_spectrum",
-    "closed_form",
-    "contact_point_acceleration",
-    "coupled_crossing",
-    "coupled_frequencies",
-    "coupled_frequency_band",
-    "deflection_at",
-    "dynamic_amplification",
-    "expected_frequencies",
-    "expected_identified_frequencies",
-    "identify",
-    "identify_batch",
-    "methods",
-    "outcome",
-    "recommend_spacings",
-    "register",
-    "spacing_factor",
-    "stacked_spectra",
-    "subtract_axles",
-    "subtract_pair",
-    "subtract_records",
-    "unregister",
-]
+__all__ = ["MODE_QUANTITIES", "OUTCOMES", "Amplification", "Column", "CoupledCrossing",
+           "DampingEstimate", "ExpectedFrequencies", "Identification", "Measurement", "Method",
+           "ModeShapes", "PairResponse", "PairWarning", "Peak", "Spectrum", "accepted",
+           "amplitude_spectrum", "closed_form", "contact_point_acceleration", "coupled_crossing",
+           "coupled_damping", "coupled_frequencies", "coupled_frequency_band", "damping_ratios",
+           "deflection_at", "dynamic_amplification", "expected_frequencies",
+           "expected_identified_frequencies", "identify", "identify_batch", "mac", "methods",
+           "mode_shapes", "outcome", "recommend_spacings", "register", "spacing_factor",
+           "stacked_spectra", "subtract_axles", "subtract_pair", "subtract_records", "unregister"]

@@ -30,7 +30,8 @@ from ..model._bridge import DENSE_EIGEN_LIMIT, Bridge
 from ..model._vehicles import Vehicle, convoy
 from ..validation import InputError, finite_array, positive_int
 
-__all__ = ["CoupledCrossing", "coupled_crossing", "coupled_frequencies", "coupled_frequency_band",
+__all__ = ["CoupledCrossing", "coupled_crossing", "coupled_damping", "coupled_frequencies",
+           "coupled_frequency_band",
            "expected_identified_frequencies"]
 
 
@@ -269,3 +270,86 @@ def coupled_crossing(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
     x = np.linspace(0.0, bridge.length, positive_int("n_positions", n_positions))
     pos = off[:, None] + x[None, :]
     return CoupledCrossing(x, coupled_frequencies(bridge, fleet, pos, n_modes))
+
+
+def coupled_damping(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], positions,
+                    n_modes: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Damping ratios and damped frequencies of the bridge-like modes of the coupled system
+    with the vehicles standing at ``positions`` (what a drive-by estimate of damping
+    measures: the vehicle's dampers and mass change the bridge's).
+
+    The damped coupled system (the undamped one of `coupled_frequencies` with the bridge's
+    Rayleigh damping, the vehicles' internal dampers and the tyre dashpots c_j on
+    a_j^T q - N_j^T q_b) is solved as a state-space eigenproblem; its mode n is the one
+    whose bridge part is closest to the bare bridge's mode n.
+
+    Parameters
+    ----------
+    bridge, vehicles, positions, n_modes
+        As for `coupled_frequencies` (one configuration: ``positions`` (n_vehicles,)).
+
+    Returns
+    -------
+    ratio, frequency : ndarray
+        (n_modes,) damping ratios (fraction of critical) and damped frequencies (Hz).
+
+    Raises
+    ------
+    InputError
+        A bridge too large for the dense eigenproblem, positions of the wrong shape.
+    """
+    from scipy.linalg import eig, eigh
+
+    fleet = convoy(vehicles)
+    n = positive_int("n_modes", n_modes)
+    xs = finite_array("positions", positions, ndim=1)
+    if xs.size != len(fleet):
+        raise InputError(f"`positions` must hold one value per vehicle ({len(fleet)}), got "
+                         f"{xs.size}.")
+    kb, mb, cb = bridge.matrices("flexural", sparse=True)
+    nb = kb.shape[0]
+    nv = sum(v.n_dof for v in fleet)
+    if nb + nv > DENSE_EIGEN_LIMIT:
+        raise InputError(f"coupled_damping solves a dense eigenproblem of {2 * (nb + nv)} "
+                         f"states; at most {2 * DENSE_EIGEN_LIMIT} (use fewer elements).")
+    size = nb + nv
+    k = np.zeros((size, size))
+    m = np.zeros((size, size))
+    c = np.zeros((size, size))
+    k[:nb, :nb], m[:nb, :nb], c[:nb, :nb] = kb.toarray(), mb.toarray(), cb.toarray()
+    start = nb
+    for v, x_front in zip(fleet, xs, strict=True):
+        sl = slice(start, start + v.n_dof)
+        m_v, c_v, k_v = v.internal_matrices()
+        m[sl, sl], c[sl, sl], k[sl, sl] = m_v, c_v, k_v
+        elem, nw, _, _ = bridge.shape_functions((x_front - v.contact_offsets)[:, None])
+        for j in range(v.n_contacts):
+            a = np.zeros(size)
+            a[sl] = v.contact_attachment[j]
+            if elem[j, 0] >= 0:
+                dofs = bridge.element_dofs[elem[j, 0]]
+                ok = dofs >= 0
+                a[dofs[ok]] -= nw[j, 0][ok]
+            k += v.contact_stiffness[j] * np.outer(a, a)
+            c += v.contact_damping[j] * np.outer(a, a)
+        start += v.n_dof
+    _, phi = eigh(kb.toarray(), mb.toarray())
+    phi = phi[:, :n]
+    minv = np.linalg.inv(m)
+    state = np.block([[np.zeros((size, size)), np.eye(size)], [-minv @ k, -minv @ c]])
+    lam, vec = eig(state)
+    keep = lam.imag > 0  # one of each conjugate pair
+    lam, vec = lam[keep], vec[:size, keep]
+    vb = vec[:nb]
+    # modal assurance of each mode's bridge part (complex) with each bare mode
+    mvb = mb.toarray() @ vb
+    num = np.abs(phi.T @ mvb) ** 2
+    den = np.real(np.einsum("ij,ij->j", np.conj(vb), mvb))[None, :]
+    match = num / den
+    ratio = np.zeros(n)
+    freq = np.zeros(n)
+    for i in range(n):
+        j = int(np.argmax(match[i]))
+        ratio[i] = -lam[j].real / abs(lam[j])
+        freq[i] = lam[j].imag / (2 * np.pi)
+    return ratio, freq

@@ -1,0 +1,391 @@
+"""The bridge's mode shapes and damping from a record made on a passing vehicle.
+
+Physics (the paper's Eqs. 16-20, with damping; Yang, Li and Chang, Smart Structures and
+Systems 13(5), 2014): under a moving load, mode n of the bridge carries a free vibration at
+its frequency omega_n, excited at entry and decaying as exp(-xi_n omega_n t); the vehicle
+at x(t) feels it through the mode shape, so the component of its record around omega_n is
+
+    a_n(t) = phi_n(x(t)) exp(-xi_n omega_n t) (C cos omega_n t + D sin omega_n t):
+
+a carrier whose envelope is |phi_n| along the path, whose phase flips by pi at every node
+of phi_n and whose decay is the damping. The carrier's frequency is the coupled one (the
+bridge with the vehicle on it), which the estimators find near the frequency they are
+given.
+
+Two estimators of the shape:
+
+- ``"hilbert"`` (the 2014 paper's): a zero-phase band-pass around the carrier, the
+  analytic signal's envelope, the sign from the carrier's phase (a jump of pi at a node);
+- ``"demodulation"``: least squares of the record on the carrier times a smooth basis of
+  x (the sines sin(k pi x / L), k = 1..K, which vanish at the bridge's ends): a complex
+  amplitude A(x) = sum_k z_k sin(k pi x / L), whose principal real direction is the signed
+  shape. Its band is set by K (the carrier's sidebands up to K pi v / L), not by a filter's
+  transients, which is what keeps it accurate at speed.
+
+Damping (`damping_ratios`): the same least squares with the decay exp(-sigma t) in the
+model and the shape restricted to the mode's parity about midspan (symmetric for odd n,
+antisymmetric for even n, as on a simple or symmetric continuous bridge), so that the
+decay is what breaks the symmetry; xi = sigma / omega_c. The vehicle adds its own damping
+to the coupled system: what is estimated is the coupled system's (`coupled_damping`
+predicts it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..validation import InputError, finite_array, positive, positive_int, uniform_step
+
+__all__ = ["DampingEstimate", "ModeShapes", "damping_ratios", "mac", "mode_shapes"]
+
+#: Estimators of the mode shapes.
+SHAPE_METHODS = ("demodulation", "hilbert")
+
+
+@dataclass(frozen=True, eq=False)
+class ModeShapes:
+    """Mode shapes identified from a record.
+
+    Attributes
+    ----------
+    x : ndarray
+        (n_x,) positions along the bridge (m).
+    shapes : ndarray
+        (n_modes, n_x) signed shapes, normalised to max |phi| = 1 (the sign convention: the
+        first extremum from x = 0 with |phi| > 0.5 is positive).
+    envelope : ndarray
+        (n_modes, n_x) the carrier's amplitude along the bridge (m/s^2, as the record).
+    phase : ndarray
+        (n_modes, n_x) the carrier's phase relative to its mean (rad; a jump of pi at a node).
+    frequencies : ndarray
+        (n_modes,) the carrier frequencies found (Hz): the coupled ones.
+    quality : ndarray
+        (n_modes,) how much the carrier's amplitude along the bridge is one standing shape:
+        (s1^2 - s2^2) / (s1^2 + s2^2) of its in-phase and quadrature parts (1: a single
+        phase with pi jumps at the nodes, as a mode; low where noise, another component or
+        a wrong carrier make it drift).
+    method : str
+        The estimator.
+    """
+
+    x: np.ndarray
+    shapes: np.ndarray
+    envelope: np.ndarray
+    phase: np.ndarray
+    frequencies: np.ndarray
+    quality: np.ndarray
+    method: str
+
+
+@dataclass(frozen=True, eq=False)
+class DampingEstimate:
+    """Damping ratios identified from a record.
+
+    Attributes
+    ----------
+    ratio : ndarray
+        (n_modes,) damping ratio (fraction of critical) of the coupled system's mode; NaN
+        where it could not be estimated.
+    low, high : ndarray
+        (n_modes,) a 95 % interval (from the least-squares profile of the decay rate; it
+        assumes the residual uncorrelated, so it is a lower bound of the uncertainty).
+    frequencies : ndarray
+        (n_modes,) the carrier frequencies (Hz).
+    reason : tuple of str
+        Per mode, "" or why there is no estimate.
+    """
+
+    ratio: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    frequencies: np.ndarray
+    reason: tuple[str, ...]
+
+
+def mac(a, b) -> float:
+    """Modal assurance criterion |a . b|^2 / ((a . a)(b . b)) of two shapes sampled at the
+    same points (1 for shapes equal up to a factor, 0 for orthogonal ones)."""
+    a = np.asarray(a, dtype=float).ravel()
+    b = np.asarray(b, dtype=float).ravel()
+    if a.shape != b.shape:
+        raise InputError(f"mac: shapes of {a.size} and {b.size} points.")
+    den = float(a @ a) * float(b @ b)
+    return float((a @ b) ** 2 / den) if den > 0 else 0.0
+
+
+def _record(time, acceleration, speed, bridge_length, positions):
+    t = finite_array("time", time, ndim=1)
+    a = finite_array("acceleration", acceleration, ndim=1)
+    if a.size != t.size:
+        raise InputError(f"`acceleration` must have one value per time ({t.size}), got {a.size}.")
+    if t.size < 16:
+        raise InputError(f"a record of {t.size} samples is too short (at least 16).")
+    uniform_step(t)
+    length = positive("bridge_length", bridge_length)
+    if positions is None:
+        v = positive("speed", speed)
+        x = v * (t - t[0])
+    else:
+        x = finite_array("positions", positions, ndim=1)
+        if x.size != t.size:
+            raise InputError(f"`positions` must have one value per time ({t.size}), got "
+                             f"{x.size}.")
+    on = (x >= 0.0) & (x <= length)
+    if on.sum() < 16:
+        raise InputError("fewer than 16 samples lie on the bridge (0 <= x <= bridge_length).")
+    return t[on], a[on], x[on], length
+
+
+def _frequencies(frequencies) -> np.ndarray:
+    f = finite_array("frequencies", frequencies, ndim=1)
+    if f.size == 0 or np.any(f <= 0):
+        raise InputError(f"`frequencies` must be positive (Hz), got {f.tolist()}.")
+    return f
+
+
+def _basis(x, length, ks):
+    return np.sin(np.outer(x, ks) * np.pi / length)
+
+
+def _fit(t, a, basis, f, sigma=0.0):
+    """Least squares of a on B_k(x(t)) e^(-sigma t) (cos, sin)(2 pi f t), ``basis`` the
+    (nt, K) B_k along the record: the complex coefficients z_k (A(x) = sum z_k B_k(x):
+    a ~ Re(A e^(-sigma t) e^(-i w t))) and the residual sum of squares (normal equations:
+    2K unknowns, K a handful)."""
+    w = 2 * np.pi * f
+    b = basis * np.exp(-sigma * (t - t[0]))[:, None] if sigma else basis
+    design = np.hstack([b * np.cos(w * t)[:, None], b * np.sin(w * t)[:, None]])
+    gram = design.T @ design
+    rhs = design.T @ a
+    coef = np.linalg.solve(gram, rhs)
+    rss = float(a @ a - rhs @ coef)
+    n = basis.shape[1]
+    return coef[:n] + 1j * coef[n:], max(rss, 0.0)
+
+
+def _bandpass(t, a, f, half_width):
+    from scipy.signal import butter, sosfiltfilt
+
+    fs = 1.0 / (t[1] - t[0])
+    lo, hi = max(f - half_width, 1e-3), min(f + half_width, 0.45 * fs)
+    sos = butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
+    return sosfiltfilt(sos, a)
+
+
+def _standing(z, length, ks) -> tuple[float, float]:
+    """Singular values (s1, s2) of [Re A(x), Im A(x)] along the bridge: a standing mode
+    has one phase (s2 = 0), a carrier at the wrong frequency drifts in phase."""
+    amp = _basis(np.linspace(0.0, length, 65), length, ks) @ z
+    s = np.linalg.svd(np.column_stack([amp.real, amp.imag]), compute_uv=False)
+    return float(s[0]), float(s[1])
+
+
+def _carrier(t, a, x, length, f0, ks, duration):
+    """The carrier frequency near f0 (Hz): on a grid of 0.1/T over +-max(5 %, 3/T), the
+    one whose fitted amplitude is most a standing shape (the largest in-phase energy
+    s1^2 - s2^2, `_standing`; the residual alone barely moves where other components
+    dominate the record), then a parabola through the best three."""
+    span = max(0.05 * f0, 3.0 / duration)
+    step = 0.1 / duration
+    grid = np.arange(f0 - span, f0 + span + 1e-12, step)
+    score = []
+    basis = _basis(x, length, ks)
+    for f in grid:
+        s1, s2 = _standing(_fit(t, a, basis, f)[0], length, ks)
+        score.append(s1 * s1 - s2 * s2)
+    y = -np.array(score)
+    i = int(np.argmin(y))
+    if 0 < i < grid.size - 1:
+        y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+        den = y0 - 2 * y1 + y2
+        if den > 0:
+            return float(grid[i] + 0.5 * (y0 - y2) / den * step)
+    return float(grid[i])
+
+
+def _signed(shape):
+    """Normalised to max |phi| = 1, signed so that the first lobe reaching |phi| > 0.5
+    from x = 0 is positive."""
+    peak = np.max(np.abs(shape))
+    if peak == 0:
+        return shape
+    out = shape / peak
+    first = int(np.argmax(np.abs(out) > 0.5))
+    return out if out[first] > 0 else -out
+
+
+def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positions=None,
+                method: str = "demodulation", n_basis: int | None = None,
+                n_x: int = 101) -> ModeShapes:
+    """The bridge's mode shapes from a record made on a passing vehicle.
+
+    Parameters
+    ----------
+    time : array_like
+        (nt,) uniform sample times (s).
+    acceleration : array_like
+        (nt,) the record (m/s^2): a body response, the contact-point response (better: the
+        vehicle's own frequency removed) or a pair residual (better still: the roughness
+        removed), synchronised by position.
+    speed : float
+        Speed (m/s): positions are speed * (time - time[0]) (the first sample at entry)
+        unless ``positions`` is given.
+    bridge_length : float
+        Length of the bridge (m); samples off it are not used.
+    frequencies : array_like
+        (n_modes,) expected bridge frequencies (Hz), e.g. the FE model's; the carrier is
+        searched within +-5 % (at least 3/T) of each.
+    positions : array_like, optional
+        (nt,) x of the sensor at each sample (m): a speed history, a truck's wheel.
+    method : {"demodulation", "hilbert"}
+        The estimator (module docstring).
+    n_basis : int, optional
+        Sines in the shape's basis (demodulation); default n + 3 for mode n.
+    n_x : int
+        Points of the returned shapes along the bridge.
+
+    Returns
+    -------
+    ModeShapes
+
+    Raises
+    ------
+    InputError
+        A bad input, named.
+
+    Examples
+    --------
+    >>> import numpy as np, driveby as db
+    >>> t = np.arange(0.0, 15.0, 1e-3)
+    >>> a = np.sin(np.pi * 2.0 * t / 30.0) * np.cos(2 * np.pi * 3.9 * t)
+    >>> ms = db.mode_shapes(t, a, 2.0, 30.0, [3.8])
+    >>> round(db.analysis.mac(ms.shapes[0], np.sin(np.pi * ms.x / 30.0)), 6)
+    1.0
+    """
+    if method not in SHAPE_METHODS:
+        raise InputError(f"`method` must be one of {SHAPE_METHODS}, got {method!r}.")
+    t, a, x, length = _record(time, acceleration, speed, bridge_length, positions)
+    f_in = _frequencies(frequencies)
+    n_x = positive_int("n_x", n_x)
+    duration = t[-1] - t[0]
+    grid = np.linspace(0.0, length, n_x)
+    v_mean = (x[-1] - x[0]) / duration if duration > 0 else 0.0
+    shapes, envelopes, phases, found, quality = [], [], [], [], []
+    for n, f0 in enumerate(f_in, start=1):
+        k_max = positive_int("n_basis", n_basis) if n_basis is not None else n + 3
+        ks = np.arange(1, k_max + 1, dtype=float)
+        # the carrier's sidebands reach k_max * v / (2 L) Hz; the band keeps them and a
+        # margin, and drops the vehicle's own frequency and the driving components
+        half = max(1.5 * (k_max + 1) * v_mean / (2 * length), 2.0 / duration)
+        f_c = _carrier(t, a, x, length, f0, ks, duration)
+        if method == "demodulation":  # on the record itself: no filter transients
+            z, _ = _fit(t, a, _basis(x, length, ks), f_c)
+            amp = _basis(grid, length, ks) @ z
+        else:
+            from scipy.signal import hilbert
+
+            band = _bandpass(t, a, f_c, half)
+            zt = np.conj(hilbert(band) * np.exp(-2j * np.pi * f_c * t))  # complex envelope
+            amp = np.interp(grid, x, zt.real) + 1j * np.interp(grid, x, zt.imag)
+        _, s, vt = np.linalg.svd(np.column_stack([amp.real, amp.imag]), full_matrices=False)
+        axis = np.arctan2(vt[0, 1], vt[0, 0])
+        shape = amp.real * vt[0, 0] + amp.imag * vt[0, 1]  # the in-phase (standing) part
+        env = np.abs(amp)
+        ph = np.angle(amp * np.exp(-1j * axis))
+        q = (s[0] ** 2 - s[1] ** 2) / (s[0] ** 2 + s[1] ** 2) if s[0] > 0 else 0.0
+        shapes.append(_signed(shape))
+        envelopes.append(env)
+        phases.append(ph)
+        found.append(f_c)
+        quality.append(max(0.0, min(1.0, q)))
+    return ModeShapes(grid, np.array(shapes), np.array(envelopes), np.array(phases),
+                      np.array(found), np.array(quality), method)
+
+
+def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, positions=None,
+                   n_basis: int | None = None, noise_floor: float = 0.01) -> DampingEstimate:
+    """The damping ratios of the bridge's modes (as coupled with the vehicle) from a record.
+
+    The carrier of mode n is fitted as phi(x) e^(-sigma t) with phi in the sines of the
+    mode's parity about midspan (module docstring); sigma is found by a one-dimensional
+    search of the least-squares residual, xi = sigma / (2 pi f_c).
+
+    Parameters
+    ----------
+    time, acceleration, speed, bridge_length, frequencies, positions
+        As for [mode_shapes][driveby.mode_shapes].
+    n_basis : int, optional
+        Sines of the mode's parity in the basis (default 3).
+    noise_floor : float
+        No estimate where the fitted free vibration has decayed, by the time the vehicle
+        leaves, below this fraction of its initial amplitude (the decay is then not seen
+        across the crossing but only at its start).
+
+    Returns
+    -------
+    DampingEstimate
+
+    Raises
+    ------
+    InputError
+        A bad input, named.
+
+    Examples
+    --------
+    >>> import numpy as np, driveby as db
+    >>> t = np.arange(0.0, 15.0, 1e-3)
+    >>> f, xi = 3.9, 0.005
+    >>> a = (np.sin(np.pi * 2.0 * t / 30.0) * np.exp(-xi * 2 * np.pi * f * t)
+    ...      * np.cos(2 * np.pi * f * t))
+    >>> round(float(db.damping_ratios(t, a, 2.0, 30.0, [3.8]).ratio[0]), 4)
+    0.005
+    """
+    t, a, x, length = _record(time, acceleration, speed, bridge_length, positions)
+    f_in = _frequencies(frequencies)
+    floor = positive("noise_floor", noise_floor)
+    duration = t[-1] - t[0]
+    out = np.full(f_in.size, np.nan)
+    low, high = out.copy(), out.copy()
+    found = np.zeros(f_in.size)
+    reasons = []
+    for i, f0 in enumerate(f_in):
+        n = i + 1
+        m = positive_int("n_basis", n_basis) if n_basis is not None else 3
+        full = np.arange(1, n + 4, dtype=float)
+        f_c = _carrier(t, a, x, length, f0, full, duration)
+        found[i] = f_c
+        # the mode's parity about midspan, from its shape: symmetric (odd k) or not
+        z, _ = _fit(t, a, _basis(x, length, full), f_c)
+        odd = float(np.sum(np.abs(z[0::2]) ** 2)) >= float(np.sum(np.abs(z[1::2]) ** 2))
+        ks = np.arange(1 if odd else 2, 4 * m + 1, 2, dtype=float)[:m]
+        w = 2 * np.pi * f_c
+        # sigma from slightly negative (growth: a wrong carrier) to the rate at which the
+        # amplitude falls to 1e-6 over the record
+        top = np.log(1e6) / duration
+        sig = np.linspace(-0.1 * top, top, 331)
+        basis = _basis(x, length, ks)
+        rss = np.array([_fit(t, a, basis, f_c, s)[1] for s in sig])
+        j = int(np.argmin(rss))
+        best = sig[j]
+        if 0 < j < sig.size - 1:
+            y0, y1, y2 = rss[j - 1], rss[j], rss[j + 1]
+            den = y0 - 2 * y1 + y2
+            if den > 0:
+                best = sig[j] + 0.5 * (y0 - y2) / den * (sig[1] - sig[0])
+        if np.exp(-best * duration) < floor:
+            reasons.append(f"mode {n}: the free vibration decays below {floor:g} of its "
+                           f"initial amplitude before the vehicle leaves (sigma = {best:.3g} "
+                           "1/s): too much damping for this speed")
+            continue
+        if j in (0, sig.size - 1):
+            reasons.append(f"mode {n}: the decay rate lies outside the searched range")
+            continue
+        # a 95 % interval from the profile: (RSS - RSS_min) / s^2 <= 3.84
+        dof = max(a.size - 2 * ks.size - 1, 1)
+        s2 = rss[j] / dof
+        ok = sig[(rss - rss[j]) / s2 <= 3.84]
+        out[i], low[i], high[i] = best / w, ok.min() / w, ok.max() / w
+        reasons.append("")
+    return DampingEstimate(out, low, high, found, tuple(reasons))

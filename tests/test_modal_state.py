@@ -1,0 +1,178 @@
+"""The bridge's mode shapes and damping from a passing vehicle (issue 17, first part):
+checked against the closed form (the moving force on the paper's beam) and the FE model."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import driveby as db
+from driveby import closed_form as cf
+from driveby.analysis import coupled_damping, mac
+
+L = 30.0
+
+
+def _on_bridge(res, i=0):
+    on = res.on_bridge(i)
+    return res.time[on], on
+
+
+@pytest.fixture(scope="module")
+def crossings():
+    """Case 1 bridge and vehicle on a smooth road: undamped at 2 and 10 m/s, Rayleigh 1 %
+    and 2 % at 2, 5 and 10 m/s (coarse default mesh of 20 elements: its first two modes
+    are within 1e-5 of beam theory)."""
+    car = db.presets.case1_vehicle()
+    out = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", db.TimeStepWarning)
+        for z in (0.0, 0.01, 0.02):
+            bridge = db.presets.paper_bridge(damping_ratio=z)
+            for v in ((2.0, 10.0) if z == 0 else (2.0, 5.0, 10.0)):
+                out[z, v] = bridge, db.simulate(bridge, car, v)
+    return out
+
+
+def test_the_closed_form_carrier_is_the_mode_shape():
+    # the moving force on the paper's beam (closed form, Eqs. 16-19): the free vibration of
+    # mode n felt at the force is -D S/(1 - S^2) sin(w_n t) sin(n pi v t / L); the
+    # demodulation recovers sin(n pi x / L) from the contact's deflection, the forced
+    # (driving) components at 0 and 2 n pi v / L left aside by the fit (MAC 1 - 1e-6:
+    # their leakage into the carrier's band over 15 s)
+    bridge = db.presets.paper_bridge()
+    car = db.presets.case1_vehicle()
+    v = 2.0
+    t = np.arange(0.0, L / v, 1e-3)
+    q = cf.bridge_modal_response(bridge, car, v, t, n_modes=2)
+    u = np.einsum("nt,nt->t", q, np.sin(np.arange(1, 3)[:, None] * np.pi * v * t / L))
+    f = np.sqrt(27.5e9 * 0.175 / 1000.0) * (np.arange(1, 3) * np.pi / L) ** 2 / (2 * np.pi)
+    ms = db.mode_shapes(t, u, v, L, f)
+    for n in range(2):
+        exact = np.sin((n + 1) * np.pi * ms.x / L)
+        assert mac(ms.shapes[n], exact) > 1 - 1e-6
+        assert ms.frequencies[n] == pytest.approx(f[n], rel=1e-4)  # the carrier is w_n
+
+
+def test_a_decaying_carrier_gives_its_damping_and_its_shape():
+    # the model of the estimators exactly: phi(x) e^(-xi w t) cos(w t) plus components the
+    # fit must leave aside (a vehicle at 2.1 Hz, a quasi-static drift)
+    t = np.arange(0.0, 15.0, 1e-3)
+    v, f, xi = 2.0, 3.9, 0.008
+    x = v * t
+    a = (np.sin(np.pi * x / L) * np.exp(-xi * 2 * np.pi * f * t) * np.cos(2 * np.pi * f * t)
+         + 0.5 * np.sin(2 * np.pi * 2.1 * t) + 0.2 * np.sin(np.pi * x / L))
+    d = db.damping_ratios(t, a, v, L, [3.8])
+    # the other components leak ~1e-5 into the decay rate over 15 s
+    assert d.ratio[0] == pytest.approx(xi, abs=5e-5) and d.low[0] <= xi <= d.high[0]
+    ms = db.mode_shapes(t, a, v, L, [3.8])
+    # the shape's envelope decays along the crossing, |phi| e^(-xi w x / v), to 5 % at the
+    # exit: four sines represent it to MAC 0.998 (the basis, not the fit, limits it)
+    expected = np.sin(np.pi * ms.x / L) * np.exp(-xi * 2 * np.pi * f * ms.x / v)
+    assert mac(ms.shapes[0], expected) > 0.995
+
+
+@pytest.mark.parametrize("v, record, mode, floor", [
+    (2.0, "contact", 0, 0.999), (2.0, "contact", 1, 0.999), (2.0, "body", 0, 0.999),
+    (10.0, "contact", 0, 0.999), (10.0, "body", 0, 0.999),
+])
+def test_fe_mode_shapes_from_the_vehicle(crossings, v, record, mode, floor):
+    # the paper's Case 1 (FE, smooth road): MAC against the FE eigenvector at the nodes.
+    # The issue asks >= 0.99 (modes 1, 2 at 2 m/s from the contact point, mode 1 from the
+    # body, mode 1 at 10 m/s); measured 0.9999+ with the demodulation (0.999 asserted:
+    # the carrier's frequency drifts ~1 % along the crossing as the vehicle moves)
+    bridge, res = crossings[0.0, v]
+    t, on = _on_bridge(res)
+    rec = res.contact_acceleration[0][on] if record == "contact" else \
+        res.vehicle_acceleration[0][on]
+    if record == "contact":  # recovered from the body response, as a user would
+        rec = db.contact_point_acceleration(t, res.vehicle_acceleration[0][on],
+                                            db.presets.case1_vehicle())
+    ms = db.mode_shapes(t, rec, v, L, bridge.frequencies(2))
+    modal = bridge.modal_analysis(2)
+    fe = np.interp(ms.x, modal.node_positions, modal.vertical_shapes[mode])
+    assert mac(ms.shapes[mode], fe) >= floor
+    assert ms.quality[mode] > 0.95
+
+
+def test_the_hilbert_envelope_is_the_2014_method_and_falls_behind_at_speed(crossings):
+    # the band-pass + Hilbert estimator (the 2014 paper's) on the same records: good at
+    # 2 m/s, behind the demodulation at 10 m/s (the filter's transients and band)
+    out = {}
+    for v in (2.0, 10.0):
+        bridge, res = crossings[0.0, v]
+        t, on = _on_bridge(res)
+        rec = res.contact_acceleration[0][on]
+        fe = np.sin(np.pi * np.linspace(0, L, 101) / L)
+        h = db.mode_shapes(t, rec, v, L, bridge.frequencies(1), method="hilbert")
+        d = db.mode_shapes(t, rec, v, L, bridge.frequencies(1))
+        out[v] = mac(h.shapes[0], fe), mac(d.shapes[0], fe)
+    assert out[2.0][0] > 0.99 and out[10.0][0] > 0.98
+    assert out[10.0][1] > out[10.0][0]
+
+
+def test_a_two_span_bridge_signed_first_mode():
+    # two equal spans: the first mode is antisymmetric (each span a half sine, opposite
+    # signs); the signs are restored across the interior support. MAC >= 0.98 asked.
+    bridge = db.Bridge.continuous([20.0, 20.0], 27.5e9, 0.175, 1000.0, 2.0, 10)
+    car = db.presets.case1_vehicle()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", db.TimeStepWarning)
+        res = db.simulate(bridge, car, 4.0)
+    t, on = _on_bridge(res)
+    ms = db.mode_shapes(t, res.contact_acceleration[0][on], 4.0, 40.0, bridge.frequencies(1))
+    modal = bridge.modal_analysis(1)
+    fe = np.interp(ms.x, modal.node_positions, modal.vertical_shapes[0])
+    assert mac(ms.shapes[0], fe) >= 0.98
+    left, right = ms.shapes[0][ms.x < 20.0], ms.shapes[0][ms.x > 20.0]
+    assert np.sign(left[np.argmax(np.abs(left))]) == -np.sign(right[np.argmax(np.abs(right))])
+
+
+@pytest.mark.parametrize("z, v", [(0.01, 2.0), (0.01, 5.0), (0.01, 10.0), (0.02, 5.0),
+                                  (0.02, 10.0)])
+def test_fe_damping_from_the_vehicle(crossings, z, v):
+    # Rayleigh 1 % / 2 % (modes 1 and 2), smooth road: mode 1 within +-0.2 percentage
+    # points of the coupled system's damping (the vehicle's mass lowers it ~2 % at
+    # midspan: 0.976 % for 1 %; the crossing's average ~0.985 %), which the issue asks
+    bridge, res = crossings[z, v]
+    t, on = _on_bridge(res)
+    d = db.damping_ratios(t, res.contact_acceleration[0][on], v, L, bridge.frequencies(1))
+    coupled = np.mean([coupled_damping(bridge, db.presets.case1_vehicle(), [x], 1)[0][0]
+                       for x in np.linspace(3.0, 27.0, 9)])
+    assert d.reason[0] == ""
+    assert abs(d.ratio[0] - coupled) <= 0.002
+    assert abs(d.ratio[0] - z) <= 0.002
+
+
+def test_the_limit_low_speed_high_damping_is_said_not_hidden(crossings):
+    # at 2 m/s (15 s on the bridge) a 2 % mode 1 decays to exp(-0.02 * 24.3 * 15) = 7e-4 of
+    # its initial amplitude before the vehicle leaves: below the default floor (1 %), the
+    # estimate is refused with the reason (xi < ln(100) / (w T) = 1.26 % here)
+    bridge, res = crossings[0.02, 2.0]
+    t, on = _on_bridge(res)
+    d = db.damping_ratios(t, res.contact_acceleration[0][on], 2.0, L, bridge.frequencies(1))
+    assert np.isnan(d.ratio[0]) and "decays below" in d.reason[0]
+
+
+def test_coupled_damping_of_a_light_vehicle_is_the_bridges():
+    # a 1 kg vehicle changes next to nothing: the Rayleigh ratio of modes 1 and 2 (the
+    # state-space eigenproblem against the ratio the damping was built from) to 1e-6, the
+    # damped frequencies to 5e-5 (the vehicle's 1 kg on a 30 t bridge: ~1.5e-5)
+    bridge = db.presets.paper_bridge(damping_ratio=0.02)
+    ratio, freq = coupled_damping(bridge, db.SprungMass(1.0, 170.0), [15.0], 2)
+    assert ratio == pytest.approx([0.02, 0.02], abs=1e-6)
+    wd = bridge.frequencies(2) * np.sqrt(1 - 0.02**2)
+    assert freq == pytest.approx(wd, rel=5e-5)
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"method": "svd"}, "`method` must be one of"),
+    ({"frequencies": [-1.0]}, "`frequencies` must be positive"),
+    ({"speed": 0.0}, "`speed` must be > 0"),
+])
+def test_bad_input_is_named(kw, message):
+    t = np.arange(0.0, 15.0, 1e-3)
+    args = dict(time=t, acceleration=np.sin(t), speed=2.0, bridge_length=L,
+                frequencies=[3.8]) | kw
+    with pytest.raises(db.InputError, match=message):
+        db.mode_shapes(**args)
