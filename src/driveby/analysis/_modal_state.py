@@ -386,6 +386,8 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         dof = max(a.size - 2 * ks.size - 1, 1)
         s2 = rss[j] / dof
         ok = sig[(rss - rss[j]) / s2 <= 3.84]
-        out[i], low[i], high[i] = best / w, ok.min() / w, ok.max() / w
+        step = sig[1] - sig[0]  # the profile's grid: the interval is no finer than it
+        out[i] = best / w
+        low[i], high[i] = min(ok.min() - step, best) / w, max(ok.max() + step, best) / w
         reasons.append("")
     return DampingEstimate(out, low, high, found, tuple(reasons))
