@@ -42,3 +42,25 @@ def test_the_bad_input_table_quotes_real_messages():
     # messages are f-strings: compare with the placeholders' braces and backticks as written
     missing = [q for q in quoted if q not in source and q.replace("`", "") not in source]
     assert not missing, missing
+
+
+def test_the_readme_tour_runs(tmp_path, monkeypatch):
+    # every python block of the README, in order, in one namespace (the tour builds on
+    # itself): what a user copies must run
+    import re
+    import warnings
+
+    import driveby as db
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert len(blocks) >= 4
+    monkeypatch.chdir(tmp_path)  # res.to_netcdf("run.nc") writes here
+    ns: dict = {}
+    with warnings.catch_warnings():
+        # the tour's runs warn as a user's would (a coarse dt, a spacing near a null)
+        warnings.simplefilter("ignore", db.TimeStepWarning)
+        warnings.simplefilter("ignore", db.PairWarning)
+        for i, block in enumerate(blocks):
+            exec(compile(block, f"README python block {i}", "exec"), ns)
+    assert (tmp_path / "run.nc").is_file()
