@@ -176,3 +176,51 @@ def test_bad_input_is_named(kw, message):
                 frequencies=[3.8]) | kw
     with pytest.raises(db.InputError, match=message):
         db.mode_shapes(**args)
+
+
+def test_several_sensors_fitted_together_see_one_shape():
+    # two sensors 4 m apart feel one free vibration through one shape: the joint fit
+    # recovers it exactly (the model of the estimator), the carrier common to both
+    t = np.arange(0.0, 20.0, 1e-3)
+    x = np.stack([2.0 * t - 4.0, 2.0 * t])  # rear sensor 4 m behind the front one
+    q = np.cos(2 * np.pi * 3.9 * t + 0.3)
+    a = np.where((x >= 0) & (x <= L), np.sin(np.pi * x / L), 0.0) * q
+    ms = db.mode_shapes(t, a, 2.0, L, [3.8], positions=x)
+    assert mac(ms.shapes[0], np.sin(np.pi * ms.x / L)) > 1 - 1e-9
+    with pytest.raises(db.InputError, match="hilbert estimator takes one record"):
+        db.mode_shapes(t, a, 2.0, L, [3.8], positions=x, method="hilbert")
+    with pytest.raises(db.InputError, match="need their `positions`"):
+        db.mode_shapes(t, a, 2.0, L, [3.8])
+
+
+def test_a_trucks_axles_as_sensors():
+    # VBI-2D's two-axle truck (12.3 t) built from parts, smooth road, 5 m/s: each axle's
+    # contact-point record (positions: its wheel's x) and the axles fitted together give
+    # mode 1 with MAC >= 0.98 (issue 17), once the carrier follows the coupled frequency
+    # along the crossing (a 12 t truck moves it by ~10 %: `carrier`); without it the
+    # carrier is sought near the bare frequency and missed
+    bridge = db.presets.paper_bridge()
+    truck = db.Truck.preset("vbi2d-2axle-E01")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", db.TimeStepWarning)
+        res = db.simulate(bridge, truck, 5.0, start="approach", approach_length=1.0)
+    front = res.front_contact_x[0]
+    grid = np.linspace(front.min(), front.max(), 61)
+    path = db.coupled_frequencies(bridge, truck, grid[None, :], 1)[:, 0]
+    carrier = np.interp(front, grid, path)[None, :]
+    modal = bridge.modal_analysis(1)
+    fe = np.interp(np.linspace(0, L, 101), modal.node_positions, modal.vertical_shapes[0])
+    for j in range(truck.n_contacts):
+        ms = db.mode_shapes(res.time, res.contact_acceleration[j], 5.0, L,
+                            bridge.frequencies(1), positions=res.contact_x[j], carrier=carrier)
+        assert mac(ms.shapes[0], fe) >= 0.98
+    joint = db.mode_shapes(res.time, res.contact_acceleration, 5.0, L, bridge.frequencies(1),
+                           positions=res.contact_x, carrier=carrier)
+    assert mac(joint.shapes[0], fe) >= 0.98
+    assert joint.frequencies[0] == pytest.approx(path.mean(), rel=0.02)
+    blind = db.mode_shapes(res.time, res.contact_acceleration, 5.0, L, bridge.frequencies(1),
+                           positions=res.contact_x)
+    assert mac(blind.shapes[0], fe) < 0.5
+    with pytest.raises(db.InputError, match="`carrier` must be"):
+        db.mode_shapes(res.time, res.contact_acceleration, 5.0, L, bridge.frequencies(1),
+                       positions=res.contact_x, carrier=carrier[:, :10])

@@ -116,26 +116,53 @@ def mac(a, b) -> float:
 
 
 def _record(time, acceleration, speed, bridge_length, positions):
+    """The samples on the bridge: times, values, positions (stacked over sensors for a
+    (n_sensors, nt) record), the length, the index of each sample in ``time`` and the
+    number of sensors."""
     t = finite_array("time", time, ndim=1)
-    a = finite_array("acceleration", acceleration, ndim=1)
-    if a.size != t.size:
-        raise InputError(f"`acceleration` must have one value per time ({t.size}), got {a.size}.")
+    a = finite_array("acceleration", acceleration)
+    if a.ndim not in (1, 2) or a.shape[-1] != t.size:
+        raise InputError(f"`acceleration` must be (nt,) or (n_sensors, nt) with nt = {t.size}, "
+                         f"got shape {a.shape}.")
     if t.size < 16:
         raise InputError(f"a record of {t.size} samples is too short (at least 16).")
     uniform_step(t)
     length = positive("bridge_length", bridge_length)
+    a2 = np.atleast_2d(a)
     if positions is None:
+        if a.ndim == 2:
+            raise InputError("several sensors need their `positions` ((n_sensors, nt), m).")
         v = positive("speed", speed)
-        x = v * (t - t[0])
+        x2 = (v * (t - t[0]))[None, :]
     else:
-        x = finite_array("positions", positions, ndim=1)
-        if x.size != t.size:
-            raise InputError(f"`positions` must have one value per time ({t.size}), got "
-                             f"{x.size}.")
-    on = (x >= 0.0) & (x <= length)
+        x2 = np.atleast_2d(finite_array("positions", positions))
+        if x2.shape != a2.shape:
+            raise InputError(f"`positions` must have the shape of `acceleration` {a.shape}, "
+                             f"got {np.shape(positions)}.")
+    on = (x2 >= 0.0) & (x2 <= length)
     if on.sum() < 16:
         raise InputError("fewer than 16 samples lie on the bridge (0 <= x <= bridge_length).")
-    return t[on], a[on], x[on], length
+    idx = np.concatenate([np.flatnonzero(row) for row in on])
+    return (np.concatenate([t[row] for row in on]), a2[on], x2[on], length, idx, a2.shape[0])
+
+
+def _drifts(carrier, idx, t, n_modes):
+    """Per mode, the carrier's phase drift 2 pi int (f(t) - mean f) dt (rad) at the used
+    samples and its mean (Hz), from the expected frequency at each time (``carrier``
+    (n_modes, nt), Hz); or (None, None)."""
+    if carrier is None:
+        return [(None, None)] * n_modes
+    c = finite_array("carrier", carrier, ndim=2)
+    if c.shape != (n_modes, t.size):
+        raise InputError(f"`carrier` must be (n_modes, nt) = ({n_modes}, {t.size}) Hz, got "
+                         f"{c.shape}.")
+    dt = t[1] - t[0]
+    out = []
+    for row in c:
+        mean = float(row[idx].mean())
+        phase = 2 * np.pi * dt * np.cumsum(row - mean)
+        out.append((phase[idx], mean))
+    return out
 
 
 def _frequencies(frequencies) -> np.ndarray:
@@ -149,14 +176,14 @@ def _basis(x, length, ks):
     return np.sin(np.outer(x, ks) * np.pi / length)
 
 
-def _fit(t, a, basis, f, sigma=0.0):
+def _fit(t, a, basis, f, sigma=0.0, drift=None):
     """Least squares of a on B_k(x(t)) e^(-sigma t) (cos, sin)(2 pi f t), ``basis`` the
     (nt, K) B_k along the record: the complex coefficients z_k (A(x) = sum z_k B_k(x):
     a ~ Re(A e^(-sigma t) e^(-i w t))) and the residual sum of squares (normal equations:
     2K unknowns, K a handful)."""
-    w = 2 * np.pi * f
-    b = basis * np.exp(-sigma * (t - t[0]))[:, None] if sigma else basis
-    design = np.hstack([b * np.cos(w * t)[:, None], b * np.sin(w * t)[:, None]])
+    phase = 2 * np.pi * f * t if drift is None else 2 * np.pi * f * t + drift
+    b = basis * np.exp(-sigma * (t - t.min()))[:, None] if sigma else basis
+    design = np.hstack([b * np.cos(phase)[:, None], b * np.sin(phase)[:, None]])
     gram = design.T @ design
     rhs = design.T @ a
     coef = np.linalg.solve(gram, rhs)
@@ -182,7 +209,7 @@ def _standing(z, length, ks) -> tuple[float, float]:
     return float(s[0]), float(s[1])
 
 
-def _carrier(t, a, x, length, f0, ks, duration):
+def _carrier(t, a, x, length, f0, ks, duration, drift=None):
     """The carrier frequency near f0 (Hz): on a grid of 0.1/T over +-max(5 %, 3/T), the
     one whose fitted amplitude is most a standing shape (the largest in-phase energy
     s1^2 - s2^2, `_standing`; the residual alone barely moves where other components
@@ -193,7 +220,7 @@ def _carrier(t, a, x, length, f0, ks, duration):
     score = []
     basis = _basis(x, length, ks)
     for f in grid:
-        s1, s2 = _standing(_fit(t, a, basis, f)[0], length, ks)
+        s1, s2 = _standing(_fit(t, a, basis, f, drift=drift)[0], length, ks)
         score.append(s1 * s1 - s2 * s2)
     y = -np.array(score)
     i = int(np.argmin(y))
@@ -218,7 +245,7 @@ def _signed(shape):
 
 def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positions=None,
                 method: str = "demodulation", n_basis: int | None = None,
-                n_x: int = 101) -> ModeShapes:
+                n_x: int = 101, carrier=None) -> ModeShapes:
     """The bridge's mode shapes from a record made on a passing vehicle.
 
     Parameters
@@ -228,7 +255,11 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
     acceleration : array_like
         (nt,) the record (m/s^2): a body response, the contact-point response (better: the
         vehicle's own frequency removed) or a pair residual (better still: the roughness
-        removed), synchronised by position.
+        removed), synchronised by position. Or (n_sensors, nt): several sensors at once
+        (a truck's axles, connected vehicles), each at its own ``positions`` row; they
+        see one free vibration, so the demodulation fits them together with one shape
+        and one carrier (sensors at different x at the same time separate the shape
+        from the carrier's slow changes).
     speed : float
         Speed (m/s): positions are speed * (time - time[0]) (the first sample at entry)
         unless ``positions`` is given.
@@ -238,13 +269,20 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         (n_modes,) expected bridge frequencies (Hz), e.g. the FE model's; the carrier is
         searched within +-5 % (at least 3/T) of each.
     positions : array_like, optional
-        (nt,) x of the sensor at each sample (m): a speed history, a truck's wheel.
+        (nt,) or (n_sensors, nt) x of each sensor at each sample (m): a speed history, a
+        truck's wheels. Required for several sensors.
     method : {"demodulation", "hilbert"}
         The estimator (module docstring).
     n_basis : int, optional
         Sines in the shape's basis (demodulation); default n + 3 for mode n.
     n_x : int
         Points of the returned shapes along the bridge.
+    carrier : array_like, optional
+        (n_modes, nt) the expected carrier frequency at each sample (Hz): the coupled
+        frequency along the crossing, which a heavy vehicle moves by several percent
+        (`coupled_frequencies` at the vehicle's positions). Its variation about its mean
+        is followed, and the carrier is searched near its mean (+-5 %, at least 3/T)
+        instead of near ``frequencies``. Default: constant, near ``frequencies``.
 
     Returns
     -------
@@ -266,12 +304,18 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
     """
     if method not in SHAPE_METHODS:
         raise InputError(f"`method` must be one of {SHAPE_METHODS}, got {method!r}.")
-    t, a, x, length = _record(time, acceleration, speed, bridge_length, positions)
+    t_all = finite_array("time", time, ndim=1)
+    t, a, x, length, idx, n_sensors = _record(time, acceleration, speed, bridge_length,
+                                              positions)
+    if n_sensors > 1 and method == "hilbert":
+        raise InputError("the hilbert estimator takes one record; several sensors are fitted "
+                         "together by the demodulation.")
     f_in = _frequencies(frequencies)
+    drifts = _drifts(carrier, idx, t_all, f_in.size)
     n_x = positive_int("n_x", n_x)
-    duration = t[-1] - t[0]
+    duration = t.max() - t.min()
     grid = np.linspace(0.0, length, n_x)
-    v_mean = (x[-1] - x[0]) / duration if duration > 0 else 0.0
+    v_mean = length / duration if duration > 0 else 0.0  # the path's mean speed on the bridge
     shapes, envelopes, phases, found, quality = [], [], [], [], []
     for n, f0 in enumerate(f_in, start=1):
         k_max = positive_int("n_basis", n_basis) if n_basis is not None else n + 3
@@ -279,15 +323,17 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         # the carrier's sidebands reach k_max * v / (2 L) Hz; the band keeps them and a
         # margin, and drops the vehicle's own frequency and the driving components
         half = max(1.5 * (k_max + 1) * v_mean / (2 * length), 2.0 / duration)
-        f_c = _carrier(t, a, x, length, f0, ks, duration)
+        drift, mean = drifts[n - 1]
+        f_c = _carrier(t, a, x, length, f0 if mean is None else mean, ks, duration, drift)
         if method == "demodulation":  # on the record itself: no filter transients
-            z, _ = _fit(t, a, _basis(x, length, ks), f_c)
+            z, _ = _fit(t, a, _basis(x, length, ks), f_c, drift=drift)
             amp = _basis(grid, length, ks) @ z
         else:
             from scipy.signal import hilbert
 
             band = _bandpass(t, a, f_c, half)
-            zt = np.conj(hilbert(band) * np.exp(-2j * np.pi * f_c * t))  # complex envelope
+            phase = 2 * np.pi * f_c * t + (0.0 if drift is None else drift)
+            zt = np.conj(hilbert(band) * np.exp(-1j * phase))  # the complex envelope
             amp = np.interp(grid, x, zt.real) + 1j * np.interp(grid, x, zt.imag)
         _, s, vt = np.linalg.svd(np.column_stack([amp.real, amp.imag]), full_matrices=False)
         axis = np.arctan2(vt[0, 1], vt[0, 0])
@@ -305,7 +351,8 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
 
 
 def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, positions=None,
-                   n_basis: int | None = None, noise_floor: float = 0.01) -> DampingEstimate:
+                   n_basis: int | None = None, noise_floor: float = 0.01,
+                   carrier=None) -> DampingEstimate:
     """The damping ratios of the bridge's modes (as coupled with the vehicle) from a record.
 
     The carrier of mode n is fitted as phi(x) e^(-sigma t) with phi in the sines of the
@@ -314,7 +361,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
 
     Parameters
     ----------
-    time, acceleration, speed, bridge_length, frequencies, positions
+    time, acceleration, speed, bridge_length, frequencies, positions, carrier
         As for [mode_shapes][driveby.mode_shapes].
     n_basis : int, optional
         Sines of the mode's parity in the basis (default 3).
@@ -342,10 +389,12 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
     >>> round(float(db.damping_ratios(t, a, 2.0, 30.0, [3.8]).ratio[0]), 4)
     0.005
     """
-    t, a, x, length = _record(time, acceleration, speed, bridge_length, positions)
+    t_all = finite_array("time", time, ndim=1)
+    t, a, x, length, idx, _ = _record(time, acceleration, speed, bridge_length, positions)
     f_in = _frequencies(frequencies)
+    drifts = _drifts(carrier, idx, t_all, f_in.size)
     floor = positive("noise_floor", noise_floor)
-    duration = t[-1] - t[0]
+    duration = t.max() - t.min()
     out = np.full(f_in.size, np.nan)
     low, high = out.copy(), out.copy()
     found = np.zeros(f_in.size)
@@ -354,10 +403,11 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         n = i + 1
         m = positive_int("n_basis", n_basis) if n_basis is not None else 3
         full = np.arange(1, n + 4, dtype=float)
-        f_c = _carrier(t, a, x, length, f0, full, duration)
+        drift, mean = drifts[i]
+        f_c = _carrier(t, a, x, length, f0 if mean is None else mean, full, duration, drift)
         found[i] = f_c
         # the mode's parity about midspan, from its shape: symmetric (odd k) or not
-        z, _ = _fit(t, a, _basis(x, length, full), f_c)
+        z, _ = _fit(t, a, _basis(x, length, full), f_c, drift=drift)
         odd = float(np.sum(np.abs(z[0::2]) ** 2)) >= float(np.sum(np.abs(z[1::2]) ** 2))
         ks = np.arange(1 if odd else 2, 4 * m + 1, 2, dtype=float)[:m]
         w = 2 * np.pi * f_c
@@ -366,7 +416,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         top = np.log(1e6) / duration
         sig = np.linspace(-0.1 * top, top, 331)
         basis = _basis(x, length, ks)
-        rss = np.array([_fit(t, a, basis, f_c, s)[1] for s in sig])
+        rss = np.array([_fit(t, a, basis, f_c, s, drift)[1] for s in sig])
         j = int(np.argmin(rss))
         best = sig[j]
         if 0 < j < sig.size - 1:
