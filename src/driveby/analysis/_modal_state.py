@@ -222,14 +222,19 @@ def _carrier(t, a, x, length, f0, ks, duration, drift=None):
     for f in grid:
         s1, s2 = _standing(_fit(t, a, basis, f, drift=drift)[0], length, ks)
         score.append(s1 * s1 - s2 * s2)
-    y = -np.array(score)
+    return _grid_minimum(grid, -np.array(score))[0]
+
+
+def _grid_minimum(grid, y) -> tuple[float, int]:
+    """The minimum of y on a uniform grid, refined by a parabola through the best three
+    points (the grid point at an end or where y is not convex there), and its index."""
     i = int(np.argmin(y))
     if 0 < i < grid.size - 1:
         y0, y1, y2 = y[i - 1], y[i], y[i + 1]
         den = y0 - 2 * y1 + y2
         if den > 0:
-            return float(grid[i] + 0.5 * (y0 - y2) / den * step)
-    return float(grid[i])
+            return float(grid[i] + 0.5 * (y0 - y2) / den * (grid[1] - grid[0])), i
+    return float(grid[i]), i
 
 
 def _signed(shape):
@@ -417,13 +422,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         sig = np.linspace(-0.1 * top, top, 331)
         basis = _basis(x, length, ks)
         rss = np.array([_fit(t, a, basis, f_c, s, drift)[1] for s in sig])
-        j = int(np.argmin(rss))
-        best = sig[j]
-        if 0 < j < sig.size - 1:
-            y0, y1, y2 = rss[j - 1], rss[j], rss[j + 1]
-            den = y0 - 2 * y1 + y2
-            if den > 0:
-                best = sig[j] + 0.5 * (y0 - y2) / den * (sig[1] - sig[0])
+        best, j = _grid_minimum(sig, rss)
         if np.exp(-best * duration) < floor:
             reasons.append(f"mode {n}: the free vibration decays below {floor:g} of its "
                            f"initial amplitude before the vehicle leaves (sigma = {best:.3g} "
