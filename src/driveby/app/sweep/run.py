@@ -199,8 +199,8 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
     rng = np.random.default_rng([point["seed"], point["point"]])
 
     def measured(res: Record, i):
-        assert res.position is not None
-        t, a, x = res.time, res.acceleration[i], res.position[i]
+        # a run's records always carry the front contact's x (Record.position)
+        t, a, x = res.time, res.acceleration[i], np.asarray(res.position)[i]
         if sensor is None:
             return t, a, x
         if sampled:  # filtered and sampled already: the noise, from the point's seed
