@@ -99,7 +99,7 @@ def test_modal_kernel_equals_the_banded_one(monkeypatch, kind):
         offsets = [0.0, 4.0]
     roads = [db.RoadProfile.iso8608("B", seed=s) for s in range(3)]
     system = db.solver.assemble(bridge, vehicles, 6.0, offsets, roads)
-    assert batch_module.modal_basis(system) is not None  # the modal path applies
+    assert db.solver._system.modal_basis(system) is not None  # the modal path applies
     runs = {}
     for modal in (True, False):
         monkeypatch.setattr(batch_module, "MODAL", modal)
@@ -115,7 +115,7 @@ def test_modal_basis_refuses_a_damping_its_modes_do_not_diagonalise():
     # used (None), while the bridge's own Rayleigh damping is diagonal in them
     from types import SimpleNamespace
 
-    from driveby.solver._batch import modal_basis
+    from driveby.solver._system import modal_basis
 
     bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 8, damping_ratio=0.02)
     system = db.solver.assemble(bridge, db.SprungMass(1000.0, 170e3), 4.0,
@@ -142,3 +142,43 @@ def test_what_is_kept_is_what_a_full_run_records(setting):
 
 
 KEEP_BOTH = ("vehicle_acceleration", "vehicle_displacement")
+
+
+@pytest.mark.parametrize("kind", ["damped, rough", "truck, approach", "continuous, quarter car"])
+def test_a_single_run_steps_in_modal_coordinates_as_the_banded_kernel(monkeypatch, kind):
+    # simulate picks the modal kernel where the bridge's damping is classical; every
+    # history it returns equals the banded single-road kernel's to round-off: measured
+    # 1e-10 (vehicle, contacts) to 4e-8 (the bridge's DOF accelerations of a truck run,
+    # the highest modes' round-off through Phi); 1e-7 of each history's peak asserted
+    from driveby.solver import _simulate
+
+    if kind == "damped, rough":
+        bridge = db.presets.paper_bridge(damping_ratio=0.02)
+        vehicle, speed = db.presets.case1_vehicle(), 5.0
+        kw = {"road": db.RoadProfile.iso8608("B", seed=1)}
+    elif kind == "truck, approach":
+        bridge, vehicle, speed = db.presets.paper_bridge(), db.Truck.preset("vbi2d-2axle-E01"), 10.0
+        kw = {"start": "approach", "approach_length": 2.0}
+    else:
+        bridge = db.Bridge.continuous([20.0, 25.0], 3e10, 0.9, 5000.0, 1.5, 8, damping_ratio=0.01)
+        vehicle, speed = db.QuarterCar(500.0, 60.0, 90e3, 1e3, 8e5, 50.0), 5.0
+        kw = {"road": db.RoadProfile.iso8608("C", seed=3)}
+    assert db.solver._system.modal_basis(
+        db.solver.assemble(bridge, vehicle, speed, roads=[kw.get("road", db.RoadProfile.smooth())],
+                           options=db.RunOptions(**{k: v for k, v in kw.items() if k != "road"}))
+    ) is not None
+    monkeypatch.setattr(_simulate, "MODAL", False)
+    banded = db.simulate(bridge, vehicle, speed, **kw)
+    monkeypatch.setattr(_simulate, "MODAL", True)
+    modal = db.simulate(bridge, vehicle, speed, **kw)
+    for name in ("vehicle_acceleration", "vehicle_displacement", "contact_force",
+                 "contact_displacement", "contact_velocity", "contact_acceleration",
+                 "bridge_dof_displacement", "bridge_dof_acceleration"):
+        a, b = getattr(banded, name), getattr(modal, name)
+        assert np.max(np.abs(a - b)) <= 1e-7 * np.max(np.abs(a)), name
+    for i, states in enumerate(banded.vehicle_states):
+        assert np.max(np.abs(states.acceleration - modal.vehicle_states[i].acceleration)) <= \
+            1e-7 * np.max(np.abs(states.acceleration))
+    x = bridge.midspans[0]
+    m0, m1 = banded.bending_moment(x), modal.bending_moment(x)
+    assert np.max(np.abs(m0 - m1)) <= 1e-7 * np.max(np.abs(m0))

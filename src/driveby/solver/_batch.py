@@ -22,8 +22,18 @@ from ..model._road import RoadProfile, derivatives_of_many
 from ..model._vehicles import GRAVITY, Vehicle, convoy
 from ..validation import InputError, positive_int
 from ._response import BatchResult
-from ._system import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start, assemble
+from ._system import (
+    DEFAULT_MEMORY_LIMIT,
+    DEFAULT_TIME_LIMIT,
+    RunOptions,
+    Start,
+    assemble,
+    modal_basis,
+)
 from ._threads import single_threaded_blas
+
+#: Use the modal batch kernel where it applies (`modal_basis`); a switch for tests.
+MODAL = True
 
 __all__ = ["KEEPABLE", "simulate_batch"]
 
@@ -111,7 +121,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
     if len(roads) == 1:  # one road: the single-road kernel (faster than a column of one)
         return _one_road(system, roads[0], keep, reduce)
     nt, nc = system.time.size, system.contact_vehicle.size
-    modes = modal_basis(system) if MODAL else None
+    modes = modal_basis(system) if MODAL else None  # the modal kernel where it applies
     serial: Any
     parallel: Any
     if modes is None:
@@ -162,7 +172,8 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                     state[:, :nb] = state[:, :nb] @ modes[3].T
             args = (system.matrices, *bridge_args, rr, rp, u0, ud0, udd0, body, acc, disp)
             if min(n_threads, n) == 1:
-                serial(*args)
+                serial(*args, *(() if modes is None else (np.zeros((3, 0, 0)),
+                                                           np.zeros((6, 0, 0)), 0, nt)))
             else:
                 parallel(*args, min(n_threads, n))
             for name, hist in (("vehicle acceleration", acc), ("vehicle displacement", disp)):
@@ -220,49 +231,3 @@ def _one_road(system, road: RoadProfile, keep: Sequence[str],
                        vehicle_displacement=hist["vehicle_displacement"]
                        if "vehicle_displacement" in keep else None,
                        reduced=reduced, n_roads=1)
-
-
-#: Use the modal batch kernel where it applies (``modal_basis``); a switch for tests.
-MODAL = True
-#: Largest bridge (DOFs) integrated in modal coordinates: the dense modes cost
-#: O(n_dof^2) memory and O(n_dof^3) once to compute.
-MODAL_LIMIT = 600
-
-
-def modal_basis(system) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """The bridge's modes for the modal batch kernel, or None where it does not apply.
-
-    Returns (Phi, d, c, Phi^T M_b): the modes of (A_b, M_b) as columns (all of them:
-    an exact change of coordinates), diag(Phi^T A_b Phi), diag(Phi^T C_b Phi), and the
-    map of physical bridge DOFs to modal coordinates. None for a rigid bridge, more than
-    ``MODAL_LIMIT`` bridge DOFs, or a damping the modes do not diagonalise (off-diagonal
-    Phi^T C_b Phi above 1e-10 of its diagonal).
-    """
-    from scipy.linalg import eigh
-
-    s = system.matrices
-    nb = system.n_bridge_dof
-    if nb == 0 or nb > MODAL_LIMIT:
-        return None
-
-    def dense(band: np.ndarray, symmetric: bool) -> np.ndarray:
-        out = np.zeros((nb, nb))
-        for d in range(band.shape[0]):
-            idx = np.arange(nb - d)
-            out[idx + d, idx] = band[d, :nb - d]
-            if symmetric and d:
-                out[idx, idx + d] = band[d, :nb - d]
-        return out
-
-    lower = dense(s.chol, symmetric=False)
-    a_b = lower @ lower.T
-    m_b, c_b = dense(s.mband, True), dense(s.cband, True)
-    lam, phi = eigh(a_b, m_b)
-    cm = phi.T @ c_b @ phi
-    diag = np.diag(cm).copy()
-    off = cm - np.diag(diag)
-    if np.any(c_b) and np.max(np.abs(off)) > 1e-10 * max(np.max(np.abs(diag)), 1e-300):
-        return None
-    if not np.any(c_b):
-        diag[:] = 0.0
-    return (np.ascontiguousarray(phi), lam, diag, np.ascontiguousarray(phi.T @ m_b))

@@ -16,6 +16,7 @@ from ._steps import (
     band_matvec,
     chol_solve,
     contact_kappa,
+    contact_kinematics,
     coupling,
     dimensions,
     known_contact_load,
@@ -54,9 +55,8 @@ def _contact_outputs(m, nb, u, ud, udd, s, rr, rp, rpp, out_uc, out_vc, out_ac, 
                     sl += s.ns[j, m, q] * u[d]
                     sld += s.ns[j, m, q] * ud[d]
                     cu += s.nss[j, m, q] * u[d]
-        uc = w + rr[j, m]
-        vc = wd + v * sl + v * rp[j, m]
-        ac = wdd + 2.0 * v * sld + v * v * cu + a * sl + v * v * rpp[j, m] + a * rp[j, m]
+        uc, vc, ac = contact_kinematics(w, wd, wdd, sl, sld, cu, rr[j, m], rp[j, m],
+                                        rpp[j, m], v, a)
         qa = 0.0
         qad = 0.0
         for k in range(nv):

@@ -76,7 +76,98 @@ def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
 
 
 @njit(cache=True)
-def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp):
+def _record_state(out_state, m, u, ud, udd):
+    """The whole state of realization 0 (its modal bridge rows, then the vehicles') at step
+    m into ``out_state`` (3, nt, n_dof): u, u', u'' of a single run; nothing when it has no
+    time axis."""
+    if out_state.shape[1] > m:
+        for i in range(u.shape[0]):
+            out_state[0, m, i] = u[i, 0]
+            out_state[1, m, i] = ud[i, 0]
+            out_state[2, m, i] = udd[i, 0]
+
+
+@njit(cache=True)
+def _record_contacts(out_contact, s, phi, m, u, ud, udd):
+    """The bridge under each contact at step m, for realization 0: deflection, its rate and
+    acceleration, slope, slope rate and curvature (``out_contact`` (6, n_contacts, nt);
+    nothing when it has no time axis), from the modal state (the element's four DOFs by
+    Phi)."""
+    if out_contact.shape[2] <= m:
+        return
+    nb = phi.shape[1]
+    for j in range(s.kc.size):
+        w = wd = wdd = sl = sld = cu = 0.0
+        e = s.elem[j, m]
+        if e >= 0:
+            for q in range(4):
+                d = s.edofs[e, q]
+                if d >= 0:
+                    x = xd = xdd = 0.0
+                    for i in range(nb):
+                        p = phi[d, i]
+                        x += p * u[i, 0]
+                        xd += p * ud[i, 0]
+                        xdd += p * udd[i, 0]
+                    nw, ns, nss = s.nw[j, m, q], s.ns[j, m, q], s.nss[j, m, q]
+                    w += nw * x
+                    wd += nw * xd
+                    wdd += nw * xdd
+                    sl += ns * x
+                    sld += ns * xd
+                    cu += nss * x
+        out_contact[0, j, m] = w
+        out_contact[1, j, m] = wd
+        out_contact[2, j, m] = wdd
+        out_contact[3, j, m] = sl
+        out_contact[4, j, m] = sld
+        out_contact[5, j, m] = cu
+
+
+@njit(cache=True)
+def _pass_a_one(coef, u, ud, udd, cmod, inv_d, on, nwm, pjm, hcb, rb, dsum, g):
+    """Pass A of `_chunk` for one realization, the same sums in the same order (so the
+    same numbers): the modes' effective loads y0 = rb, then N_j^T hc and P_j y0."""
+    a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
+    nb = inv_d.size
+    for i in range(nb):
+        x, xd, xdd = u[i, 0], ud[i, 0], udd[i, 0]
+        hc_i = a1 * x + a4 * xd + a5 * xdd
+        hcb[i] = hc_i
+        rb[i, 0] = (a0 * x + a2 * xd + a3 * xdd + cmod[i] * hc_i) * inv_d[i]
+    for j in range(on.size):
+        if on[j]:
+            acc_d = 0.0
+            acc_g = 0.0
+            for i in range(nb):
+                acc_d += nwm[j, i] * hcb[i]
+                acc_g += pjm[j, i] * rb[i, 0]
+            dsum[j, 0] = acc_d
+            g[j, 0] = acc_g
+
+
+@njit(cache=True)
+def _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb):
+    """Pass B of `_chunk` for one realization (same sums, same order): the contacts'
+    loads through A_b^-1, then Newmark's update of the modes."""
+    a0, a2, a3, a6, a7 = coef[0], coef[2], coef[3], coef[6], coef[7]
+    nb = inv_d.size
+    for j in range(on.size):
+        if on[j]:
+            f = load[j, 0]
+            for i in range(nb):
+                rb[i, 0] += nwm[j, i] * inv_d[i] * f
+    for i in range(nb):
+        x_new = rb[i, 0]
+        acc_new = a0 * (x_new - u[i, 0]) - a2 * ud[i, 0] - a3 * udd[i, 0]
+        ud[i, 0] = ud[i, 0] + a6 * udd[i, 0] + a7 * acc_new
+        udd[i, 0] = acc_new
+        u[i, 0] = x_new
+
+
+@njit(cache=True)
+def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
+           out_state, out_contact, first, last):
     # The step of ``_batch_kernel`` with the bridge diagonal, arranged so that each mode's
     # row is read twice a step and written once (the bridge is most of the state):
     #   pass A, mode by mode: y0 = (h_m + c h_c) / d and its sums under the contacts,
@@ -96,32 +187,39 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
     load = np.zeros((nc, nr))  # the contacts' loads on the bridge, then load + force
     dsum = np.zeros((nc, nr))  # N_j^T hc of the bridge
     hci = np.empty(nr)
+    hcb = np.empty(nb)  # the bridge's damping history of one realization
     nwm = np.zeros((nc, nb))
     pjm = np.zeros((nc, nb))
     inv_d = 1.0 / dvec
-    record_cols(out_acc, out_disp, lo, 0, u, udd, nb, body)
-    for n in range(nt - 1):
+    if first == 0:
+        record_cols(out_acc, out_disp, lo, 0, u, udd, nb, body)
+        _record_state(out_state, 0, u, ud, udd)
+        _record_contacts(out_contact, s, phi, 0, u, ud, udd)
+    for n in range(first, min(last, nt) - 1):
         m = n + 1
         _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv)
         for j in range(nc):
             for r in range(nr):
                 dsum[j, r] = 0.0
                 g[j, r] = 0.0
-        for i in range(nb):  # pass A: M_b = I, C_b = diag(cmod), A_b = diag(dvec)
-            c = cmod[i]
-            di = inv_d[i]
-            for r in range(nr):
-                x, xd, xdd = u[i, r], ud[i, r], udd[i, r]
-                hc_ir = a1 * x + a4 * xd + a5 * xdd
-                hci[r] = hc_ir
-                rb[i, r] = (a0 * x + a2 * xd + a3 * xdd + c * hc_ir) * di
-            for j in range(nc):
-                if on[j]:
-                    w = nwm[j, i]
-                    p = pjm[j, i]
-                    for r in range(nr):
-                        dsum[j, r] += w * hci[r]
-                        g[j, r] += p * rb[i, r]
+        if nr == 1:  # one realization: loops over the modes alone (vectorised)
+            _pass_a_one(coef, u, ud, udd, cmod, inv_d, on, nwm, pjm, hcb, rb, dsum, g)
+        else:
+            for i in range(nb):  # pass A: M_b = I, C_b = diag(cmod), A_b = diag(dvec)
+                c = cmod[i]
+                di = inv_d[i]
+                for r in range(nr):
+                    x, xd, xdd = u[i, r], ud[i, r], udd[i, r]
+                    hc_ir = a1 * x + a4 * xd + a5 * xdd
+                    hci[r] = hc_ir
+                    rb[i, r] = (a0 * x + a2 * xd + a3 * xdd + c * hc_ir) * di
+                for j in range(nc):
+                    if on[j]:
+                        w = nwm[j, i]
+                        p = pjm[j, i]
+                        for r in range(nr):
+                            dsum[j, r] += w * hci[r]
+                            g[j, r] += p * rb[i, r]
         effective_cols(coef, u, ud, udd, hm, hc, nb)  # the vehicles' rows
         vehicle_load_cols(s, hm, hc, nb, rv)
         for j in range(nc):
@@ -141,23 +239,33 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
             if on[j]:
                 for r in range(nr):
                     load[j, r] += h[j, r]
-        for i in range(nb):  # pass B
-            di = inv_d[i]
-            for j in range(nc):
-                if on[j]:
-                    y = nwm[j, i] * di
-                    for r in range(nr):
-                        rb[i, r] += y * load[j, r]
-            for r in range(nr):  # newmark_update_cols' formula, fused into the pass (a
-                # helper on row views measured 1.5-2.3x slower for one realization a thread)
-                x_new = rb[i, r]
-                acc_new = a0 * (x_new - u[i, r]) - a2 * ud[i, r] - a3 * udd[i, r]
-                ud[i, r] = ud[i, r] + a6 * udd[i, r] + a7 * acc_new
-                udd[i, r] = acc_new
-                u[i, r] = x_new
+        if nr == 1:
+            _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb)
+        else:
+            for i in range(nb):  # pass B
+                di = inv_d[i]
+                for j in range(nc):
+                    if on[j]:
+                        y = nwm[j, i] * di
+                        for r in range(nr):
+                            rb[i, r] += y * load[j, r]
+                for r in range(nr):  # newmark_update_cols' formula, fused into the pass (a
+                    # helper on row views measured 1.5-2.3x slower for one realization a thread)
+                    x_new = rb[i, r]
+                    acc_new = a0 * (x_new - u[i, r]) - a2 * ud[i, r] - a3 * udd[i, r]
+                    ud[i, r] = ud[i, r] + a6 * udd[i, r] + a7 * acc_new
+                    udd[i, r] = acc_new
+                    u[i, r] = x_new
         vehicle_displacement_cols(s, yv, g, hm, nb)
         newmark_update_cols(coef, hm, u, ud, udd, nb)
         record_cols(out_acc, out_disp, lo, m, u, udd, nb, body)
+        _record_state(out_state, m, u, ud, udd)
+        _record_contacts(out_contact, s, phi, m, u, ud, udd)
+    for r in range(nr):  # the state reached, for a run integrated in pieces
+        for i in range(u.shape[0]):
+            u0[lo + r, i] = u[i, r]
+            ud0[lo + r, i] = ud[i, r]
+            udd0[lo + r, i] = udd[i, r]
 
 
 @njit(cache=True, parallel=True)
@@ -171,12 +279,17 @@ def integrate_modal(s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, ou
         lo = c * total // n_split
         hi = (c + 1) * total // n_split
         if hi > lo:
-            _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp)
+            _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
+                   np.zeros((3, 0, 0)), np.zeros((6, 0, 0)), 0, rr.shape[2])
 
 
 @njit(cache=True)
 def integrate_modal_serial(s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc,
-                           out_disp):
-    """``integrate_modal`` on the calling thread only."""
+                           out_disp, out_state, out_contact, first, last):
+    """``integrate_modal`` on the calling thread only; ``out_state`` (3, nt, n_dof) and
+    ``out_contact`` (6, n_contacts, nt) take the first realization's whole state and the
+    bridge under its contacts at every step (a single run), or have no time axis. Steps
+    ``first`` to ``last`` - 1, from the state in u0, ud0, udd0 at step ``first``, which are
+    left holding step ``last`` - 1 (a run in consecutive pieces: first = previous last - 1)."""
     _chunk(0, rr.shape[0], s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc,
-           out_disp)
+           out_disp, out_state, out_contact, first, last)

@@ -25,10 +25,16 @@ from ._system import (
     VBISystem,
     assemble,
     check_memory,
+    modal_basis,
 )
 from ._threads import single_threaded_blas
 
-__all__ = ["check_finite", "run", "simulate"]
+__all__ = ["MODAL", "check_finite", "run", "simulate"]
+
+#: Integrate a single road in the bridge's modal coordinates where that is exact (a
+#: classically damped bridge of at most MODAL_LIMIT DOFs: `modal_basis`); the banded
+#: single-road kernel otherwise. A switch for tests.
+MODAL = True
 
 
 def simulate(
@@ -149,10 +155,16 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
     [simulate][driveby.simulate]); ``progress`` as there."""
     from . import _kernel
 
-    check_memory(system.memory_estimate(store_bridge=store_bridge), system.options)
+    modes = modal_basis(system) if MODAL else None
+    # the modal path holds the bridge's modal states over the run (then its DOFs if kept)
+    check_memory(system.memory_estimate(store_bridge=store_bridge or modes is not None),
+                 system.options)
     s = system.matrices
     rr, rp, rpp = road.derivatives(system.contact_x, (0, 1, 2))
     u, ud, udd = system.initial_state(rr[:, 0], rp[:, 0])
+    if modes is not None:
+        return _run_modal(system, road, modes, (rr, rp, rpp), (u, ud, udd), store_bridge,
+                          progress)
     nt, nb, nv = system.time.size, system.n_bridge_dof, system.n_vehicle_dof
     keep = store_bridge and nb > 0
     out_ub = np.zeros((nt if keep else 0, nb))
@@ -171,6 +183,16 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
             _kernel.integrate(s, rr, rp, rpp, u, ud, udd, *outs, max(first - 1, 0), last)
             progress(last / nt)
     check_finite(system, out_qdd, out_f, out_ub)
+    return _result(system, road, (out_q, out_qd, out_qdd), (out_uc, out_vc, out_ac, out_f), rr,
+                   (out_ub, out_vb, out_ab) if keep else None, damped)
+
+
+def _result(system: VBISystem, road: RoadProfile, vehicle, contact, rr, bridge,
+            damped: bool) -> SimulationResult:
+    """The SimulationResult of a run: vehicle (q, q', q'') (nt, n_vehicle_dof), contact
+    (u_c, u_c', u_c'', F) (n_contacts, nt), the bridge's DOF histories or None."""
+    out_q, out_qd, out_qdd = vehicle
+    out_uc, out_vc, out_ac, out_f = contact
     starts = system.vehicle_dof_start
     per_vehicle = tuple(
         VehicleResponse(veh.dof_names, out_q[:, a:b].T.copy(), out_qd[:, a:b].T.copy(),
@@ -186,9 +208,56 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
         contact_vehicle=system.contact_vehicle, contact_x=system.contact_x,
         contact_force=out_f, contact_displacement=out_uc, contact_velocity=out_vc,
         contact_acceleration=out_ac, road_elevation=rr, vehicle_states=per_vehicle,
-        bridge_dof_displacement=out_ub if keep else None,
-        bridge_dof_velocity=out_vb if keep and damped else None,
-        bridge_dof_acceleration=out_ab if keep else None,
+        bridge_dof_displacement=bridge[0] if bridge is not None else None,
+        bridge_dof_velocity=bridge[1] if bridge is not None and damped else None,
+        bridge_dof_acceleration=bridge[2] if bridge is not None else None,
         gravity=opts.gravity, approach_length=opts.approach_length,
         exit_length=opts.exit_length,
     )
+
+
+def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
+               store_bridge: bool, progress) -> SimulationResult:
+    """One road through the modal kernel (a classically damped bridge: `modal_basis`), one
+    realization: the same step as the batch's, its whole state and the bridge under every
+    contact recorded, then the contact kinematics and forces by the contact law
+    (`_steps.contact_kinematics`, `_steps.tyre_force`) and the bridge's DOFs by Phi."""
+    from . import _modal_kernel
+    from ._steps import contact_kinematics, tyre_force
+
+    phi, dvec, cmod, to_modal = modes
+    s = system.matrices
+    rr, rp, rpp = road_under
+    nt, nb, nv = system.time.size, system.n_bridge_dof, system.n_vehicle_dof
+    nc, n_veh = system.contact_vehicle.size, len(system.vehicles)
+    u0, ud0, udd0 = (x[None, :].copy() for x in state)
+    for x in (u0, ud0, udd0):  # bridge rows into modal coordinates
+        x[:, :nb] = x[:, :nb] @ to_modal.T
+    out_state = np.empty((3, nt, nb + nv))
+    out_contact = np.empty((6, nc, nt))
+    empty = np.empty((1, n_veh, 0))
+    args = (s, phi, dvec, cmod, rr[None], rp[None], u0, ud0, udd0, system.body_dofs, empty,
+            empty, out_state, out_contact)
+    if progress is None:
+        _modal_kernel.integrate_modal_serial(*args, 0, nt)
+    else:  # in about 100 consecutive pieces, each starting where the last one ended
+        edges = np.unique(np.linspace(0, nt, min(nt, 101)).astype(int))
+        for first, last in zip(edges[:-1], edges[1:], strict=True):
+            _modal_kernel.integrate_modal_serial(*args, max(first - 1, 0), last)
+            progress(last / nt)
+    q, qd, qdd = (out_state[k, :, nb:] for k in range(3))
+    w, wd, wdd, sl, sld, cu = out_contact
+    uc, vc, ac = contact_kinematics.py_func(w, wd, wdd, sl, sld, cu, rr, rp, rpp, s.vel, s.acc)
+    force = tyre_force.py_func(s.wc[:, None], s.kc[:, None], s.cc[:, None],
+                               s.att @ q.T - uc, s.att @ qd.T - vc)
+    damped = any(c != 0.0 for c in system.bridge.rayleigh_coefficients)
+    bridge = None
+    if store_bridge and nb > 0:
+        ub = out_state[0, :, :nb] @ phi.T
+        vb = out_state[1, :, :nb] @ phi.T if damped else np.zeros((0, nb))
+        ab = out_state[2, :, :nb] @ phi.T
+        bridge = (ub, vb, ab)
+    check_finite(system, qdd, force, bridge[0] if bridge is not None else np.zeros((0, 0)))
+    return _result(system, road, (np.ascontiguousarray(q), np.ascontiguousarray(qd),
+                                  np.ascontiguousarray(qdd)), (uc, vc, ac, force), rr, bridge,
+                   damped)

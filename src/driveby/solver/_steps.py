@@ -351,6 +351,17 @@ def tyre_force(wc, kc, cc, stretch, stretch_rate):
 
 
 @njit(cache=True)
+def contact_kinematics(w, wd, wdd, sl, sld, cu, r, rp, rpp, v, a):
+    """(u_c, u_c', u_c'') under a contact moving at speed v and acceleration a: the
+    bridge's deflection w, its rate wd and acceleration wdd at the contact, its slope sl,
+    slope rate sld and curvature cu there, and the road's r, r', r'' (m, 1/m, ...):
+    u_c = w + r, u_c' = w' + v (w_x + r'),
+    u_c'' = w'' + 2 v w_x' + v^2 (w_xx + r'') + a (w_x + r')."""
+    return (w + r, wd + v * sl + v * rp,
+            wdd + 2.0 * v * sld + v * v * cu + a * sl + v * v * rpp + a * rp)
+
+
+@njit(cache=True)
 def road_load(kc, cc, v, r, rp):
     """k_j r + c_j v r': the road's part of the contact law, from the elevation r (m) and
     slope r' under the contact at speed v (m/s)."""
