@@ -175,16 +175,25 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
     out_uc, out_vc, out_ac, out_f = (np.zeros((system.contact_vehicle.size, nt))
                                      for _ in range(4))
     outs = (out_ub, out_vb, out_ab, out_q, out_qd, out_qdd, out_uc, out_vc, out_ac, out_f)
-    if progress is None:
-        _kernel.integrate(s, rr, rp, rpp, u, ud, udd, *outs, 0, nt)
-    else:  # in about 100 consecutive pieces, each starting where the last one ended
-        edges = np.unique(np.linspace(0, nt, min(nt, 101)).astype(int))
-        for first, last in zip(edges[:-1], edges[1:], strict=True):
-            _kernel.integrate(s, rr, rp, rpp, u, ud, udd, *outs, max(first - 1, 0), last)
-            progress(last / nt)
+    _integrate(lambda first, last: _kernel.integrate(s, rr, rp, rpp, u, ud, udd, *outs,
+                                                     first, last), nt, progress)
     check_finite(system, out_qdd, out_f, out_ub)
     return _result(system, road, (out_q, out_qd, out_qdd), (out_uc, out_vc, out_ac, out_f), rr,
                    (out_ub, out_vb, out_ab) if keep else None, damped)
+
+
+def _integrate(steps: Callable[[int, int], None], nt: int,
+               progress: Callable[[float], None] | None) -> None:
+    """``steps(first, last)`` over the whole run: at once, or with ``progress`` in about
+    100 consecutive pieces, each starting where the last one ended (first = previous
+    last - 1), the fraction done reported after each."""
+    if progress is None:
+        steps(0, nt)
+        return
+    edges = np.unique(np.linspace(0, nt, min(nt, 101)).astype(int))
+    for first, last in zip(edges[:-1], edges[1:], strict=True):
+        steps(max(first - 1, 0), last)
+        progress(last / nt)
 
 
 def _result(system: VBISystem, road: RoadProfile, vehicle, contact, rr, bridge,
@@ -238,13 +247,8 @@ def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
     empty = np.empty((1, n_veh, 0))
     args = (s, phi, dvec, cmod, rr[None], rp[None], u0, ud0, udd0, system.body_dofs, empty,
             empty, out_state, out_contact)
-    if progress is None:
-        _modal_kernel.integrate_modal_serial(*args, 0, nt)
-    else:  # in about 100 consecutive pieces, each starting where the last one ended
-        edges = np.unique(np.linspace(0, nt, min(nt, 101)).astype(int))
-        for first, last in zip(edges[:-1], edges[1:], strict=True):
-            _modal_kernel.integrate_modal_serial(*args, max(first - 1, 0), last)
-            progress(last / nt)
+    _integrate(lambda first, last: _modal_kernel.integrate_modal_serial(*args, first, last),
+               nt, progress)
     q, qd, qdd = (out_state[k, :, nb:] for k in range(3))
     w, wd, wdd, sl, sld, cu = out_contact
     uc, vc, ac = contact_kinematics.py_func(w, wd, wdd, sl, sld, cu, rr, rp, rpp, s.vel, s.acc)
