@@ -165,8 +165,7 @@ def test_the_namespace_is_what_a_user_needs():
         assert n in names
     for n in ("VBISystem", "VehicleResponse", "StepMatrices", "Harmonics", "Peak"):
         assert n not in names
-    # about 30-40 (issue 16); the mode shapes and damping of issue 17 added two
-    assert 30 <= len(names) <= 42, len(names)
+    assert 30 <= len(names) <= 40, len(names)  # about 30-40 (issue 16)
     assert all(hasattr(driveby, n) for n in driveby.__all__)
 
 
