@@ -224,3 +224,39 @@ def test_a_trucks_axles_as_sensors():
     with pytest.raises(db.InputError, match="`carrier` must be"):
         db.mode_shapes(res.time, res.contact_acceleration, 5.0, L, bridge.frequencies(1),
                        positions=res.contact_x, carrier=carrier[:, :10])
+
+
+def test_sweeps_run_the_estimators_they_name_and_the_report_shows_them(tmp_path):
+    # a sweep's [run] estimators adds each estimator's columns (declared once, in
+    # analysis._estimators) to its rows, on its method's record. The paper's class A
+    # preset at 5 m/s, Rayleigh 1 %: the contact point's mode-1 shape at MAC 0.93 on these
+    # seeds (> 0.85 asserted: the roughness realisation moves it); an ISO class A road
+    # drops it to 0.001-0.56 (the contact point carries the road itself): what a sweep maps
+    from driveby.analysis import estimators
+    from driveby.app import report, sweep
+    from driveby.app.sweep import storage
+
+    spec = sweep.parse_spec({"bridge": {"damping_ratio": 0.01},
+                             "run": {"estimators": ["shape", "damping"], "n_modes": 1,
+                                     "convention": "paper", "reading": "literal"},
+                             "grid": {"speed": [5.0], "seed": [1, 2], "road_class": ["A"]}})
+    rows = sweep.evaluate_points(spec, spec.points())
+    shape, damping = (e for e in estimators() if e.name in ("shape", "damping"))
+    for est in (shape, damping):
+        for name, _, _ in est.columns(1):
+            assert name in rows[0], name
+    for r in rows:
+        assert r["shape_status"] == "ok" and r["shape_mac_1"] > 0.85
+        # measured 0.975 % and 1.062 % (coupled 0.987 %): the 0.2 points
+        assert r["damping_status"] == "ok" and abs(r["damping_error_1"]) < 0.002
+        assert r["damping_coupled_1"] == pytest.approx(0.00987, abs=2e-4)
+    d = tmp_path / "runs"
+    d.mkdir()
+    storage.write_part(d, rows, 0, sweep=storage.mark_sweep(d, spec))
+    page = report.write_report(d).read_text()
+    assert "mode shape (contact point)" in page and "2 of 2 rows estimated" in page
+    # none asked: no columns, no cost
+    plain = sweep.parse_spec({"grid": {"speed": [5.0], "seed": [1]}, "run": {"n_modes": 1}})
+    assert not any(k.startswith("shape_") for k in sweep.evaluate_points(plain, plain.points())[0])
+    with pytest.raises(db.InputError, match="not an estimator"):
+        sweep.parse_spec({"grid": {"speed": [5.0]}, "run": {"estimators": ["svd"]}})

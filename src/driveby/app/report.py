@@ -14,13 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis._estimators import estimators
 from ..analysis._methods import TOLERANCE_CELLS, methods
 from ..validation import InputError
 from .html_page import figure, page
 from .sweep import error_table, identification_table, read_rows
 
-__all__ = ["LABELS", "LAYOUTS", "curve_figure", "label", "map_figure", "select",
-           "tick", "write_report"]
+__all__ = ["LABELS", "LAYOUTS", "curve_figure", "estimate_figure", "label", "map_figure",
+           "select", "tick", "write_report"]
 
 LAYOUTS = (("road_class", "speed"), ("frequency_ratio", "speed"))
 #: Axis words (with units) for the grid keys.
@@ -90,6 +91,62 @@ def curve_figure(rows, key: str, n_modes: int = 3):
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     return fig
+
+
+def estimate_figure(rows, key: str, est, n_modes: int = 3):
+    """An estimator's per-mode quantities against one grid key: the median over the rows
+    of each value (solid) and the 10-90 % range (shaded), quantities as rows of panels."""
+    import matplotlib.pyplot as plt
+
+    xs = sorted(rows[key].unique())
+    nq = len(est.quantities)
+    fig, axes = plt.subplots(nq, n_modes, figsize=(3.6 * n_modes, 2.6 * nq),
+                             constrained_layout=True, squeeze=False)
+    numeric = all(isinstance(x, int | float | np.number) for x in xs)
+    pos = np.asarray(xs, dtype=float) if numeric else np.arange(len(xs), dtype=float)
+    for a, (q, unit, meaning) in enumerate(est.quantities):
+        for k in range(n_modes):
+            ax = axes[a, k]
+            col = est.column(q, k + 1)
+            groups = [rows.loc[rows[key] == x, col].dropna().to_numpy() for x in xs]
+            med = [np.median(g) if g.size else np.nan for g in groups]
+            lo = [np.percentile(g, 10) if g.size else np.nan for g in groups]
+            hi = [np.percentile(g, 90) if g.size else np.nan for g in groups]
+            ax.plot(pos, med, "o-", ms=3)
+            ax.fill_between(pos, lo, hi, alpha=0.25, lw=0)
+            ax.set_xticks(pos, [tick(x) for x in xs])
+            ax.set_xlabel(label(key))
+            ax.set_ylabel(q + (f" ({unit})" if unit else ""), fontsize=8)
+            ax.set_title(f"{est.title}: {meaning.split(' (')[0]}, mode {k + 1}", fontsize=7)
+            ax.grid(alpha=0.3)
+    return fig
+
+
+def _estimates_html(rows, key: str, n_modes: int) -> str:
+    """The estimators' section: per estimator a figure against ``key`` and a table of the
+    median and 10-90 % range of each quantity over all rows, with how many were made."""
+    parts = []
+    for est in estimators():
+        if est.column("status") not in rows.columns:
+            continue
+        made = int((rows[est.column("status")] == "ok").sum())
+        head = (f"<h2>{html.escape(est.title)}</h2><p>On the {html.escape(est.record)} "
+                f"method's record; {made} of {len(rows)} rows estimated (the others say why "
+                f"in <code>{est.column('status')}</code>). Median [10 %, 90 %].</p>")
+        table = ["<table><tr><th>quantity</th>"
+                 + "".join(f"<th>mode {k + 1}</th>" for k in range(n_modes)) + "</tr>"]
+        for q, _, meaning in est.quantities:
+            cells = []
+            for k in range(n_modes):
+                v = rows[est.column(q, k + 1)].dropna().to_numpy()
+                cells.append(f"<td>{np.median(v):.4g} [{np.percentile(v, 10):.3g}, "
+                             f"{np.percentile(v, 90):.3g}]</td>" if v.size else "<td>-</td>")
+            table.append(f"<tr><td>{html.escape(q)}: {html.escape(meaning)}</td>"
+                         + "".join(cells) + "</tr>")
+        fig = (figure(estimate_figure(rows, key, est, n_modes), f"{est.title} against {key}")
+               if key in rows.columns else "")
+        parts.append(head + fig + "".join(table) + "</table>")
+    return "".join(parts)
 
 
 def map_figure(rows, by: tuple[str, str], n_modes: int = 3, outcome: str = "identified"):
@@ -228,6 +285,7 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
                         for k in range(n_modes))
         summary.append(f"<tr><td>{html.escape(method.title)}</td>{cells}</tr>")
     parts.append("".join(summary) + "</table>")
+    parts.append(_estimates_html(rows, key, n_modes))
     text = page("driveby sweep report", parts)
     if out_file:
         write_text(target, text)

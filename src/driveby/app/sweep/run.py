@@ -307,8 +307,38 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
                 row[col("accepted_low")] = float(low[k])
                 row[col("accepted_high")] = float(high[k])
                 row[col("visibility")] = md["visibility_db"] if md is not None else math.nan
+        _estimate(spec, bridge, car, m, row)
         rows.append(row)
     return rows
+
+
+def _estimate(spec: SweepSpec, bridge, car, m: _Measured, row: dict) -> None:
+    """The columns of the estimators the sweep runs (``[run] estimators``), each on its
+    method's record; a record that is missing or an estimate that cannot be made leaves
+    NaN and the reason in ``{name}_status``."""
+    from ...analysis._estimators import EstimateInput, estimators
+
+    wanted = spec.run.get("estimators", [])
+    n = spec.n_modes
+    for est in estimators():
+        if est.name not in wanted:
+            continue
+        rec = m.records.get(est.record, f"no {est.record!r} record")
+        values: dict = {}
+        if isinstance(rec, str):
+            status = rec
+        else:
+            try:
+                values = est.estimate(EstimateInput(rec[0], rec[1], float(m.point["speed"]),
+                                                    bridge, car, n))
+                status = "ok"
+            except InputError as exc:
+                status = f"{est.name}: {exc}"
+        row[est.column("status")] = status
+        for q, _, _ in est.quantities:
+            got = np.asarray(values.get(q, np.full(n, np.nan)), dtype=float)
+            for k in range(n):
+                row[est.column(q, k + 1)] = float(got[k])
 
 
 def _single_threaded_worker() -> None:

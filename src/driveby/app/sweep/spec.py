@@ -72,7 +72,7 @@ FIELD_OF = {"span_length": "bridge.length", "bridge_damping": "bridge.damping_ra
             "vehicle_damping": "vehicle.damping"}
 #: The tables a dotted grid key may reach.
 FIELD_TABLES = ("bridge", "vehicle", "models")
-RUN_KEYS = {"convention", "reading", "false_alarm", "n_modes", "dt", "start"}
+RUN_KEYS = {"convention", "reading", "false_alarm", "n_modes", "dt", "start", "estimators"}
 
 
 @dataclass(frozen=True)
@@ -246,6 +246,18 @@ def check_values(spec: SweepSpec) -> None:
     if not 0.0 < fa < 1.0:
         raise InputError(f"[run] false_alarm must lie in (0, 1), got {fa}.")
     at("[run] n_modes", lambda: positive_int("n_modes", run.get("n_modes", 3)))
+    names = run.get("estimators", [])
+    from ...analysis._estimators import estimators
+
+    known = [e.name for e in estimators()]
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise InputError(f"[run] estimators must be a list of names (of {known}), got {names!r}.")
+    for name in names:
+        if name not in known:
+            raise InputError(f"[run] estimators: {name!r} is not an estimator; accepted: "
+                             f"{known}.")
+    if len(set(names)) != len(names):
+        raise InputError(f"[run] estimators: {names} names one twice.")
     if "dt" in run:
         at("[run] dt", lambda: positive("dt", run["dt"]))
     bridge = at("[bridge]", lambda: base_bridge(spec))
