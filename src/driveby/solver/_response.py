@@ -19,6 +19,7 @@ the surface beneath the contact, positive upward (a weight is negative).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,7 +33,8 @@ from ..model._vehicles import GRAVITY, Vehicle
 from ..validation import InputError
 from ._time_step import TimeStepRule
 
-__all__ = ["ON_BRIDGE_TOLERANCE", "BatchResult", "Crossing", "SimulationResult", "VehicleResponse"]
+__all__ = ["ON_BRIDGE_TOLERANCE", "BatchResult", "BridgeDofs", "Crossing", "SimulationResult",
+           "VehicleResponse"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,6 +48,49 @@ class VehicleResponse:
     acceleration: np.ndarray
 
 
+
+
+class BridgeDofs:
+    """The bridge's DOF histories of a run, (nt, n_bridge_dof) each: given, or computed
+    once on first use from the modal coordinates the run stepped in (u = q Phi^T).
+
+    Parameters
+    ----------
+    histories : (displacement, velocity, acceleration), optional
+        The physical histories (velocity may be None: an undamped bridge).
+    modes : ndarray, optional
+        (n_bridge_dof, n_modes) Phi, with ``modal`` the (3, nt, n) modal u, u', u''
+        (its first n_modes columns).
+    damped : bool
+        Whether velocities are kept (they enter a force only through damping).
+    """
+
+    def __init__(self, histories=None, *, modes=None, modal=None, damped: bool = True):
+        self._given = histories
+        self._modes, self._modal, self._damped = modes, modal, damped
+
+    def _physical(self, k: int) -> np.ndarray:
+        if self._given is not None:
+            return self._given[k]
+        nb = self._modes.shape[1]
+        return self._modal[k, :, :nb] @ self._modes.T
+
+    @functools.cached_property
+    def displacement(self) -> np.ndarray:
+        """(nt, n_bridge_dof) m (rotations rad)."""
+        return self._physical(0)
+
+    @functools.cached_property
+    def velocity(self) -> np.ndarray | None:
+        """(nt, n_bridge_dof) m/s, or None for an undamped bridge."""
+        if self._given is not None:
+            return self._given[1]
+        return self._physical(1) if self._damped else None
+
+    @functools.cached_property
+    def acceleration(self) -> np.ndarray:
+        """(nt, n_bridge_dof) m/s^2."""
+        return self._physical(2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,6 +170,9 @@ class SimulationResult(Crossing):
         the ground truth of the contact-point response.
     road_elevation : ndarray
         (n_contacts, nt) r(x) under each contact (m).
+    bridge_dofs : BridgeDofs or None
+        The bridge's DOF histories (``store_bridge=True``); also as
+        ``bridge_dof_displacement``, ``bridge_dof_velocity``, ``bridge_dof_acceleration``.
     """
 
     bridge: Bridge
@@ -140,9 +188,7 @@ class SimulationResult(Crossing):
     contact_acceleration: np.ndarray
     road_elevation: np.ndarray
     vehicle_states: tuple[VehicleResponse, ...] = field(repr=False)
-    bridge_dof_displacement: np.ndarray | None = field(default=None, repr=False)
-    bridge_dof_acceleration: np.ndarray | None = field(default=None, repr=False)
-    bridge_dof_velocity: np.ndarray | None = field(default=None, repr=False)
+    bridge_dofs: BridgeDofs | None = field(default=None, repr=False)
     gravity: float = GRAVITY
     approach_length: float = 0.0
     exit_length: float = 0.0
@@ -208,6 +254,21 @@ class SimulationResult(Crossing):
                                   window=window, zero_pad=zero_pad)
 
     # ------------------------------------------------------------------ bridge
+    @property
+    def bridge_dof_displacement(self) -> np.ndarray | None:
+        """(nt, n_bridge_dof) displacements of the bridge's flexural DOFs (m, rad), or None."""
+        return None if self.bridge_dofs is None else self.bridge_dofs.displacement
+
+    @property
+    def bridge_dof_velocity(self) -> np.ndarray | None:
+        """(nt, n_bridge_dof) velocities (None for an undamped bridge: they enter no force)."""
+        return None if self.bridge_dofs is None else self.bridge_dofs.velocity
+
+    @property
+    def bridge_dof_acceleration(self) -> np.ndarray | None:
+        """(nt, n_bridge_dof) accelerations (m/s^2, rad/s^2), or None."""
+        return None if self.bridge_dofs is None else self.bridge_dofs.acceleration
+
     def _bridge_at(self, x, history: np.ndarray | None, name: str) -> np.ndarray:
         if self.rigid_bridge:
             return np.zeros((np.size(x), self.time.size)).squeeze()

@@ -16,7 +16,7 @@ from ..model._newmark import AVERAGE_ACCELERATION, Newmark
 from ..model._road import RoadProfile
 from ..model._vehicles import GRAVITY, Vehicle
 from ..validation import InputError
-from ._response import SimulationResult, VehicleResponse
+from ._response import BridgeDofs, SimulationResult, VehicleResponse
 from ._system import (
     DEFAULT_MEMORY_LIMIT,
     DEFAULT_TIME_LIMIT,
@@ -178,8 +178,9 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
     _integrate(lambda first, last: _kernel.integrate(s, rr, rp, rpp, u, ud, udd, *outs,
                                                      first, last), nt, progress)
     check_finite(system, out_qdd, out_f, out_ub)
+    bridge = BridgeDofs((out_ub, out_vb if damped else None, out_ab)) if keep else None
     return _result(system, road, (out_q, out_qd, out_qdd), (out_uc, out_vc, out_ac, out_f), rr,
-                   (out_ub, out_vb, out_ab) if keep else None, damped)
+                   bridge)
 
 
 def _integrate(steps: Callable[[int, int], None], nt: int,
@@ -196,8 +197,8 @@ def _integrate(steps: Callable[[int, int], None], nt: int,
         progress(last / nt)
 
 
-def _result(system: VBISystem, road: RoadProfile, vehicle, contact, rr, bridge,
-            damped: bool) -> SimulationResult:
+def _result(system: VBISystem, road: RoadProfile, vehicle, contact, rr,
+            bridge: BridgeDofs | None) -> SimulationResult:
     """The SimulationResult of a run: vehicle (q, q', q'') (nt, n_vehicle_dof), contact
     (u_c, u_c', u_c'', F) (n_contacts, nt), the bridge's DOF histories or None."""
     out_q, out_qd, out_qdd = vehicle
@@ -217,9 +218,7 @@ def _result(system: VBISystem, road: RoadProfile, vehicle, contact, rr, bridge,
         contact_vehicle=system.contact_vehicle, contact_x=system.contact_x,
         contact_force=out_f, contact_displacement=out_uc, contact_velocity=out_vc,
         contact_acceleration=out_ac, road_elevation=rr, vehicle_states=per_vehicle,
-        bridge_dof_displacement=bridge[0] if bridge is not None else None,
-        bridge_dof_velocity=bridge[1] if bridge is not None and damped else None,
-        bridge_dof_acceleration=bridge[2] if bridge is not None else None,
+        bridge_dofs=bridge,
         gravity=opts.gravity, approach_length=opts.approach_length,
         exit_length=opts.exit_length,
     )
@@ -255,13 +254,9 @@ def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
     force = tyre_force.py_func(s.wc[:, None], s.kc[:, None], s.cc[:, None],
                                s.att @ q.T - uc, s.att @ qd.T - vc)
     damped = any(c != 0.0 for c in system.bridge.rayleigh_coefficients)
-    bridge = None
-    if store_bridge and nb > 0:
-        ub = out_state[0, :, :nb] @ phi.T
-        vb = out_state[1, :, :nb] @ phi.T if damped else np.zeros((0, nb))
-        ab = out_state[2, :, :nb] @ phi.T
-        bridge = (ub, vb, ab)
-    check_finite(system, qdd, force, bridge[0] if bridge is not None else np.zeros((0, 0)))
+    # the bridge's DOFs computed from the modal states when first asked for
+    bridge = (BridgeDofs(modes=phi, modal=out_state, damped=damped)
+              if store_bridge and nb > 0 else None)
+    check_finite(system, qdd, force, out_state[0, :, :nb])  # finite modes: finite DOFs
     return _result(system, road, (np.ascontiguousarray(q), np.ascontiguousarray(qd),
-                                  np.ascontiguousarray(qdd)), (uc, vc, ac, force), rr, bridge,
-                   damped)
+                                  np.ascontiguousarray(qdd)), (uc, vc, ac, force), rr, bridge)
