@@ -87,7 +87,7 @@ def _record_state(out_state, m, u, ud, udd):
             out_state[2, m, i] = udd[i, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _record_contacts(out_contact, s, phi, m, u, ud, udd):
     """The bridge under each contact at step m, for realization 0: deflection, its rate and
     acceleration, slope, slope rate and curvature (``out_contact`` (6, n_contacts, nt);
