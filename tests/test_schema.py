@@ -139,3 +139,22 @@ def test_the_command_line_vehicle_flags_are_a_vehicle_table(tmp_path, capsys):
                      "--mass", "-5", "--stiffness", "1e5"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and err.startswith("driveby: error: --mass/--stiffness/--damping: `mass`"), err
+
+
+def test_a_sweep_takes_the_scenarios_road_motion_and_solver_tables():
+    # [road] convention/reading, [motion] start, [solver] dt: the scenario's tables name the
+    # settings a sweep's [run] holds, with the same result; both at once is refused
+    by_run = sweep.parse_spec(BASE | {"run": {"convention": "paper", "reading": "literal",
+                                              "dt": 5e-5},
+                                      "grid": {"speed": [10.0]}})
+    by_table = sweep.parse_spec(BASE | {"road": {"convention": "paper", "reading": "literal"},
+                                        "solver": {"dt": 5e-5}, "grid": {"speed": [10.0]}})
+    assert by_table.run == by_run.run
+    a, b = _rows(by_run)[0], _rows(by_table)[0]
+    assert a["single_frequency_1"] == b["single_frequency_1"] or (
+        np.isnan(a["single_frequency_1"]) and np.isnan(b["single_frequency_1"]))
+    with pytest.raises(db.InputError, match=r"\[road\] convention and \[run\] convention"):
+        sweep.parse_spec(BASE | {"road": {"convention": "paper"}, "run": {"convention": "iso"},
+                                 "grid": {"speed": [10.0]}})
+    with pytest.raises(db.InputError, match=r"\[road\] class: unknown key"):
+        sweep.parse_spec(BASE | {"road": {"class": "A"}, "grid": {"speed": [10.0]}})

@@ -70,6 +70,9 @@ VEHICLE_KEYS = {"type", "preset", "name", *TRUCK_PARTS,
 FIELD_OF = {"span_length": "bridge.length", "bridge_damping": "bridge.damping_ratio",
             "vehicle_frequency": "vehicle.frequency", "stiffness": "vehicle.stiffness",
             "vehicle_damping": "vehicle.damping"}
+#: The settings of a sweep's [run] that the scenario's tables also name, by table: a sweep
+#: takes them in either place (one of them).
+SCHEMA_RUN_KEYS = {"road": ("convention", "reading"), "motion": ("start",), "solver": ("dt",)}
 #: The tables a dotted grid key may reach.
 FIELD_TABLES = ("bridge", "vehicle", "models")
 RUN_KEYS = {"convention", "reading", "false_alarm", "n_modes", "dt", "start", "estimators"}
@@ -143,10 +146,10 @@ def load_spec(path) -> SweepSpec:
 
 def parse_spec(data: dict) -> SweepSpec:
     """Validate the sections of a sweep given as a dict (see the module docstring)."""
+    sections = ("bridge", "vehicle", "road", "motion", "solver", "run", "grid", "models")
     for key in data:
-        if key not in ("bridge", "vehicle", "run", "grid", "models"):
-            raise InputError(f"unknown section [{key}]; accepted: bridge, vehicle, run, grid, "
-                             "models.")
+        if key not in sections:
+            raise InputError(f"unknown section [{key}]; accepted: {', '.join(sections)}.")
     models = data.get("models", {})
     if not isinstance(models, dict) or not all(isinstance(m, dict) for m in models.values()):
         raise InputError("[models] must hold named vehicle tables ([models.NAME] with type = "
@@ -154,6 +157,13 @@ def parse_spec(data: dict) -> SweepSpec:
     bridge = check_table("bridge", data.get("bridge", {}))
     vehicle = _check_section("vehicle", data.get("vehicle", {}), VEHICLE_KEYS)
     run = _check_section("run", data.get("run", {}), RUN_KEYS)
+    for table, keys in SCHEMA_RUN_KEYS.items():  # the scenario's tables, the keys sweeps take
+        section = check_table(table, data.get(table, {}), {k: SCHEMA[table][k] for k in keys})
+        for key, value in section.items():
+            if key in run:
+                raise InputError(f"[{table}] {key} and [run] {key} name the same setting; give "
+                                 "one of them.")
+            run[key] = value
     grid_in = data.get("grid", {})
     if not isinstance(grid_in, dict):
         raise InputError(f"[grid] must be a table, got {type(grid_in).__name__}.")
