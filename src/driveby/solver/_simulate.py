@@ -1,8 +1,11 @@
 """One VBI run: [simulate][driveby.simulate] (paper Section 3).
 
 The model is assembled by [assemble][driveby.solver.assemble] (bridge matrices
-factored once, shape functions and road under every contact at every step, vectorised);
-the step loop is the compiled kernel of `driveby.solver._kernel`.
+factored once, shape functions and road under every contact at every step, vectorised).
+The steps are those of the modal kernel (`driveby.solver._modal_kernel`, one realization)
+where the bridge's damping is classical and it has at most MODAL_LIMIT DOFs, and of the
+banded single-road kernel (`driveby.solver._kernel`) otherwise; both record the same
+histories, the contact kinematics and forces by the one contact law (`_steps`).
 """
 
 from __future__ import annotations

@@ -10,7 +10,15 @@ from typing import Any
 import numpy as np
 
 from ...analysis._detection import FALSE_ALARM
-from ...io._schema import SCHEMA, TRUCK_PARTS, VEHICLE_SCHEMA, check_table, set_field
+from ...io._schema import (
+    SCHEMA,
+    TRUCK_PARTS,
+    VEHICLE_SCHEMA,
+    bridge_from_table,
+    check_table,
+    set_field,
+    vehicle_from_table,
+)
 from ...model._bridge import DEFAULT_ELEMENTS
 from ...model.presets import CASE1_VEHICLE, PAPER_BRIDGE, PAPER_SPEED
 from ...validation import InputError
@@ -236,6 +244,7 @@ def _refuse_ignored(vehicle: dict, grid: dict, models: dict, raw: dict) -> None:
 
 def check_values(spec: SweepSpec) -> None:
     """Every value of every point, checked before any work starts (errors name the key)."""
+    from ...analysis._estimators import estimators
     from ...model._road import ISO_CLASSES
     from ...validation import choice, non_negative, positive, positive_int, real
 
@@ -257,8 +266,6 @@ def check_values(spec: SweepSpec) -> None:
         raise InputError(f"[run] false_alarm must lie in (0, 1), got {fa}.")
     at("[run] n_modes", lambda: positive_int("n_modes", run.get("n_modes", 3)))
     names = run.get("estimators", [])
-    from ...analysis._estimators import estimators
-
     known = [e.name for e in estimators()]
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
         raise InputError(f"[run] estimators must be a list of names (of {known}), got {names!r}.")
@@ -404,8 +411,6 @@ def base_bridge(spec: SweepSpec, point: dict | None = None):
     """The [bridge] table's bridge (the schema's: simply supported or continuous), with a
     point's fields set where the grid sets them (``span_length``, ``bridge_damping``,
     ``bridge.KEY``)."""
-    from ...io._schema import bridge_from_table
-
     return bridge_from_table(check_table("bridge", _tables(spec, point)["bridge"]))
 
 
@@ -413,8 +418,6 @@ def point_vehicle(spec: SweepSpec, point: dict):
     """The vehicle of a point: the [vehicle] table (any vehicle of the schema: a sprung mass
     by default, the paper's Case 1 where a key is left out) or its [models.NAME] table
     with ``vehicle_model``, with the point's fields set."""
-    from ...io._schema import vehicle_from_table
-
     tables = _tables(spec, point)
     named = ("vehicle_frequency", "stiffness", "vehicle_damping")
     if point.get("vehicle_model") is not None:
