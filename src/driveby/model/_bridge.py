@@ -469,10 +469,9 @@ class Bridge:
             (w_i, theta_i, w_j, theta_j); zero off the bridge.
         """
         e, xi = self.locate(x)
-        le = np.diff(self.node_positions)[np.maximum(e, 0)]
-        n, dn, ddn = hermite(xi, le)
-        off = (e < 0)[..., None]
-        return e, np.where(off, 0.0, n), np.where(off, 0.0, dn), np.where(off, 0.0, ddn)
+        le = np.where(e < 0, 0.0, np.diff(self.node_positions)[np.maximum(e, 0)])
+        n, dn, ddn = hermite(xi, le)  # a zero length: zero rows off the bridge
+        return e, n, dn, ddn
 
     @cached_property
     def element_dofs(self) -> np.ndarray:
@@ -487,17 +486,20 @@ class Bridge:
 def hermite(xi, le) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cubic Hermite shape functions of a beam element of length ``le`` at local xi.
 
-    Returns N, dN/dx and d2N/dx2, each (..., 4), for DOFs (w_i, theta_i, w_j, theta_j).
+    Returns N, dN/dx and d2N/dx2, each (..., 4), for DOFs (w_i, theta_i, w_j, theta_j):
+    N = (1 - 3 xi^2 + 2 xi^3, le (xi - 2 xi^2 + xi^3), 3 xi^2 - 2 xi^3, le (xi^3 - xi^2)),
+    and their derivatives with d/dx = (1/le) d/dxi. A length <= 0 gives a zero row
+    (what `Bridge.shape_functions` returns off the bridge).
     """
+    from ._hermite_kernel import tables
+
     xi = np.asarray(xi, dtype=float)
-    le = np.asarray(le, dtype=float)
-    n = np.stack([1 - 3 * xi**2 + 2 * xi**3, le * (xi - 2 * xi**2 + xi**3),
-                  3 * xi**2 - 2 * xi**3, le * (-(xi**2) + xi**3)], axis=-1)
-    dn = np.stack([(-6 * xi + 6 * xi**2) / le, 1 - 4 * xi + 3 * xi**2,
-                   (6 * xi - 6 * xi**2) / le, -2 * xi + 3 * xi**2], axis=-1)
-    ddn = np.stack([(-6 + 12 * xi) / le**2, (-4 + 6 * xi) / le,
-                    (6 - 12 * xi) / le**2, (-2 + 6 * xi) / le], axis=-1)
-    return n, dn, ddn
+    shape = np.broadcast_shapes(xi.shape, np.shape(le))
+    flat_xi = np.ascontiguousarray(np.broadcast_to(xi, shape)).ravel()
+    flat_le = np.ascontiguousarray(np.broadcast_to(np.asarray(le, dtype=float), shape)).ravel()
+    n, dn, ddn = (np.empty((flat_xi.size, 4)) for _ in range(3))
+    tables(flat_xi, flat_le, n, dn, ddn)
+    return n.reshape(*shape, 4), dn.reshape(*shape, 4), ddn.reshape(*shape, 4)
 
 
 def _frame_elements(le, ei, ea, mbar) -> tuple[np.ndarray, np.ndarray]:

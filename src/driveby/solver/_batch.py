@@ -172,7 +172,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                     state[:, :nb] = state[:, :nb] @ modes[3].T
             args = (system.matrices, *bridge_args, rr, rp, u0, ud0, udd0, body, acc, disp)
             if min(n_threads, n) == 1:
-                serial(*args, *(() if modes is None else (np.zeros((3, 0, 0)),
+                serial(*args, *(() if modes is None else (np.zeros((0, 0)), np.zeros((3, 0, 0)),
                                                            np.zeros((6, 0, 0)), 0, nt)))
             else:
                 parallel(*args, min(n_threads, n))

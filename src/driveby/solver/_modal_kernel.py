@@ -40,13 +40,14 @@ from ._steps import (
 
 drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
 
-__all__ = ["integrate_modal", "integrate_modal_serial"]
+__all__ = ["integrate_modal", "integrate_modal_serial", "replay_rates"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
     """``_steps.coupling`` in modal coordinates: the rows Phi^T N_j (``nwm``) and P_j Phi
-    (``pjm``) of the contacts on the bridge, P Y = P_j Phi diag(1/d) Phi^T N_l and S."""
+    (``pjm``) of the contacts on the bridge (each one pass over the modes),
+    P Y = P_j Phi diag(1/d) Phi^T N_l and S."""
     nc = kappa.size
     nb = inv_d.size
     vs = s.vel[m]
@@ -54,17 +55,21 @@ def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
         e = s.elem[j, m]
         on[j] = e >= 0
         if on[j]:
+            # the element's four DOFs, a restrained one as row 0 with weight 0
+            d0, d1, d2, d3 = s.edofs[e, 0], s.edofs[e, 1], s.edofs[e, 2], s.edofs[e, 3]
+            w0 = s.nw[j, m, 0] if d0 >= 0 else 0.0
+            w1 = s.nw[j, m, 1] if d1 >= 0 else 0.0
+            w2 = s.nw[j, m, 2] if d2 >= 0 else 0.0
+            w3 = s.nw[j, m, 3] if d3 >= 0 else 0.0
+            cv = s.cc[j] * vs
+            p0 = kappa[j] * w0 + cv * s.ns[j, m, 0] if d0 >= 0 else 0.0
+            p1 = kappa[j] * w1 + cv * s.ns[j, m, 1] if d1 >= 0 else 0.0
+            p2 = kappa[j] * w2 + cv * s.ns[j, m, 2] if d2 >= 0 else 0.0
+            p3 = kappa[j] * w3 + cv * s.ns[j, m, 3] if d3 >= 0 else 0.0
+            r0, r1, r2, r3 = phi[max(d0, 0)], phi[max(d1, 0)], phi[max(d2, 0)], phi[max(d3, 0)]
             for i in range(nb):
-                nwm[j, i] = 0.0
-                pjm[j, i] = 0.0
-            for q in range(4):
-                d = s.edofs[e, q]
-                if d >= 0:
-                    w = s.nw[j, m, q]
-                    p = kappa[j] * w + s.cc[j] * vs * s.ns[j, m, q]
-                    for i in range(nb):
-                        nwm[j, i] += phi[d, i] * w
-                        pjm[j, i] += phi[d, i] * p
+                nwm[j, i] = w0 * r0[i] + w1 * r1[i] + w2 * r2[i] + w3 * r3[i]
+                pjm[j, i] = p0 * r0[i] + p1 * r1[i] + p2 * r2[i] + p3 * r3[i]
     for j in range(nc):
         for l in range(nc):
             acc = 0.0
@@ -75,19 +80,41 @@ def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
     coupling_matrix(s, on, py, smat, piv)
 
 
+@njit(cache=True, inline="always")
+def _record_state(out_modal, out_vehicle, m, u, ud, udd, nb):
+    """Realization 0's state at step m: its bridge's modal displacements into
+    ``out_modal`` (nt, nb) (the rates follow from them: `replay_rates`) and its vehicles'
+    u, u', u'' into ``out_vehicle`` (3, nt, n_vehicle_dof); nothing when they have no time
+    axis."""
+    if out_modal.shape[0] > m:
+        for i in range(nb):
+            out_modal[m, i] = u[i, 0]
+    if out_vehicle.shape[1] > m:
+        for i in range(out_vehicle.shape[2]):
+            out_vehicle[0, m, i] = u[nb + i, 0]
+            out_vehicle[1, m, i] = ud[nb + i, 0]
+            out_vehicle[2, m, i] = udd[nb + i, 0]
+
+
 @njit(cache=True)
-def _record_state(out_state, m, u, ud, udd):
-    """The whole state of realization 0 (its modal bridge rows, then the vehicles') at step
-    m into ``out_state`` (3, nt, n_dof): u, u', u'' of a single run; nothing when it has no
-    time axis."""
-    if out_state.shape[1] > m:
-        for i in range(u.shape[0]):
-            out_state[0, m, i] = u[i, 0]
-            out_state[1, m, i] = ud[i, 0]
-            out_state[2, m, i] = udd[i, 0]
+def replay_rates(coef, modal, ud0, udd0, out_ud, out_udd):
+    """The modal velocities and accelerations (nt, nb) of a recorded run from its modal
+    displacements ``modal`` and the rates at step 0: Newmark's update of `_pass_b_one`,
+    the same operations in the same order, so the same numbers as the run's."""
+    a0, a2, a3, a6, a7 = coef[0], coef[2], coef[3], coef[6], coef[7]
+    nt, nb = modal.shape
+    for i in range(nb):
+        out_ud[0, i] = ud0[i]
+        out_udd[0, i] = udd0[i]
+    for m in range(1, nt):
+        for i in range(nb):
+            acc_new = (a0 * (modal[m, i] - modal[m - 1, i]) - a2 * out_ud[m - 1, i]
+                       - a3 * out_udd[m - 1, i])
+            out_ud[m, i] = out_ud[m - 1, i] + a6 * out_udd[m - 1, i] + a7 * acc_new
+            out_udd[m, i] = acc_new
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, inline="always")
 def _record_contacts(out_contact, s, phi, m, u, ud, udd):
     """The bridge under each contact at step m, for realization 0: deflection, its rate and
     acceleration, slope, slope rate and curvature (``out_contact`` (6, n_contacts, nt);
@@ -124,10 +151,10 @@ def _record_contacts(out_contact, s, phi, m, u, ud, udd):
         out_contact[5, j, m] = cu
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pass_a_one(coef, u, ud, udd, cmod, inv_d, on, nwm, pjm, hcb, rb, dsum, g):
-    """Pass A of `_chunk` for one realization, the same sums in the same order (so the
-    same numbers): the modes' effective loads y0 = rb, then N_j^T hc and P_j y0."""
+    """Pass A of `_chunk` for one realization: the modes' effective loads y0 = rb, then
+    N_j^T hc and P_j y0."""
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     nb = inv_d.size
     for i in range(nb):
@@ -146,10 +173,10 @@ def _pass_a_one(coef, u, ud, udd, cmod, inv_d, on, nwm, pjm, hcb, rb, dsum, g):
             g[j, 0] = acc_g
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb):
-    """Pass B of `_chunk` for one realization (same sums, same order): the contacts'
-    loads through A_b^-1, then Newmark's update of the modes."""
+    """Pass B of `_chunk` for one realization: the contacts' loads through A_b^-1, then
+    Newmark's update of the modes (the operations of `replay_rates`)."""
     a0, a2, a3, a6, a7 = coef[0], coef[2], coef[3], coef[6], coef[7]
     nb = inv_d.size
     for j in range(on.size):
@@ -167,7 +194,7 @@ def _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb):
 
 @njit(cache=True)
 def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
-           out_state, out_contact, first, last):
+           out_modal, out_vehicle, out_contact, first, last):
     # The step of ``_batch_kernel`` with the bridge diagonal, arranged so that each mode's
     # row is read twice a step and written once (the bridge is most of the state):
     #   pass A, mode by mode: y0 = (h_m + c h_c) / d and its sums under the contacts,
@@ -193,7 +220,7 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
     inv_d = 1.0 / dvec
     if first == 0:
         record_cols(out_acc, out_disp, lo, 0, u, udd, nb, body)
-        _record_state(out_state, 0, u, ud, udd)
+        _record_state(out_modal, out_vehicle, 0, u, ud, udd, nb)
         _record_contacts(out_contact, s, phi, 0, u, ud, udd)
     for n in range(first, min(last, nt) - 1):
         m = n + 1
@@ -259,7 +286,7 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
         vehicle_displacement_cols(s, yv, g, hm, nb)
         newmark_update_cols(coef, hm, u, ud, udd, nb)
         record_cols(out_acc, out_disp, lo, m, u, udd, nb, body)
-        _record_state(out_state, m, u, ud, udd)
+        _record_state(out_modal, out_vehicle, m, u, ud, udd, nb)
         _record_contacts(out_contact, s, phi, m, u, ud, udd)
     for r in range(nr):  # the state reached, for a run integrated in pieces
         for i in range(u.shape[0]):
@@ -280,16 +307,17 @@ def integrate_modal(s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, ou
         hi = (c + 1) * total // n_split
         if hi > lo:
             _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
-                   np.zeros((3, 0, 0)), np.zeros((6, 0, 0)), 0, rr.shape[2])
+                   np.zeros((0, 0)), np.zeros((3, 0, 0)), np.zeros((6, 0, 0)), 0, rr.shape[2])
 
 
 @njit(cache=True)
 def integrate_modal_serial(s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc,
-                           out_disp, out_state, out_contact, first, last):
-    """``integrate_modal`` on the calling thread only; ``out_state`` (3, nt, n_dof) and
-    ``out_contact`` (6, n_contacts, nt) take the first realization's whole state and the
-    bridge under its contacts at every step (a single run), or have no time axis. Steps
-    ``first`` to ``last`` - 1, from the state in u0, ud0, udd0 at step ``first``, which are
-    left holding step ``last`` - 1 (a run in consecutive pieces: first = previous last - 1)."""
+                           out_disp, out_modal, out_vehicle, out_contact, first, last):
+    """``integrate_modal`` on the calling thread only; ``out_modal`` (nt, n_bridge_dof),
+    ``out_vehicle`` (3, nt, n_vehicle_dof) and ``out_contact`` (6, n_contacts, nt) take the
+    first realization's modal displacements, vehicle states and the bridge under its
+    contacts at every step (a single run), or have no time axis. Steps ``first`` to
+    ``last`` - 1, from the state in u0, ud0, udd0 at step ``first``, which are left holding
+    step ``last`` - 1 (a run in consecutive pieces: first = previous last - 1)."""
     _chunk(0, rr.shape[0], s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc,
-           out_disp, out_state, out_contact, first, last)
+           out_disp, out_modal, out_vehicle, out_contact, first, last)

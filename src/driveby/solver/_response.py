@@ -59,21 +59,33 @@ class BridgeDofs:
     histories : (displacement, velocity, acceleration), optional
         The physical histories (velocity may be None: an undamped bridge).
     modes : ndarray, optional
-        (n_bridge_dof, n_modes) Phi, with ``modal`` the (3, nt, n) modal u, u', u''
-        (its first n_modes columns).
+        (n_bridge_dof, n_modes) Phi, with ``modal`` the (nt, n_modes) modal displacements,
+        ``start`` the modal velocities and accelerations at step 0 and ``coef`` Newmark's
+        constants: the modal rates are replayed from them by Newmark's update, the same
+        operations as the run's (`_modal_kernel.replay_rates`), so the same numbers.
     damped : bool
         Whether velocities are kept (they enter a force only through damping).
     """
 
-    def __init__(self, histories=None, *, modes=None, modal=None, damped: bool = True):
+    def __init__(self, histories=None, *, modes=None, modal=None, start=None, coef=None,
+                 damped: bool = True):
         self._given = histories
         self._modes, self._modal, self._damped = modes, modal, damped
+        self._start, self._coef = start, coef
+
+    @functools.cached_property
+    def _modal_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        from ._modal_kernel import replay_rates
+
+        ud, udd = np.empty_like(self._modal), np.empty_like(self._modal)
+        replay_rates(self._coef, self._modal, *self._start, ud, udd)
+        return ud, udd
 
     def _physical(self, k: int) -> np.ndarray:
         if self._given is not None:
             return self._given[k]
-        nb = self._modes.shape[1]
-        return self._modal[k, :, :nb] @ self._modes.T
+        modal = self._modal if k == 0 else self._modal_rates[k - 1]
+        return modal @ self._modes.T
 
     @functools.cached_property
     def displacement(self) -> np.ndarray:

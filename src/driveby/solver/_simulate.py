@@ -244,22 +244,24 @@ def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
     u0, ud0, udd0 = (x[None, :].copy() for x in state)
     for x in (u0, ud0, udd0):  # bridge rows into modal coordinates
         x[:, :nb] = x[:, :nb] @ to_modal.T
-    out_state = np.empty((3, nt, nb + nv))
+    keep = store_bridge and nb > 0
+    out_modal = np.empty((nt if keep else 0, nb))
+    out_vehicle = np.empty((3, nt, nv))
     out_contact = np.empty((6, nc, nt))
     empty = np.empty((1, n_veh, 0))
     args = (s, phi, dvec, cmod, rr[None], rp[None], u0, ud0, udd0, system.body_dofs, empty,
-            empty, out_state, out_contact)
+            empty, out_modal, out_vehicle, out_contact)
+    start = (ud0[0, :nb].copy(), udd0[0, :nb].copy())  # the modal rates at step 0
     _integrate(lambda first, last: _modal_kernel.integrate_modal_serial(*args, first, last),
                nt, progress)
-    q, qd, qdd = (out_state[k, :, nb:] for k in range(3))
+    q, qd, qdd = out_vehicle
     w, wd, wdd, sl, sld, cu = out_contact
     uc, vc, ac = contact_kinematics.py_func(w, wd, wdd, sl, sld, cu, rr, rp, rpp, s.vel, s.acc)
     force = tyre_force.py_func(s.wc[:, None], s.kc[:, None], s.cc[:, None],
                                s.att @ q.T - uc, s.att @ qd.T - vc)
     damped = any(c != 0.0 for c in system.bridge.rayleigh_coefficients)
-    # the bridge's DOFs computed from the modal states when first asked for
-    bridge = (BridgeDofs(modes=phi, modal=out_state, damped=damped)
-              if store_bridge and nb > 0 else None)
-    check_finite(system, qdd, force, out_state[0, :, :nb])  # finite modes: finite DOFs
-    return _result(system, road, (np.ascontiguousarray(q), np.ascontiguousarray(qd),
-                                  np.ascontiguousarray(qdd)), (uc, vc, ac, force), rr, bridge)
+    # the bridge's DOFs computed from the modal displacements when first asked for
+    bridge = (BridgeDofs(modes=phi, modal=out_modal, start=start, coef=s.coef, damped=damped)
+              if keep else None)
+    check_finite(system, qdd, force, out_modal)  # finite modes: finite DOFs
+    return _result(system, road, (q, qd, qdd), (uc, vc, ac, force), rr, bridge)

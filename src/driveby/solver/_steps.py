@@ -59,7 +59,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def band_matvec(band, x, out):
     """out += A x for symmetric A in lower band storage band[d, j] = A[j + d, j]."""
     p1, n = band.shape
@@ -75,7 +75,7 @@ def band_matvec(band, x, out):
             out[j] += a * x[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chol_solve(chol, b, out, first=0):
     """Solve L L^T out = b with L in lower band storage (scipy's cholesky_banded).
 
@@ -102,7 +102,7 @@ def chol_solve(chol, b, out, first=0):
         out[i] = s * (1.0 / chol[0, i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_column(chol, edofs, e, nwq, phi, out):
     """out = A_b^-1 N for a contact on element e with shape-function values nwq (4)."""
     phi[:] = 0.0
@@ -115,7 +115,7 @@ def contact_column(chol, edofs, e, nwq, phi, out):
     chol_solve(chol, phi, out, first)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chol_solve_cols(chol, b, out):
     """Solve L L^T out[:, r] = b[:, r] for every column r (lower band storage)."""
     p1, n = chol.shape
@@ -146,7 +146,7 @@ def chol_solve_cols(chol, b, out):
             out[i, r] *= inv
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def band_matvec_cols(band, x, out):
     """out[:, r] += A x[:, r] for symmetric A in lower band storage."""
     p1, n = band.shape
@@ -165,7 +165,7 @@ def band_matvec_cols(band, x, out):
                 out[j, r] += a * x[i, r]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lu_factor(a, piv):
     n = a.shape[0]
     for c in range(n):
@@ -184,7 +184,7 @@ def lu_factor(a, piv):
                 a[r, k] -= f * a[c, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lu_solve_cols(a, piv, b):
     """Overwrite b[:, r] with a^-1 b[:, r] from the in-place LU of a."""
     n, nr = b.shape
@@ -208,7 +208,7 @@ def lu_solve_cols(a, piv, b):
             b[i, r] *= inv
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def coupling(s, m, kappa, on, phi, ymat, pj, py, smat, piv):
     """The road-independent part of step m, for every realization at once.
 
@@ -242,7 +242,7 @@ def coupling(s, m, kappa, on, phi, ymat, pj, py, smat, piv):
     coupling_matrix(s, on, py, smat, piv)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def coupling_matrix(s, on, py, smat, piv):
     """The LU factors of S = I + P Y (I - D) (contacts off the bridge contribute nothing)."""
     nc = py.shape[0]
@@ -256,13 +256,13 @@ def coupling_matrix(s, on, py, smat, piv):
     lu_factor(smat, piv)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dimensions(s):
     """(nt, n_bridge_dof, n_contacts, n_vehicle_dof) of a ``StepMatrices``."""
     return s.vel.size, s.chol.shape[1], s.kc.size, s.mv.shape[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_kappa(s):
     """kappa_j = k_j + a1 c_j: each contact's effective stiffness in a Newmark step."""
     return s.kc + s.coef[1] * s.cc
@@ -272,7 +272,7 @@ def contact_kappa(s):
 # realization, rows the DOFs (``nb`` bridge rows, physical or modal, then the vehicles')
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def state_cols(lo, hi, u0, ud0, udd0):
     """(u, u', u'') of realizations lo..hi-1 (rows of u0, ...) as (n_dof, n) columns."""
     nr = hi - lo
@@ -288,7 +288,7 @@ def state_cols(lo, hi, u0, ud0, udd0):
     return u, ud, udd
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def work_cols(nb, nv, nc, nr):
     """The work arrays of a column step shared by both batch kernels: hm, hc (n_dof, nr),
     rb (nb, nr), rv, yv (nv, nr), h, g (nc, nr), delta, road (nr,), and the coupling
@@ -299,7 +299,7 @@ def work_cols(nb, nv, nc, nr):
             np.zeros(nc, dtype=np.int64), np.zeros(nc, dtype=np.bool_))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def record_cols(out_acc, out_disp, lo, m, u, udd, nb, body):
     """Body accelerations and displacements of step m into the outputs; an output with
     no time axis (shape (.., .., 0)) is not recorded."""
@@ -313,7 +313,7 @@ def record_cols(out_acc, out_disp, lo, m, u, udd, nb, body):
                 out_disp[lo + r, k, m] = u[nb + body[k], r]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def effective_cols(coef, u, ud, udd, hm, hc, first):
     """Newmark's effective-load terms hm = a0 u + a2 u' + a3 u'', hc = a1 u + a4 u' + a5 u''
     of rows ``first`` onwards."""
@@ -324,7 +324,7 @@ def effective_cols(coef, u, ud, udd, hm, hc, first):
             hc[i, r] = a1 * u[i, r] + a4 * ud[i, r] + a5 * udd[i, r]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def vehicle_load_cols(s, hm, hc, nb, rv):
     """rv = M_v hm_v + C_v hc_v: the vehicles' effective load before their contacts."""
     nv = rv.shape[0]
@@ -342,7 +342,7 @@ def vehicle_load_cols(s, hm, hc, nb, rv):
 # and the recorded contact forces use these three (scalars in the loops, arrays in NumPy).
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tyre_force(wc, kc, cc, stretch, stretch_rate):
     """F_j = -W_j + k_j (a_j^T q - u_c,j) + c_j (a_j^T q' - u_c,j'): the force of contact j
     on the surface beneath it (N, up; a weight is negative), from the spring's stretch
@@ -350,7 +350,7 @@ def tyre_force(wc, kc, cc, stretch, stretch_rate):
     return -wc + kc * stretch + cc * stretch_rate
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_kinematics(w, wd, wdd, sl, sld, cu, r, rp, rpp, v, a):
     """(u_c, u_c', u_c'') under a contact moving at speed v and acceleration a: the
     bridge's deflection w, its rate wd and acceleration wdd at the contact, its slope sl,
@@ -361,14 +361,14 @@ def contact_kinematics(w, wd, wdd, sl, sld, cu, r, rp, rpp, v, a):
             wdd + 2.0 * v * sld + v * v * cu + a * sl + v * v * rpp + a * rp)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def road_load(kc, cc, v, r, rp):
     """k_j r + c_j v r': the road's part of the contact law, from the elevation r (m) and
     slope r' under the contact at speed v (m/s)."""
     return kc * r + cc * v * rp
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def known_contact_load(wc, cc, road, delta):
     """What a Newmark step knows of F_j before its solve: -W_j - (k_j r + c_j v r') - c_j
     delta, delta the dashpot's history term (a_j^T hc_v - N_j^T hc_b); the rest of the law
@@ -376,7 +376,7 @@ def known_contact_load(wc, cc, road, delta):
     return -wc - road - cc * delta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road):
     """Contact j at step m: the vehicles' part of its dashpot term (delta, the bridge's
     part is subtracted by the kernel) and the road's spring and dashpot load (road)."""
@@ -390,7 +390,7 @@ def contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road):
         road[r] = road_load(s.kc[j], s.cc[j], vs, rr[lo + r, j, m], rp[lo + r, j, m])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def vehicle_contact_cols(s, j, rv, road, delta):
     """The contact's load on the vehicle it belongs to."""
     for k in range(rv.shape[0]):
@@ -399,7 +399,7 @@ def vehicle_contact_cols(s, j, rv, road, delta):
                 rv[k, r] += s.att[j, k] * (road[r] + s.cc[j] * delta[r])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def vehicle_solve_cols(s, kappa, rv, yv, h):
     """yv = A_vv^-1 rv and h_j = kappa_j a_j^T yv."""
     nv = rv.shape[0]
@@ -418,7 +418,7 @@ def vehicle_solve_cols(s, kappa, rv, yv, h):
             h[j, r] = kappa[j] * acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def add_py_cols(py, h, g):
     """g += P Y h."""
     nc = h.shape[0]
@@ -430,7 +430,7 @@ def add_py_cols(py, h, g):
             g[j, r] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_forces_cols(s, smat, piv, g, h):
     """g = S^-1 g, then the contact forces f = h - (I - D) g into h."""
     lu_solve_cols(smat, piv, g)
@@ -443,7 +443,7 @@ def contact_forces_cols(s, smat, piv, g, h):
             h[j, r] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def vehicle_displacement_cols(s, yv, g, hm, nb):
     """The vehicles' new displacements yv + Z g into the vehicle rows of hm."""
     nc = g.shape[0]
@@ -455,7 +455,7 @@ def vehicle_displacement_cols(s, yv, g, hm, nb):
             hm[nb + k, r] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def newmark_update_cols(coef, hm, u, ud, udd, first):
     """Newmark's update of rows ``first`` onwards from the new displacements in hm."""
     a0, a2, a3, a6, a7 = coef[0], coef[2], coef[3], coef[6], coef[7]
