@@ -78,7 +78,8 @@ class BridgeDofs:
         from ._modal_kernel import replay_rates
 
         ud, udd = np.empty_like(self._modal), np.empty_like(self._modal)
-        replay_rates(self._coef, self._modal, *self._start, ud, udd)
+        ud0, udd0 = self._start
+        replay_rates(self._coef, self._modal, ud0, udd0, ud, udd)
         return ud, udd
 
     def _physical(self, k: int) -> np.ndarray:
