@@ -51,15 +51,20 @@ def main() -> None:
     t0 = time.perf_counter()
     run_driveby()
     first = time.perf_counter() - t0
-    t_db, res = best_of(run_driveby, 5)
-    t_base, (_, acc, _) = best_of(run_baseline, 1)
+    # best of several for both: this machine's timings move by up to 2x between minutes
+    # (a shared virtual machine); the baseline's 2 s run is as exposed as driveby's 20 ms
+    t_db, res = best_of(run_driveby, 20)
+    t_base, (_, acc, _) = best_of(run_baseline, 3)
     diff = np.max(np.abs(res.vehicle_acceleration - acc)) / np.max(np.abs(acc))
     print("| case | time (s) | ratio |")
     print("|---|---|---|")
-    print(f"| baseline (textbook, dense, reassembled every step) | {t_base:.3f} | 1 |")
+    print(f"| baseline (textbook, dense, reassembled every step; best of 3) | {t_base:.3f} | 1 |")
     print(f"| driveby, first call in process (compiled-kernel cache load) | {first:.3f} | "
           f"{t_base / first:.1f}x faster |")
-    print(f"| driveby (best of 5) | {t_db:.4f} | {t_base / t_db:.1f}x faster |")
+    print(f"| driveby (best of 20) | {t_db:.4f} | {t_base / t_db:.1f}x faster |")
+    t_all, _ = best_of(lambda: run_driveby().bridge_dof_acceleration, 10)
+    print(f"| driveby, then the bridge's DOF histories read (a second pass; best of 10) | "
+          f"{t_all:.4f} | {t_base / t_all:.1f}x faster |")
     print(f"\nmax relative difference in vehicle acceleration: {diff:.1e}\n")
     print("| scaling | time (s) | time / time(20 el, 1x) |")
     print("|---|---|---|")
@@ -90,7 +95,7 @@ def monte_carlo(t_single: float) -> None:
           "(s) | per realization / single run |")
     print("|---|---|---|---|")
     for n in (1, 10, 100, 1000):
-        t, _ = best_of(lambda n=n: run_batch(n), 1 if n == 1000 else 3)
+        t, _ = best_of(lambda n=n: run_batch(n), {1: 20, 10: 5, 100: 3}.get(n, 1))
         print(f"| {n} | {t:.3f} | {t / n:.4f} | {t / n / t_single:.3f} |")
     print("\n| 1000 realizations, memory | peak traced (MB) |")
     print("|---|---|")

@@ -173,8 +173,11 @@ def test_a_single_run_steps_in_modal_coordinates_as_the_banded_kernel(monkeypatc
     modal = db.simulate(bridge, vehicle, speed, **kw)
     for name in ("vehicle_acceleration", "vehicle_displacement", "contact_force",
                  "contact_displacement", "contact_velocity", "contact_acceleration",
-                 "bridge_dof_displacement", "bridge_dof_acceleration"):
+                 "bridge_dof_displacement", "bridge_dof_velocity", "bridge_dof_acceleration"):
         a, b = getattr(banded, name), getattr(modal, name)
+        if a is None:  # an undamped bridge keeps no velocities, either way
+            assert b is None, name
+            continue
         assert np.max(np.abs(a - b)) <= 1e-7 * np.max(np.abs(a)), name
     for i, states in enumerate(banded.vehicle_states):
         assert np.max(np.abs(states.acceleration - modal.vehicle_states[i].acceleration)) <= \
@@ -182,3 +185,25 @@ def test_a_single_run_steps_in_modal_coordinates_as_the_banded_kernel(monkeypatc
     x = bridge.midspans[0]
     m0, m1 = banded.bending_moment(x), modal.bending_moment(x)
     assert np.max(np.abs(m0 - m1)) <= 1e-7 * np.max(np.abs(m0))
+
+
+def test_the_bridge_histories_of_a_modal_run_are_its_own_on_a_second_pass():
+    # a modal single run records its vehicles and contacts; the bridge's DOF histories are
+    # computed when first asked for, by running the same inputs again while recording the
+    # modal displacements (`_replay_modal`): the same kernel on the same numbers, so the
+    # same histories to the bit as a first pass that records them
+    from driveby.solver import _simulate
+
+    bridge = db.presets.paper_bridge(n_elements=10, damping_ratio=0.02)
+    road = db.RoadProfile.iso8608("B", seed=2)
+    res = db.simulate(bridge, db.presets.case1_vehicle(), 5.0, road=road)
+    system = db.solver.assemble(bridge, db.presets.case1_vehicle(), 5.0, roads=[road])
+    modes = db.solver._system.modal_basis(system)
+    under = road.derivatives(system.contact_x, (0, 1, 2))
+    state = system.initial_state(under[0][:, 0], under[1][:, 0])
+    nt, nb = system.time.size, system.n_bridge_dof
+    first_pass = np.empty((nt, nb))
+    _simulate._modal_pass(system, modes, under, state,
+                          (first_pass, np.empty((3, 0, 0)), np.empty((6, 1, 0))), None)
+    assert np.array_equal(res.bridge_dof_displacement, first_pass @ modes[0].T)
+    assert res.bridge_dof_velocity is not None  # a damped bridge: its rates, replayed

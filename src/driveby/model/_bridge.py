@@ -343,17 +343,29 @@ class Bridge:
         """
         if which not in ("flexural", "free"):
             raise InputError(f"`which` must be 'flexural' or 'free', got {which!r}.")
-        k, m = self._full_matrices
+        kk, mm = self._constrained(which)
         d = self.flexural_dofs if which == "flexural" else self.free_dofs
-        kk, mm = k[d][:, d], m[d][:, d]
         alpha, beta = self.rayleigh_coefficients
         cc = alpha * mm + beta * kk
         if sparse:
-            return kk.tocsr(), mm.tocsr(), cc.tocsr()
+            return kk.copy(), mm.copy(), cc.tocsr()  # copies: the cached ones stay the bridge's
         if d.size > DENSE_LIMIT:
             raise InputError(f"`matrices(sparse=False)` of {d.size} DOFs would take "
                              f"{3 * 8 * d.size**2 / 1e9:.1f} GB; pass sparse=True.")
         return kk.toarray(), mm.toarray(), cc.toarray()
+
+    def _constrained(self, which: str):
+        """K and M (CSR) on the flexural or free DOFs, sliced once per bridge (the solver's
+        assembly and the modal analysis both ask for them)."""
+        if which not in self._constrained_cache:
+            k, m = self._full_matrices
+            d = self.flexural_dofs if which == "flexural" else self.free_dofs
+            self._constrained_cache[which] = (k[d][:, d], m[d][:, d])
+        return self._constrained_cache[which]
+
+    @cached_property
+    def _constrained_cache(self) -> dict:
+        return {}
 
     @cached_property
     def _elements(self) -> tuple[np.ndarray, np.ndarray]:
@@ -411,11 +423,10 @@ class Bridge:
         return {}
 
     def _modal_analysis(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        k, m = self._full_matrices
         d = self.flexural_dofs
         if n > d.size:
             raise InputError(f"`n_modes` must be <= {d.size} for this mesh, got {n}.")
-        kk, mm = k[d][:, d], m[d][:, d]
+        kk, mm = self._constrained("flexural")
         if d.size <= DENSE_EIGEN_LIMIT or n > d.size // 4:
             from scipy.linalg import eigh
 

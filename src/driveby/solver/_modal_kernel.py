@@ -42,6 +42,11 @@ drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
 
 __all__ = ["integrate_modal", "integrate_modal_serial", "replay_rates"]
 
+#: LLVM's fast-math flags of the step: sums reassociated (the mode passes vectorise) and
+#: multiply-adds fused, measured 1.2x on a Case 1 run; not "nnan"/"ninf", which would let
+#: the compiler assume that an overflow cannot happen (`check_finite` must see it).
+FAST = {"reassoc", "contract", "nsz", "arcp"}
+
 
 @njit(cache=True, inline="always")
 def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
@@ -96,11 +101,11 @@ def _record_state(out_modal, out_vehicle, m, u, ud, udd, nb):
             out_vehicle[2, m, i] = udd[nb + i, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def replay_rates(coef, modal, ud0, udd0, out_ud, out_udd):
     """The modal velocities and accelerations (nt, nb) of a recorded run from its modal
     displacements ``modal`` and the rates at step 0: Newmark's update of `_pass_b_one`,
-    the same operations in the same order, so the same numbers as the run's."""
+    the same operations under the same flags (the run's numbers to round-off)."""
     a0, a2, a3, a6, a7 = coef[0], coef[2], coef[3], coef[6], coef[7]
     nt, nb = modal.shape
     for i in range(nb):
@@ -192,7 +197,7 @@ def _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb):
         u[i, 0] = x_new
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
            out_modal, out_vehicle, out_contact, first, last):
     # The step of ``_batch_kernel`` with the bridge diagonal, arranged so that each mode's

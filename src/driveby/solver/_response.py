@@ -59,10 +59,11 @@ class BridgeDofs:
     histories : (displacement, velocity, acceleration), optional
         The physical histories (velocity may be None: an undamped bridge).
     modes : ndarray, optional
-        (n_bridge_dof, n_modes) Phi, with ``modal`` the (nt, n_modes) modal displacements,
-        ``start`` the modal velocities and accelerations at step 0 and ``coef`` Newmark's
-        constants: the modal rates are replayed from them by Newmark's update, the same
-        operations as the run's (`_modal_kernel.replay_rates`), so the same numbers.
+        (n_bridge_dof, n_modes) Phi, with ``modal`` the (nt, n_modes) modal displacements
+        or a function that computes them (a second pass of the run), ``start`` the modal
+        velocities and accelerations at step 0 and ``coef`` Newmark's constants: the modal
+        rates are replayed from them by the run's Newmark update
+        (`_modal_kernel.replay_rates`): its numbers to round-off.
     damped : bool
         Whether velocities are kept (they enter a force only through damping).
     """
@@ -70,8 +71,12 @@ class BridgeDofs:
     def __init__(self, histories=None, *, modes=None, modal=None, start=None, coef=None,
                  damped: bool = True):
         self._given = histories
-        self._modes, self._modal, self._damped = modes, modal, damped
+        self._modes, self._source, self._damped = modes, modal, damped
         self._start, self._coef = start, coef
+
+    @functools.cached_property
+    def _modal(self) -> np.ndarray:
+        return self._source() if callable(self._source) else self._source
 
     @functools.cached_property
     def _modal_rates(self) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,10 @@ histories, the contact kinematics and forces by the one contact law (`_steps`).
 
 from __future__ import annotations
 
+import functools
+import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -25,6 +28,7 @@ from ._system import (
     DEFAULT_TIME_LIMIT,
     RunOptions,
     Start,
+    TimeStepWarning,
     VBISystem,
     assemble,
     check_memory,
@@ -142,10 +146,15 @@ def check_finite(system: VBISystem, vehicle_acceleration, contact_force, bridge)
     for name, hist, time_axis in (("vehicle acceleration", vehicle_acceleration, -2),
                                   ("contact force", contact_force, -1),
                                   ("bridge displacement", bridge, -2)):
-        if hist.size and not np.isfinite(hist).all():
+        # a value that is not finite stays so in Newmark's recursion (every new state
+        # depends on the last): the bridge's last step tells whether any step overflowed
+        last = hist[-1] if name == "bridge displacement" and hist.size else hist
+        if hist.size and not np.isfinite(last).all():
             bad = ~np.isfinite(hist)
             step = int(np.min(np.nonzero(bad.any(axis=tuple(
                 a for a in range(hist.ndim) if a != hist.ndim + time_axis)))[0]))
+            if name == "bridge displacement" and hist.shape[0] == 1:  # its last state only
+                step = system.time.size - 1
             raise InputError(f"the run overflowed: the {name} is not finite from t = "
                              f"{system.time[step]:.4g} s on; check the vehicles' and road's "
                              "parameters (a stiffness or damping far beyond a vehicle's, an "
@@ -227,41 +236,82 @@ def _result(system: VBISystem, road: RoadProfile, vehicle, contact, rr,
     )
 
 
-def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
-               store_bridge: bool, progress) -> SimulationResult:
-    """One road through the modal kernel (a classically damped bridge: `modal_basis`), one
-    realization: the same step as the batch's, its whole state and the bridge under every
-    contact recorded, then the contact kinematics and forces by the contact law
-    (`_steps.contact_kinematics`, `_steps.tyre_force`) and the bridge's DOFs by Phi."""
+def _modal_pass(system: VBISystem, modes, road_under, state, outputs,
+                progress) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Step one road through the modal kernel from the physical initial ``state`` (u, u',
+    u''), recording into ``outputs`` (modal displacements (nt, nb) or (0, nb), vehicle
+    states (3, nt, nv), the bridge under the contacts (6, nc, nt)). Returns the modal
+    velocities and accelerations at step 0 and the state reached at the last step."""
     from . import _modal_kernel
-    from ._steps import contact_kinematics, tyre_force
 
     phi, dvec, cmod, to_modal = modes
-    s = system.matrices
-    rr, rp, rpp = road_under
-    nt, nb, nv = system.time.size, system.n_bridge_dof, system.n_vehicle_dof
-    nc, n_veh = system.contact_vehicle.size, len(system.vehicles)
+    rr, rp = road_under[:2]
+    nb, n_veh = system.n_bridge_dof, len(system.vehicles)
     u0, ud0, udd0 = (x[None, :].copy() for x in state)
     for x in (u0, ud0, udd0):  # bridge rows into modal coordinates
         x[:, :nb] = x[:, :nb] @ to_modal.T
-    keep = store_bridge and nb > 0
-    out_modal = np.empty((nt if keep else 0, nb))
+    start = (ud0[0, :nb].copy(), udd0[0, :nb].copy())
+    empty = np.empty((1, n_veh, 0))
+    out_modal, out_vehicle, out_contact = outputs
+    args = (system.matrices, phi, dvec, cmod, rr[None], rp[None], u0, ud0, udd0,
+            system.body_dofs, empty, empty, out_modal, out_vehicle, out_contact)
+    _integrate(lambda first, last: _modal_kernel.integrate_modal_serial(*args, first, last),
+               system.time.size, progress)
+    return start[0], start[1], u0[0]
+
+
+def _replay_modal(inputs: tuple, road: RoadProfile, nt: int) -> np.ndarray:
+    """The modal displacements (nt, n_bridge_dof) of a modal run, by running it again
+    from its inputs (bridge, vehicles, speed, offsets, options with the run's dt): the
+    same assembly, modes and kernel on the same numbers, so the same histories."""
+    bridge, vehicles, speed, offsets, options = inputs
+    with warnings.catch_warnings(), single_threaded_blas():
+        warnings.simplefilter("ignore", TimeStepWarning)  # warned once, at the run
+        system = assemble(bridge, vehicles, speed, offsets, [road], options)
+        modes = modal_basis(system)
+        if modes is None or system.time.size != nt:  # an invariant, not an input
+            raise RuntimeError("the replayed run does not match the original run")
+        road_under = road.derivatives(system.contact_x, (0, 1, 2))
+        state = system.initial_state(road_under[0][:, 0], road_under[1][:, 0])
+        nb, nc = system.n_bridge_dof, system.contact_vehicle.size
+        out = np.empty((nt, nb))
+        _modal_pass(system, modes, road_under, state, (out, np.empty((3, 0, 0)),
+                                                       np.empty((6, nc, 0))), None)
+    return out
+
+
+def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
+               store_bridge: bool, progress) -> SimulationResult:
+    """One road through the modal kernel (a classically damped bridge: `modal_basis`), one
+    realization: the same step as the batch's, its vehicles' states and the bridge under
+    every contact recorded, then the contact kinematics and forces by the contact law
+    (`_steps.contact_kinematics`, `_steps.tyre_force`). The bridge's DOF histories are
+    computed when first asked for, by a second pass that records the modal displacements
+    (`_replay_modal`): a run read for its vehicles does not hold (nt, n_bridge_dof) arrays
+    it does not need (their first-touch cost is a quarter of a Case 1 run)."""
+    from ._steps import contact_kinematics, tyre_force
+
+    s = system.matrices
+    rr, rp, rpp = road_under
+    nt, nb, nv = system.time.size, system.n_bridge_dof, system.n_vehicle_dof
+    nc = system.contact_vehicle.size
     out_vehicle = np.empty((3, nt, nv))
     out_contact = np.empty((6, nc, nt))
-    empty = np.empty((1, n_veh, 0))
-    args = (s, phi, dvec, cmod, rr[None], rp[None], u0, ud0, udd0, system.body_dofs, empty,
-            empty, out_modal, out_vehicle, out_contact)
-    start = (ud0[0, :nb].copy(), udd0[0, :nb].copy())  # the modal rates at step 0
-    _integrate(lambda first, last: _modal_kernel.integrate_modal_serial(*args, first, last),
-               nt, progress)
+    ud_start, udd_start, last = _modal_pass(
+        system, modes, road_under, state, (np.empty((0, nb)), out_vehicle, out_contact),
+        progress)
     q, qd, qdd = out_vehicle
     w, wd, wdd, sl, sld, cu = out_contact
     uc, vc, ac = contact_kinematics.py_func(w, wd, wdd, sl, sld, cu, rr, rp, rpp, s.vel, s.acc)
     force = tyre_force.py_func(s.wc[:, None], s.kc[:, None], s.cc[:, None],
                                s.att @ q.T - uc, s.att @ qd.T - vc)
-    damped = any(c != 0.0 for c in system.bridge.rayleigh_coefficients)
-    # the bridge's DOFs computed from the modal displacements when first asked for
-    bridge = (BridgeDofs(modes=phi, modal=out_modal, start=start, coef=s.coef, damped=damped)
-              if keep else None)
-    check_finite(system, qdd, force, out_modal)  # finite modes: finite DOFs
+    check_finite(system, qdd, force, last[None, :nb])  # the last state tells (see there)
+    bridge = None
+    if store_bridge and nb > 0:
+        damped = any(c != 0.0 for c in system.bridge.rayleigh_coefficients)
+        inputs = (system.bridge, system.vehicles, system.speed, system.offsets,
+                  replace(system.options, dt=system.dt))
+        bridge = BridgeDofs(modes=modes[0], modal=functools.partial(_replay_modal, inputs,
+                                                                     road, nt),
+                            start=(ud_start, udd_start), coef=s.coef, damped=damped)
     return _result(system, road, (q, qd, qdd), (uc, vc, ac, force), rr, bridge)
