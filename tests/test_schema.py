@@ -158,3 +158,47 @@ def test_a_sweep_takes_the_scenarios_road_motion_and_solver_tables():
                                  "grid": {"speed": [10.0]}})
     with pytest.raises(db.InputError, match=r"\[road\] class: unknown key"):
         sweep.parse_spec(BASE | {"road": {"class": "A"}, "grid": {"speed": [10.0]}})
+
+
+def test_the_sensor_is_one_table_for_scenarios_and_sweeps(tmp_path):
+    # [sensor] (sampling_rate, noise_rms, cutoff, filter_order; seed in a scenario) is the
+    # same table in both: a sweep's [sensor] is every point's default, its grid keys
+    # noise_rms and sampling_rate are names for sensor.noise_rms and sensor.sampling_rate
+    # (the same rows either way: the same noise from the same point seeds)
+    grid = {"speed": [10.0], "seed": [3]}
+    base = {"bridge": {"n_elements": 6}}  # the paper's 30 m bridge: 3 s at 10 m/s
+    by_name = sweep.parse_spec(base | {"grid": grid | {"noise_rms": [0.05],
+                                                       "sampling_rate": [200.0]}})
+    by_path = sweep.parse_spec(base | {"grid": grid | {"sensor.noise_rms": [0.05],
+                                                       "sensor.sampling_rate": [200.0]}})
+    by_table = sweep.parse_spec(base | {"sensor": {"noise_rms": 0.05, "sampling_rate": 200.0},
+                                        "grid": grid})
+    rows = [_rows(s)[0] for s in (by_name, by_path, by_table)]
+    exact = _rows(sweep.parse_spec(base | {"grid": grid}))[0]
+    for key in ("single_visibility_1", "pair_visibility_1"):
+        assert rows[0][key] == rows[1][key] == rows[2][key], key
+        assert rows[0][key] != exact[key], key  # the sensor is applied (noise changes it)
+    assert rows[1]["noise_rms"] == rows[2]["noise_rms"] == 0.05  # the column says so
+    for bad, message in (({"sensor": {"seed": 2}}, "[sensor] seed: a sweep draws"),
+                         ({"sensor": {"noise_rms": -1.0}}, "[sensor]: `noise_rms` must be >= 0"),
+                         ({"grid": grid | {"sensor.cutoff": [500.0], "sampling_rate": [200.0]}},
+                          "[grid] sampling_rate = 200.0, sensor.cutoff = 500.0: [sensor]: `cutoff`")):
+        with pytest.raises(db.InputError) as err:
+            sweep.parse_spec(BASE | {"grid": grid} | bad)
+        assert str(err.value).startswith(message), str(err.value)
+    # a scenario: the report identifies from the record, recorded_i.csv holds it
+    text = scenario.EXAMPLE.replace("sampling_rate = 0.0 ", "sampling_rate = 250.0").replace(
+        "noise_rms = 0.0 ", "noise_rms = 0.02").replace("n_elements = 20", "n_elements = 6")
+    sc = scenario.parse_scenario(tomllib.loads(text) | {"output": {"netcdf": False,
+                                                                   "plots": False}})
+    outs = []
+    for k in range(2):
+        scenario.run_scenario(sc, tmp_path / f"run{k}")
+        outs.append((tmp_path / f"run{k}" / "recorded_0.csv").read_text())
+    assert outs[0] == outs[1]  # the [sensor] seed: the same record twice
+    t = np.loadtxt(tmp_path / "run0" / "recorded_0.csv", delimiter=",", skiprows=1)[:, 0]
+    assert np.allclose(np.diff(t), 1 / 250.0)
+    assert "Identified from the [sensor] record: 250 Hz" in (tmp_path / "run0" / "report.html"
+                                                              ).read_text()
+    with pytest.raises(db.InputError, match=r"\[sensor\] bogus: unknown key"):
+        scenario.parse_scenario({"sensor": {"bogus": 1}})

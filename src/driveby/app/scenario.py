@@ -6,7 +6,7 @@ by ``driveby example-scenario`` is `EXAMPLE`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +21,7 @@ from ..io._schema import (
     read_csv_columns,
     road_from_table,
     run_options_from_tables,
+    sensor_from_table,
     speed_from_table,
     typed,
     vehicle_from_table,
@@ -78,6 +79,11 @@ exit_length = 0.0           # m (approach only)
 dt = 0.0                    # s; 0 = driveby's accuracy rule
 rigid_bridge = false
 
+[sensor]                    # the instrument on every vehicle (recorded.csv, the report)
+sampling_rate = 0.0         # Hz; 0 = the run's own rate
+noise_rms = 0.0             # m/s^2; with sampling_rate 0: no sensor (the exact response)
+seed = 1                    # of the noise (vehicle i draws from [seed, i])
+
 [output]
 netcdf = true
 csv = false
@@ -98,6 +104,23 @@ class Scenario:
     #: Every file the scenario reads (the scenario file itself, a road profile's samples):
     #: an output directory may not hold any of them.
     inputs: tuple[Path, ...] = ()
+    #: The checked [sensor] table (empty: the exact response is what is identified).
+    sensor: dict = field(default_factory=dict)
+
+    def instrument(self, dt: float):
+        """The [sensor] table's instrument for a run of time step ``dt`` (s), or None."""
+        return sensor_from_table(self.sensor, dt)
+
+    def recorded(self, res, i: int):
+        """Vehicle i's body acceleration on the bridge as the [sensor] records it: (time,
+        acceleration, front-contact x), the exact response where there is no sensor."""
+        on = res.on_bridge(i)
+        t, a, x = res.time[on], res.vehicle_acceleration[i][on], res.front_contact_x[i][on]
+        sensor = self.instrument(res.dt)
+        if sensor is None:
+            return t, a, x
+        t2, a2 = sensor.record(t, a, seed=np.random.default_rng([self.sensor.get("seed", 1), i]))
+        return t2, a2, np.interp(t2, t, x)
 
 
 def load_scenario(path) -> Scenario:
@@ -133,8 +156,12 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
     speed = speed_from_table(m)
     options = run_options_from_tables(m, s)
     output = {"netcdf": True, "csv": False, "plots": True} | _section(data, "output")
+    sensor = _section(data, "sensor")
+    if sensor.get("seed", 1) < 0:
+        raise InputError(f"[sensor] seed must be >= 0, got {sensor['seed']}.")
+    sensor_from_table(sensor, 1e-6)  # refused now if bad (built again for the run's step)
     return Scenario(bridge, tuple(vehicles), tuple(offsets), road, speed, options, output,
-                    tuple(inputs))
+                    tuple(inputs), sensor)
 
 
 def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
@@ -175,6 +202,10 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
                 cols.append(f"v{i}_wheel_{k}")
                 series.append(wheel)
         write_csv(out_dir / "result.csv", cols, np.column_stack(series), "{:.10g}".format)
+    if sc.instrument(res.dt) is not None:  # what the instrument logged, for `identify`
+        for i in range(res.n_vehicles):  # one file each: on the bridge at different times
+            write_csv(out_dir / f"recorded_{i}.csv", ["time", "acceleration", "position"],
+                      np.column_stack(sc.recorded(res, i)), "{:.10g}".format)
     if sc.output["plots"]:
         _plots(res, out_dir)
     summary = {"n_steps": int(res.time.size), "dt_s": res.dt,
@@ -237,8 +268,11 @@ def _report(sc: Scenario, res, out_dir: Path) -> str:
                                  zip(exp.shifted_lower, exp.shifted_upper, strict=True))
                      + " Hz; roughness band " + "-".join(f"{f:.3g}" for f in exp.roughness_band)
                      + " Hz.</p>")
-        on = res.on_bridge(i)
-        t, a = res.time[on], res.vehicle_acceleration[i][on]
+        t, a, _ = sc.recorded(res, i)
+        if sc.instrument(res.dt) is not None:
+            sensor = sc.instrument(res.dt)
+            parts.append(f"<p>Identified from the [sensor] record: {sensor.sampling_rate:g} Hz, "
+                         f"noise {sensor.noise_rms:g} m/s<sup>2</sup> rms.</p>")
         try:
             idn = identify(t, a, v, sc.bridge.length, fb, float(veh.frequencies()[0]))
         except InputError as exc:

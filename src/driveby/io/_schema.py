@@ -32,7 +32,8 @@ from ..validation import InputError
 
 __all__ = ["SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "bridge_from_table", "check_table",
            "construct", "read_csv_columns", "road_from_table", "run_options_from_tables",
-           "set_field", "speed_from_table", "typed", "vehicle_from_table", "wrap"]
+           "sensor_from_table", "set_field", "speed_from_table", "typed", "vehicle_from_table",
+           "wrap"]
 
 #: The tables of a scenario and the type of each key.
 SCHEMA: dict[str, dict[str, type | tuple]] = {
@@ -44,6 +45,8 @@ SCHEMA: dict[str, dict[str, type | tuple]] = {
     "motion": {"speed": float, "acceleration": float, "start": str, "approach_length": float,
                "exit_length": float},
     "solver": {"dt": float, "rigid_bridge": bool},
+    "sensor": {"sampling_rate": float, "noise_rms": float, "cutoff": float,
+               "filter_order": int, "seed": int},
     "output": {"netcdf": bool, "csv": bool, "plots": bool},
 }
 #: The keys of each vehicle type (a truck: ``preset`` or ``TRUCK_PARTS``).
@@ -306,6 +309,23 @@ def run_options_from_tables(m: dict, s: dict) -> dict:
                "dt": s.get("dt") or None, "rigid_bridge": s.get("rigid_bridge", False)}
     wrap("[motion]/[solver]", lambda: RunOptions(**options))
     return options
+
+
+def sensor_from_table(s: dict, dt: float, where: str = "[sensor]"):
+    """The instrument of a checked ``[sensor]`` table for a run of time step ``dt`` (s), or
+    None where it changes nothing (no noise, no resampling). ``sampling_rate`` 0 or left out
+    is the run's own rate 1/dt (a rate above it is the run's: nothing to resample);
+    ``cutoff`` and ``filter_order`` as [Sensor][driveby.Sensor] takes them."""
+    from ..model._sensor import Sensor
+
+    rate, noise = s.get("sampling_rate", 0.0), s.get("noise_rms", 0.0)
+    if rate < 0:
+        raise InputError(f"{where} sampling_rate must be >= 0 (0: the run's rate), got {rate}.")
+    if rate == 0 and noise == 0:
+        return None
+    kw = {k: s[k] for k in ("cutoff", "filter_order") if k in s}
+    return wrap(where, lambda: Sensor(sampling_rate=min(rate or 1.0 / dt, 1.0 / dt),
+                                      noise_rms=noise, **kw))
 
 
 def set_field(tables: dict, path: str, value: Any) -> dict:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ...io import Record
 from ...validation import InputError
-from .spec import GRID_KEYS, SweepSpec, base_bridge, point_vehicle
+from .spec import GRID_KEYS, SweepSpec, base_bridge, point_sensor, point_vehicle
 from .storage import mark_sweep, next_part_index, read_parts, set_aside, write_part
 
 __all__ = ["SCHEDULER_TIMEOUT", "SEEDS_PER_TASK", "connect", "evaluate_point", "evaluate_points",
@@ -50,16 +50,6 @@ def _run_options(spec: SweepSpec, point: dict) -> dict:
     if "dt" in spec.run:
         kw["dt"] = float(spec.run["dt"])
     return kw
-
-
-def _sensor(point: dict, dt: float):
-    """The point's sensor (None without one); ``dt`` the simulation's time step (s)."""
-    from ...model._sensor import Sensor
-
-    if point["sampling_rate"] > 0 or point["noise_rms"] > 0:
-        rate = point["sampling_rate"] or 1.0 / dt
-        return Sensor(sampling_rate=min(rate, 1.0 / dt), noise_rms=point["noise_rms"])
-    return None
 
 
 def evaluate_point(spec: SweepSpec, point: dict) -> dict:
@@ -131,7 +121,7 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
                                  roads=roads, threads=threads, **kw)
         # the sensor's filter and sampling are linear too: applied once per road (smooth
         # and one per seed), combined per class like the raw histories; noise per point
-        sensor = _sensor(p0, one.dt)
+        sensor = point_sensor(spec, p0, one.dt)
         sampled = []
         for batch in (one, two):
             acc = batch.vehicle_acceleration
@@ -195,7 +185,7 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
     n = spec.n_modes
     fb = bridge.frequencies(n)
     v, s = point["speed"], point["spacing"]
-    sensor = _sensor(point, dt)
+    sensor = point_sensor(spec, point, dt)
     rng = np.random.default_rng([point["seed"], point["point"]])
 
     def measured(res: Record, i):

@@ -16,6 +16,7 @@ from ...io._schema import (
     VEHICLE_SCHEMA,
     bridge_from_table,
     check_table,
+    sensor_from_table,
     set_field,
     vehicle_from_table,
 )
@@ -77,12 +78,13 @@ VEHICLE_KEYS = {"type", "preset", "name", *TRUCK_PARTS,
 #: too: ``bridge.E``, ``vehicle.pitch_inertia``, ``models.NAME.axles.0.tyre_stiffness``).
 FIELD_OF = {"span_length": "bridge.length", "bridge_damping": "bridge.damping_ratio",
             "vehicle_frequency": "vehicle.frequency", "stiffness": "vehicle.stiffness",
-            "vehicle_damping": "vehicle.damping"}
+            "vehicle_damping": "vehicle.damping", "noise_rms": "sensor.noise_rms",
+            "sampling_rate": "sensor.sampling_rate"}
 #: The settings of a sweep's [run] that the scenario's tables also name, by table: a sweep
 #: takes them in either place (one of them).
 SCHEMA_RUN_KEYS = {"road": ("convention", "reading"), "motion": ("start",), "solver": ("dt",)}
 #: The tables a dotted grid key may reach.
-FIELD_TABLES = ("bridge", "vehicle", "models")
+FIELD_TABLES = ("bridge", "vehicle", "models", "sensor")
 RUN_KEYS = {"convention", "reading", "false_alarm", "n_modes", "dt", "start", "estimators"}
 
 
@@ -95,6 +97,9 @@ class SweepSpec:
     run: dict
     grid: dict = field(default_factory=dict)
     models: dict = field(default_factory=dict)
+    #: The instrument on the vehicles: a checked [sensor] table (the scenario's, without
+    #: ``seed``: a point's noise is drawn from the point's seed).
+    sensor: dict = field(default_factory=dict)
 
     @property
     def n_modes(self) -> int:
@@ -110,6 +115,8 @@ class SweepSpec:
             "span_length": float(b.get("length", PAPER_BRIDGE["length"])),
             "bridge_damping": float(b.get("damping_ratio", 0.0)),
             "acceleration": 0.0,
+            "noise_rms": float(self.sensor.get("noise_rms", 0.0)),
+            "sampling_rate": float(self.sensor.get("sampling_rate", 0.0)),
             "convention": str(self.run.get("convention", "iso")),
             "reading": str(self.run.get("reading", "standard"))}
 
@@ -124,6 +131,9 @@ class SweepSpec:
         base = self.defaults
         for i, combo in enumerate(itertools.product(*(self.grid[k] for k in keys))):
             p = base | dict(zip(keys, combo, strict=True))
+            for name, path in FIELD_OF.items():  # a named field swept by its path: both
+                if path in p:                    # columns hold the point's value
+                    p[name] = p[path]
             p["point"] = i
             out.append(p)
         return out
@@ -154,7 +164,8 @@ def load_spec(path) -> SweepSpec:
 
 def parse_spec(data: dict) -> SweepSpec:
     """Validate the sections of a sweep given as a dict (see the module docstring)."""
-    sections = ("bridge", "vehicle", "road", "motion", "solver", "run", "grid", "models")
+    sections = ("bridge", "vehicle", "road", "motion", "solver", "sensor", "run", "grid",
+                "models")
     for key in data:
         if key not in sections:
             raise InputError(f"unknown section [{key}]; accepted: {', '.join(sections)}.")
@@ -163,6 +174,10 @@ def parse_spec(data: dict) -> SweepSpec:
         raise InputError("[models] must hold named vehicle tables ([models.NAME] with type = "
                          "... and its parameters).")
     bridge = check_table("bridge", data.get("bridge", {}))
+    sensor = check_table("sensor", data.get("sensor", {}))
+    if "seed" in sensor:
+        raise InputError("[sensor] seed: a sweep draws each point's noise from the point's "
+                         "seed (grid key seed); leave it out.")
     vehicle = _check_section("vehicle", data.get("vehicle", {}), VEHICLE_KEYS)
     run = _check_section("run", data.get("run", {}), RUN_KEYS)
     for table, keys in SCHEMA_RUN_KEYS.items():  # the scenario's tables, the keys sweeps take
@@ -207,7 +222,7 @@ def parse_spec(data: dict) -> SweepSpec:
     if n_points > MAX_POINTS:
         raise InputError(f"[grid] makes {n_points:.3g} points; at most {MAX_POINTS} are accepted "
                          "(10 000 take ~30 s on 2 cores): split the sweep.")
-    spec = SweepSpec(bridge, vehicle, run, grid, dict(models))
+    spec = SweepSpec(bridge, vehicle, run, grid, dict(models), sensor)
     check_values(spec)
     return spec
 
@@ -240,6 +255,26 @@ def _refuse_ignored(vehicle: dict, grid: dict, models: dict, raw: dict) -> None:
     elif models:
         raise InputError("[models]: has no effect without [grid] vehicle_model = [...] naming "
                          f"them ({sorted(models)}).")
+
+
+def _check_sensors(spec: SweepSpec) -> None:
+    """Every combination of the sensor's swept fields built (a cut-off is checked against
+    its sampling rate); ``cutoff`` only with a stated ``sampling_rate`` (the run's own rate
+    is known only when it runs)."""
+    keys = [k for k in sorted(spec.grid) if k in ("noise_rms", "sampling_rate")
+            or k.startswith("sensor.")]
+    for combo in itertools.product(*(spec.grid[k] for k in keys)):
+        point = spec.defaults | dict(zip(keys, combo, strict=True))
+        table = _tables(spec, point)["sensor"]
+        where = "[sensor]" if not keys else "[grid] " + ", ".join(
+            f"{k} = {v!r}" for k, v in zip(keys, combo, strict=True))
+        if "cutoff" in table and not table.get("sampling_rate", 0.0) > 0:
+            raise InputError(f"{where}: a cutoff needs a sampling_rate > 0 (the run's own "
+                             "rate is known only when it runs).")
+        try:  # built for the finest step a run could take (1 MHz: a rate is capped at 1/dt)
+            point_sensor(spec, point, 1e-6)
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}" if keys else str(exc)) from None
 
 
 def check_values(spec: SweepSpec) -> None:
@@ -320,8 +355,9 @@ def check_values(spec: SweepSpec) -> None:
                 if spec.n_modes > b.flexural_dofs.size:
                     raise InputError(f"{where}: this mesh has {b.flexural_dofs.size} flexural "
                                      f"modes, fewer than [run] n_modes = {spec.n_modes}.")
-            else:
+            elif table != "sensor":  # the sensor's fields: checked together, below
                 at(where, lambda p=point: point_vehicle(spec, p))
+    _check_sensors(spec)
     for name in spec.grid.get("vehicle_model", []):
         at(f"[grid] vehicle_model {name!r}",
            lambda n=name: point_vehicle(spec, spec.defaults | {"vehicle_model": n}))
@@ -386,9 +422,13 @@ def _tables(spec: SweepSpec, point: dict | None) -> dict:
     every point holds, the section's value by default; ``vehicle_frequency`` and
     ``stiffness`` where swept), then its fields by path (``bridge.E``)."""
     tables: dict = {"bridge": dict(spec.bridge), "vehicle": dict(spec.vehicle),
-                    "models": {k: dict(v) for k, v in spec.models.items()}}
+                    "models": {k: dict(v) for k, v in spec.models.items()},
+                    "sensor": dict(spec.sensor)}
     if point is None:
         return tables
+    for key in ("noise_rms", "sampling_rate"):  # every point holds them ([sensor]'s default)
+        if key in point:
+            tables["sensor"][key] = point[key]
     if "span_length" in point and "spans" not in spec.bridge:
         tables["bridge"]["length"] = point["span_length"]
     if "bridge_damping" in point:
@@ -405,6 +445,13 @@ def _tables(spec: SweepSpec, point: dict | None) -> dict:
         except InputError as exc:
             raise InputError(f"[grid] {exc}") from None
     return tables
+
+
+def point_sensor(spec: SweepSpec, point: dict, dt: float):
+    """The instrument of a point ([sensor] with the point's ``noise_rms``,
+    ``sampling_rate`` and ``sensor.KEY`` fields) for a run of time step ``dt`` (s), or None
+    where it changes nothing."""
+    return sensor_from_table(check_table("sensor", _tables(spec, point)["sensor"]), dt)
 
 
 def base_bridge(spec: SweepSpec, point: dict | None = None):
