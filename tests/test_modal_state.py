@@ -260,3 +260,64 @@ def test_sweeps_run_the_estimators_they_name_and_the_report_shows_them(tmp_path)
     assert not any(k.startswith("shape_") for k in sweep.evaluate_points(plain, plain.points())[0])
     with pytest.raises(db.InputError, match="not an estimator"):
         sweep.parse_spec({"grid": {"speed": [5.0]}, "run": {"estimators": ["svd"]}})
+
+
+def test_identify_gives_shapes_and_damping_on_the_command_line(crossings, tmp_path, capsys):
+    # `driveby identify REC --shapes --damping --bridge FILE`: the body record of the Case 1
+    # vehicle (2 m/s, Rayleigh 1 %) through --mass/--stiffness (the contact-point
+    # response), its shapes against the FE ones of the file's [bridge] (MAC >= 0.99 for
+    # mode 1, as the library test asks of the same record) and the damping within 0.2 points
+    from driveby.app import cli
+
+    bridge, res = crossings[0.01, 2.0]
+    t, on = _on_bridge(res)
+    rec = tmp_path / "rec.csv"
+    rows = np.column_stack([t, res.vehicle_acceleration[0][on], res.front_contact_x[0][on]])
+    np.savetxt(rec, rows, delimiter=",", header="time,acceleration,position", comments="")
+    spec = tmp_path / "bridge.toml"
+    spec.write_text("[bridge]\ndamping_ratio = 0.01\n")
+    car = db.presets.case1_vehicle()
+    out = tmp_path / "id"
+    args = ["identify", str(rec), "--bridge-length", "30", "--speed", "2", "--expected",
+            ",".join(f"{f:.4f}" for f in bridge.frequencies(2)), "--mass", str(car.mass),
+            "--stiffness", str(car.stiffness), "--shapes", "--damping", "--bridge", str(spec),
+            "--out", str(out)]
+    assert cli.main(args) == 0
+    printed = capsys.readouterr().out
+    assert "mode shapes (demodulation)" in printed and "damping ratios" in printed
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["shapes"][0]["mac"] >= 0.99
+    assert abs(summary["damping"][0]["ratio"] - 0.01) <= 0.002
+    table = np.loadtxt(out / "shapes.csv", delimiter=",", skiprows=1)
+    assert table.shape[1] == 1 + 2 + 2 and (out / "shapes.png").stat().st_size > 0
+    # bad input: one line, status 2
+    for extra, message in ((["--shapes"], "--shapes/--damping need --expected"),
+                           (["--bridge", str(spec)], "--bridge gives the reference shapes")):
+        base = ["identify", str(rec), "--bridge-length", "30", "--speed", "2"]
+        if "--bridge" in extra:
+            base += ["--expected", "4.1"]
+        assert cli.main(base + extra) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and "\n" not in err, err
+
+
+def test_a_damped_bridges_shape_needs_its_decay_taken_out(crossings):
+    # Rayleigh 1 % at 2 m/s: the free vibration of mode 1 decays to e^-3.6 over the
+    # crossing, so the carrier's envelope is the shape times the decay (MAC 0.70 measured);
+    # with the damping of the same record passed in, the fit models the decay and the
+    # shape is mode 1's again (0.9997 measured; >= 0.99 asked, as for the undamped bridge)
+    bridge, res = crossings[0.01, 2.0]
+    t, on = _on_bridge(res)
+    a = res.contact_acceleration[0][on]
+    fb = bridge.frequencies(1)
+    modal = bridge.modal_analysis(1)
+    plain = db.mode_shapes(t, a, 2.0, L, fb)
+    d = db.damping_ratios(t, a, 2.0, L, fb)
+    decayed = db.mode_shapes(t, a, 2.0, L, fb, damping=d.ratio)
+    fe = np.interp(plain.x, modal.node_positions, modal.vertical_shapes[0])
+    assert mac(plain.shapes[0], fe) < 0.9  # the bias is real
+    assert mac(decayed.shapes[0], fe) >= 0.99
+    with pytest.raises(db.InputError, match="`damping` must hold one ratio per frequency"):
+        db.mode_shapes(t, a, 2.0, L, fb, damping=[0.01, 0.02])

@@ -138,7 +138,7 @@ def test_the_command_line_vehicle_flags_are_a_vehicle_table(tmp_path, capsys):
     code = cli.main(["identify", str(rec), "--speed", "2", "--bridge-length", "30",
                      "--mass", "-5", "--stiffness", "1e5"])
     err = capsys.readouterr().err.strip()
-    assert code == 2 and err.startswith("driveby: error: --mass/--stiffness/--damping: `mass`"), err
+    assert code == 2 and err.startswith("driveby: error: --mass/--stiffness/--vehicle-damping: `mass`"), err
 
 
 def test_a_sweep_takes_the_scenarios_road_motion_and_solver_tables():

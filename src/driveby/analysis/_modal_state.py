@@ -192,6 +192,39 @@ def _fit(t, a, basis, f, sigma=0.0, drift=None):
     return coef[:n] + 1j * coef[n:], max(rss, 0.0)
 
 
+def _symmetric(k: int, iu, upper) -> np.ndarray:
+    """The (k, k) symmetric matrix of the upper-triangle values ``upper`` (at ``iu``)."""
+    out = np.empty((k, k))
+    out[iu] = upper
+    out[(iu[1], iu[0])] = upper
+    return out
+
+
+def _decay_profile(t, a, basis, f, sigmas, drift=None):
+    """The residual sum of squares of `_fit` at every decay rate of ``sigmas`` (1/s), the
+    same least squares for all of them at once: with D the undamped design and
+    E = e^(-sigma (t - t0)), the normal equations are D^T E^2 D c = D^T E a, so the Gram
+    matrices of every sigma are one product of the decay weights with the products of
+    D's columns (a few of them), and the right-hand sides another."""
+    phase = 2 * np.pi * f * t if drift is None else 2 * np.pi * f * t + drift
+    design = np.hstack([basis * np.cos(phase)[:, None], basis * np.sin(phase)[:, None]])
+    n = design.shape[1]
+    iu = np.triu_indices(n)
+    pairs = design[:, iu[0]] * design[:, iu[1]]  # (nt, n (n + 1) / 2)
+    out = np.empty(sigmas.size)
+    tau = t - t.min()
+    aa = float(a @ a)
+    for lo in range(0, sigmas.size, 64):  # 64 rates a block: bounded memory
+        s = sigmas[lo:lo + 64]
+        decay = np.exp(-np.outer(s, tau))  # (n_s, nt)
+        grams_upper = (decay * decay) @ pairs  # (n_s, n (n + 1) / 2)
+        rhs = (decay * a) @ design  # (n_s, n)
+        for k in range(s.size):
+            coef = np.linalg.solve(_symmetric(n, iu, grams_upper[k]), rhs[k])
+            out[lo + k] = max(aa - float(rhs[k] @ coef), 0.0)
+    return out
+
+
 def _bandpass(t, a, f, half_width):
     from scipy.signal import butter, sosfiltfilt
 
@@ -218,11 +251,62 @@ def _carrier(t, a, x, length, f0, ks, duration, drift=None):
     step = 0.1 / duration
     grid = np.arange(f0 - span, f0 + span + 1e-12, step)
     score = []
-    basis = _basis(x, length, ks)
-    for f in grid:
-        s1, s2 = _standing(_fit(t, a, basis, f, drift=drift)[0], length, ks)
+    for z in _grid_fits(t, a, _basis(x, length, ks), grid, drift):
+        s1, s2 = _standing(z, length, ks)
         score.append(s1 * s1 - s2 * s2)
     return _grid_minimum(grid, -np.array(score))[0]
+
+
+def _grid_fits(t, a, basis, grid, drift=None):
+    """`_fit`'s amplitudes z (n_f, K) at every frequency of a uniform ``grid`` (Hz), the
+    same least squares at once: with cos^2 = (1 + cos 2 phi) / 2, sin^2 = (1 - cos 2 phi) / 2
+    and sin cos = sin 2 phi / 2, each Gram matrix is the fixed sum of B_i B_j plus the sum
+    of B_i B_j e^(2 i phi), and each right-hand side the sum of a B_k e^(i phi); the
+    carriers e^(i phi) of consecutive frequencies differ by the factor e^(2 pi i df t)."""
+    k = basis.shape[1]
+    iu = np.triu_indices(k)
+    pairs = basis[:, iu[0]] * basis[:, iu[1]]  # (nt, K (K + 1) / 2)
+    fixed = pairs.sum(axis=0)
+    ab = (basis * a[:, None]).astype(complex)
+    pairs_c = pairs.astype(complex)
+    phase0 = 2 * np.pi * grid[0] * t if drift is None else 2 * np.pi * grid[0] * t + drift
+    row = np.exp(1j * phase0)
+    factor = np.exp(2j * np.pi * (grid[1] - grid[0]) * t) if grid.size > 1 else row
+    out = np.empty((grid.size, k), dtype=complex)
+    for lo in range(0, grid.size, 32):  # 32 frequencies a block: bounded memory
+        rows = np.empty((min(32, grid.size - lo), t.size), dtype=complex)
+        for j in range(rows.shape[0]):
+            rows[j] = row
+            row = row * factor
+        double = (rows * rows) @ pairs_c  # sums of B_i B_j e^(2 i phi)
+        rhs = rows @ ab  # sums of a B_k e^(i phi): cos part real, sin part imaginary
+        for j in range(rows.shape[0]):
+            cc, ss, cs = (_symmetric(k, iu, v) for v in ((fixed + double[j].real) / 2,
+                                                         (fixed - double[j].real) / 2,
+                                                         double[j].imag / 2))
+            gram = np.block([[cc, cs], [cs, ss]])
+            coef = np.linalg.solve(gram, np.concatenate([rhs[j].real, rhs[j].imag]))
+            out[lo + j] = coef[:k] + 1j * coef[k:]
+    return out
+
+
+def _reduced(t, a, x, drift, f_top):
+    """The record for the searches (carrier and decay rate): low-passed (8th-order
+    Butterworth, forward and backward: no phase shift) and kept every q-th sample, q the
+    largest with 8 samples a period of ``f_top`` (Hz; the carrier and its sidebands). The
+    searches cost O(samples) per grid point; a 2 kHz record of a 4 Hz carrier needs no
+    more than ~30 Hz. Unchanged (q = 1) where the samples are not one uniform series
+    (several sensors concatenated)."""
+    dt = t[1] - t[0]
+    q = int(np.floor(1.0 / (8.0 * f_top * dt)))
+    if q < 2 or t.size < 64 * q or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=0.0):
+        return t, a, x, drift
+    from scipy.signal import butter, sosfiltfilt
+
+    sos = butter(8, 0.8 / q, output="sos")  # 0.8 of the reduced Nyquist frequency
+    keep = slice(0, None, q)
+    return (t[keep], sosfiltfilt(sos, a)[keep], x[keep],
+            None if drift is None else drift[keep])
 
 
 def _grid_minimum(grid, y) -> tuple[float, int]:
@@ -250,7 +334,7 @@ def _signed(shape):
 
 def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positions=None,
                 method: str = "demodulation", n_basis: int | None = None,
-                n_x: int = 101, carrier=None) -> ModeShapes:
+                n_x: int = 101, carrier=None, damping=None) -> ModeShapes:
     """The bridge's mode shapes from a record made on a passing vehicle.
 
     Parameters
@@ -288,6 +372,14 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         (`coupled_frequencies` at the vehicle's positions). Its variation about its mean
         is followed, and the carrier is searched near its mean (+-5 %, at least 3/T)
         instead of near ``frequencies``. Default: constant, near ``frequencies``.
+    damping : array_like, optional
+        (n_modes,) damping ratios of the modes (fraction of critical; e.g. `damping_ratios`'
+        ``ratio`` of the same record, NaN taken as 0, a noisy estimate may be slightly
+        negative): the carrier is fitted as decaying by
+        exp(-xi 2 pi f t) along the crossing, so that the envelope is the shape and not the
+        shape times the decay (at 2 m/s over the paper's bridge a 1 % damping takes the
+        free vibration to e^-3.6 of its entry value; without it mode 1's MAC is 0.70).
+        Default: undamped.
 
     Returns
     -------
@@ -317,6 +409,17 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
                          "together by the demodulation.")
     f_in = _frequencies(frequencies)
     drifts = _drifts(carrier, idx, t_all, f_in.size)
+    if damping is None:
+        xi = np.zeros(f_in.size)
+    else:
+        xi = np.asarray(damping, dtype=float).ravel()
+        if xi.shape != f_in.shape:
+            raise InputError(f"`damping` must hold one ratio per frequency ({f_in.size}), got "
+                             f"{np.shape(damping)}.")
+        xi = np.where(np.isnan(xi), 0.0, xi)
+        if np.any(~np.isfinite(xi)) or np.any(np.abs(xi) >= 1):  # an estimate may be < 0
+            raise InputError(f"`damping` ratios must lie in (-1, 1) (NaN: none), got "
+                             f"{np.asarray(damping).tolist()}.")
     n_x = positive_int("n_x", n_x)
     duration = t.max() - t.min()
     grid = np.linspace(0.0, length, n_x)
@@ -329,9 +432,12 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         # margin, and drops the vehicle's own frequency and the driving components
         half = max(1.5 * (k_max + 1) * v_mean / (2 * length), 2.0 / duration)
         drift, mean = drifts[n - 1]
-        f_c = _carrier(t, a, x, length, f0 if mean is None else mean, ks, duration, drift)
+        centre = f0 if mean is None else mean
+        tr, ar, xr, dr = _reduced(t, a, x, drift, 1.1 * centre + half)  # reach + sidebands
+        f_c = _carrier(tr, ar, xr, length, centre, ks, duration, dr)
+        sigma = float(xi[n - 1]) * 2 * np.pi * f_c  # the free vibration's decay rate (1/s)
         if method == "demodulation":  # on the record itself: no filter transients
-            z, _ = _fit(t, a, _basis(x, length, ks), f_c, drift=drift)
+            z, _ = _fit(t, a, _basis(x, length, ks), f_c, sigma=sigma, drift=drift)
             amp = _basis(grid, length, ks) @ z
         else:
             from scipy.signal import hilbert
@@ -339,6 +445,7 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
             band = _bandpass(t, a, f_c, half)
             phase = 2 * np.pi * f_c * t + (0.0 if drift is None else drift)
             zt = np.conj(hilbert(band) * np.exp(-1j * phase))  # the complex envelope
+            zt = zt * np.exp(sigma * (t - t.min()))  # the decay undone
             amp = np.interp(grid, x, zt.real) + 1j * np.interp(grid, x, zt.imag)
         _, s, vt = np.linalg.svd(np.column_stack([amp.real, amp.imag]), full_matrices=False)
         axis = np.arctan2(vt[0, 1], vt[0, 0])
@@ -409,7 +516,10 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         m = positive_int("n_basis", n_basis) if n_basis is not None else 3
         full = np.arange(1, n + 4, dtype=float)
         drift, mean = drifts[i]
-        f_c = _carrier(t, a, x, length, f0 if mean is None else mean, full, duration, drift)
+        centre = f0 if mean is None else mean
+        # the searches on the reduced record (`_reduced`): the carrier's reach, sidebands
+        tr, ar, xr, dr = _reduced(t, a, x, drift, 1.1 * centre + (n + 5) / duration)
+        f_c = _carrier(tr, ar, xr, length, centre, full, duration, dr)
         found[i] = f_c
         # the mode's parity about midspan, from its shape: symmetric (odd k) or not
         z, _ = _fit(t, a, _basis(x, length, full), f_c, drift=drift)
@@ -420,8 +530,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         # amplitude falls to 1e-6 over the record
         top = np.log(1e6) / duration
         sig = np.linspace(-0.1 * top, top, 331)
-        basis = _basis(x, length, ks)
-        rss = np.array([_fit(t, a, basis, f_c, s, drift)[1] for s in sig])
+        rss = _decay_profile(tr, ar, _basis(xr, length, ks), f_c, sig, dr)
         best, j = _grid_minimum(sig, rss)
         if np.exp(-best * duration) < floor:
             reasons.append(f"mode {n}: the free vibration decays below {floor:g} of its "
@@ -432,7 +541,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
             reasons.append(f"mode {n}: the decay rate lies outside the searched range")
             continue
         # a 95 % interval from the profile: (RSS - RSS_min) / s^2 <= 3.84
-        dof = max(a.size - 2 * ks.size - 1, 1)
+        dof = max(ar.size - 2 * ks.size - 1, 1)
         s2 = rss[j] / dof
         ok = sig[(rss - rss[j]) / s2 <= 3.84]
         step = sig[1] - sig[0]  # the profile's grid: the interval is no finer than it

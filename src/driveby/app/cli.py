@@ -108,10 +108,18 @@ def _parser() -> argparse.ArgumentParser:
                      "used when the record has no positions")
     ide.add_argument("--mass", type=float, default=None, help="contact point: vehicle mass (kg)")
     ide.add_argument("--stiffness", type=float, default=None, help="contact point: k (N/m)")
-    ide.add_argument("--damping", type=float, default=0.0, help="contact point: c (N s/m)")
+    ide.add_argument("--vehicle-damping", type=float, default=0.0,
+                     help="contact point: the vehicle's dashpot c (N s/m)")
     ide.add_argument("--false-alarm", type=float, default=None,
                      help="per mode (default: identify's)")
-    ide.add_argument("--out", type=_dir, default=None, help="write spectrum.png, summary.json/.csv")
+    ide.add_argument("--shapes", action="store_true", help="also the mode shapes of the "
+                     "--expected modes along the path (least-squares demodulation)")
+    ide.add_argument("--damping", action="store_true", help="also the damping ratios of the "
+                     "--expected modes (decay of their carriers)")
+    ide.add_argument("--bridge", type=Path, default=None, help="a TOML file with a [bridge] "
+                     "table (a scenario file): its FE shapes beside the identified ones, MAC")
+    ide.add_argument("--out", type=_dir, default=None, help="write spectrum.png, summary.json/.csv "
+                     "(and shapes.csv, shapes.png with --shapes)")
     ide.add_argument("--force", action="store_true", help="replace an existing directory")
     return p
 
@@ -323,12 +331,13 @@ def _identify(args) -> int:
         from ..io._schema import vehicle_from_table
 
         # the flags are a vehicle table of the model vocabulary (errors name the flag)
-        car = vehicle_from_table("--mass/--stiffness/--damping", {
+        car = vehicle_from_table("--mass/--stiffness/--vehicle-damping", {
             "type": "sprung_mass", "mass": args.mass, "stiffness": args.stiffness,
-            "damping": args.damping})
+            "damping": args.vehicle_damping})
         a = contact_point_acceleration(t, a, car)
         label += ", " + declared["contact"].title
     fa = {} if args.false_alarm is None else {"false_alarm": args.false_alarm}
+    modal = _modal_state(args, t, a, rec, expected)  # refused before any work is printed
     idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency, **fa)
     rows = idn.mode_rows()
     print(f"{label}: {t.size} samples, {t[-1] - t[0]:.3g} s, resolution {idn.resolution:.3g} Hz")
@@ -339,6 +348,7 @@ def _identify(args) -> int:
     if np.isfinite(idn.vehicle_frequency):
         print(f"vehicle frequency: {idn.vehicle_frequency:.3f} Hz")
     print("blind candidates (Hz): " + (", ".join(f"{f:.3f}" for f in idn.candidates[:8]) or "none"))
+    modal_summary = _print_modal_state(modal)
     if args.out is not None:
         from ..io._files import write_csv, write_text
         from .outputs import output_dir
@@ -349,11 +359,137 @@ def _identify(args) -> int:
                        "vehicle_frequency_hz": float(idn.vehicle_frequency),
                        "candidates_hz": idn.candidates.tolist(),
                        "false_alarm": idn.false_alarm, "resolution_hz": idn.resolution}
+            summary |= modal_summary
             write_text(tmp / "summary.json", json.dumps(summary, indent=2))
+            if modal["shapes"] is not None:
+                _write_shapes(modal, tmp)
             head = list(rows[0]) if rows else ["mode"]
             write_csv(tmp / "summary.csv", head, ([r[h] for h in head] for r in rows))
             _spectrum_plot(idn, expected, tmp / "spectrum.png", label)
     return 0
+
+
+def _modal_state(args, t, a, rec, expected) -> dict:
+    """The mode shapes and damping ratios ``identify --shapes/--damping`` asks for (None
+    where not asked), with the FE shapes of ``--bridge`` along the same x."""
+    import numpy as np
+
+    from ..validation import InputError
+
+    out: dict = {"shapes": None, "damping": None, "reference": None}
+    if not (args.shapes or args.damping) and args.bridge is None:
+        return out
+    if args.bridge is not None and not args.shapes:
+        raise InputError("--bridge gives the reference shapes of --shapes; add --shapes.")
+    if not expected:
+        raise InputError("--shapes/--damping need --expected: the bridge frequencies (Hz) "
+                         "whose carriers are followed.")
+    from ..analysis._modal_state import damping_ratios, mode_shapes
+
+    # positions along the bridge: the record's (its front contact) where it has them, else
+    # v t from its first sample (the vehicle's entry), as mode_shapes takes them
+    x = None
+    if rec.position is not None and np.asarray(rec.position).shape[0] == 1 \
+            and np.asarray(rec.position).shape[-1] == t.size:
+        x = np.asarray(rec.position)[0]
+    kw = {} if x is None else {"positions": x}
+    if args.damping:
+        out["damping"] = damping_ratios(t, a, args.speed, args.bridge_length, expected, **kw)
+    if args.shapes:  # the decay the damping found taken out of the envelopes
+        decay = {} if out["damping"] is None else {"damping": out["damping"].ratio}
+        out["shapes"] = mode_shapes(t, a, args.speed, args.bridge_length, expected, **kw,
+                                    **decay)
+    if args.bridge is not None:
+        from ..io._files import read_toml
+        from ..io._schema import bridge_from_table, check_table
+
+        data = read_toml(args.bridge, "--bridge file")
+        bridge = bridge_from_table(check_table("bridge", data.get("bridge", {})),
+                                   where=f"{args.bridge} [bridge]")
+        if abs(bridge.length - args.bridge_length) > 1e-9 * bridge.length:
+            raise InputError(f"--bridge {args.bridge}: its length {bridge.length:g} m is not "
+                             f"--bridge-length {args.bridge_length:g} m.")
+        ms = out["shapes"]
+        n = len(expected)
+        modal = bridge.modal_analysis(n)
+        fe = np.array([np.interp(ms.x, modal.node_positions, s) for s in modal.vertical_shapes])
+        out["reference"] = fe / np.max(np.abs(fe), axis=1, keepdims=True)
+    return out
+
+
+def _print_modal_state(modal: dict) -> dict:
+    """Print the shapes (at tenths of the path) and damping ratios; their summary entries."""
+    import numpy as np
+
+    from ..analysis._modal_state import mac
+
+    summary: dict = {}
+    ms, d, fe = modal["shapes"], modal["damping"], modal["reference"]
+    if ms is not None:
+        at = np.linspace(0, ms.x.size - 1, 11).round().astype(int)
+        print(f"mode shapes ({ms.method}), phi at x = " + " ".join(f"{x:.3g}" for x in ms.x[at])
+              + " m:")
+        rows = []
+        for k in range(ms.shapes.shape[0]):
+            row = {"mode": k + 1, "carrier_hz": float(ms.frequencies[k]),
+                   "quality": float(ms.quality[k])}
+            if fe is not None:
+                row["mac"] = mac(ms.shapes[k], fe[k])
+            print(f"{k + 1:>4} {ms.frequencies[k]:8.3f} Hz  " + " ".join(
+                f"{v:+.2f}" for v in ms.shapes[k][at]) + f"  quality {ms.quality[k]:.3f}"
+                + (f"  MAC {row['mac']:.4f}" if "mac" in row else ""))
+            rows.append(row)
+        summary["shapes"] = rows
+    if d is not None:
+        print("damping ratios (coupled system's):")
+        rows = []
+        for k in range(d.ratio.size):
+            if np.isfinite(d.ratio[k]):
+                print(f"{k + 1:>4} {d.frequencies[k]:8.3f} Hz  {100 * d.ratio[k]:.3f} % "
+                      f"(95 %: {100 * d.low[k]:.3f}-{100 * d.high[k]:.3f} %)")
+            else:
+                print(f"{k + 1:>4} {d.frequencies[k]:8.3f} Hz  none: {d.reason[k]}")
+            rows.append({"mode": k + 1, "carrier_hz": float(d.frequencies[k]),
+                         "ratio": float(d.ratio[k]), "low": float(d.low[k]),
+                         "high": float(d.high[k]), "reason": d.reason[k]})
+        summary["damping"] = rows
+    return summary
+
+
+def _write_shapes(modal: dict, out: Path) -> None:
+    """shapes.csv (x and each identified shape, then the reference's) and shapes.png: the
+    identified shapes beside the reference ones, with the carriers' envelopes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from ..io._files import write_csv
+    from .plotting import save
+
+    ms, fe = modal["shapes"], modal["reference"]
+    n = ms.shapes.shape[0]
+    cols = ["x"] + [f"shape_{k + 1}" for k in range(n)]
+    series = [ms.x, *ms.shapes]
+    if fe is not None:
+        cols += [f"fe_shape_{k + 1}" for k in range(n)]
+        series += list(fe)
+    write_csv(out / "shapes.csv", cols, np.column_stack(series), "{:.8g}".format)
+    fig, axes = plt.subplots(n, 1, figsize=(7, 2.2 * n), sharex=True, squeeze=False,
+                             constrained_layout=True)
+    for k, ax in enumerate(axes[:, 0]):
+        ax.plot(ms.x, ms.shapes[k], "C0", label=f"identified ({ms.method}), "
+                f"{ms.frequencies[k]:.3f} Hz")
+        if fe is not None:
+            ax.plot(ms.x, fe[k], "k--", lw=1, label="FE (--bridge)")
+        env = ms.envelope[k] / max(np.max(ms.envelope[k]), 1e-300)
+        ax.plot(ms.x, env, "C1", lw=0.8, alpha=0.7, label="carrier envelope (scaled)")
+        ax.axhline(0.0, color="0.7", lw=0.5)
+        ax.set_ylabel(f"mode {k + 1}")
+        ax.legend(fontsize=7, loc="lower right")
+    axes[-1, 0].set_xlabel("x along the bridge (m)")
+    save(fig, out / "shapes.png")
 
 
 def _spectrum_plot(idn, expected, path: Path, label: str) -> None:
