@@ -1,0 +1,244 @@
+"""``driveby identify``: a record's bridge frequencies (single vehicle, pair residual,
+contact point) and, with ``--shapes``/``--damping``, the expected modes' shapes and damping
+ratios; printed, and with ``--out`` written (summary, spectrum and shape figures)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["run_identify"]
+
+
+def run_identify(args) -> int:
+    """``driveby identify``: the frequencies of a record, and with ``--shapes`` /
+    ``--damping`` the modal state of the expected modes; ``args`` the parsed command line."""
+    import json
+
+    import numpy as np
+
+    from ..analysis._identification import identify
+    from ..io._records import read_record
+    from ..validation import InputError
+
+    if args.out is not None:  # refuse a bad --out before any work or output
+        from .outputs import check_output_dir
+
+        check_output_dir(args.out, force=args.force, inputs=[args.record])
+    rec = read_record(args.record, column=args.column)
+    expected = None
+    if args.expected:
+        try:
+            expected = [float(x) for x in args.expected.split(",")]
+        except ValueError:
+            raise InputError(f"--expected must be comma-separated numbers, got {args.expected!r}.") from None
+    from ..analysis._methods import methods
+
+    # without a bridge and vehicle model there is no coupled prediction to judge the
+    # frequencies against: "identified" here is the detection (Identification.identified)
+    declared = {m.name: m for m in methods()}
+    t, acc = rec.time, rec.acceleration
+    if acc.shape[0] > 2:
+        raise InputError(f"{str(args.record)!r} holds {acc.shape[0]} vehicles' records; identify "
+                         "takes one vehicle, or two (rear first) to subtract.")
+    if args.spacing is not None and not args.spacing > 0:
+        raise InputError(f"--spacing must be > 0 (m), got {args.spacing}.")
+    if args.spacing is not None and acc.shape[0] == 1:
+        raise InputError("--spacing has no effect on a one-vehicle record (it places the front "
+                         "vehicle of a pair).")
+    label = declared["single"].title
+    if acc.shape[0] == 2:
+        from ..analysis._pair import subtract_records
+
+        if rec.position is not None:
+            xr, xf = rec.position
+        elif args.spacing is not None:
+            xr, xf = args.speed * (t - t[0]), args.speed * (t - t[0]) + args.spacing
+        else:
+            raise InputError("two vehicles: the record needs position_0/1 columns or --spacing.")
+        pair = subtract_records(t, xr, acc[0], t, xf, acc[1])
+        t, a, label = pair.time, pair.acceleration, declared["pair"].title
+    else:
+        a = acc[0]
+    if args.mass is not None or args.stiffness is not None:
+        if args.mass is None or args.stiffness is None:
+            raise InputError("the contact-point response needs both --mass and --stiffness.")
+        from ..analysis._contact_point import contact_point_acceleration
+        from ..io._schema import vehicle_from_table
+
+        # the flags are a vehicle table of the model vocabulary (errors name the flag)
+        car = vehicle_from_table("--mass/--stiffness/--vehicle-damping", {
+            "type": "sprung_mass", "mass": args.mass, "stiffness": args.stiffness,
+            "damping": args.vehicle_damping})
+        a = contact_point_acceleration(t, a, car)
+        label += ", " + declared["contact"].title
+    fa = {} if args.false_alarm is None else {"false_alarm": args.false_alarm}
+    modal = _modal_state(args, t, a, rec, expected)  # refused before any work is printed
+    idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency, **fa)
+    rows = idn.mode_rows()
+    print(f"{label}: {t.size} samples, {t[-1] - t[0]:.3g} s, resolution {idn.resolution:.3g} Hz")
+    print(f"{'mode':>4} {'expected':>9} {'found':>9} {'vis dB':>7} {'thr dB':>7}  detected")
+    for r in rows:
+        print(f"{r['mode']:>4} {r['expected_hz']:9.3f} {r['frequency_hz']:9.3f} "
+              f"{r['visibility_db']:7.1f} {r['threshold_db']:7.1f}  {'yes' if r['identified'] else 'no'}")
+    if np.isfinite(idn.vehicle_frequency):
+        print(f"vehicle frequency: {idn.vehicle_frequency:.3f} Hz")
+    print("blind candidates (Hz): " + (", ".join(f"{f:.3f}" for f in idn.candidates[:8]) or "none"))
+    modal_summary = _print_modal_state(modal)
+    if args.out is not None:
+        from ..io._files import write_csv, write_text
+        from .outputs import output_dir
+
+        with output_dir(args.out, force=args.force, command="identify",
+                        inputs=[args.record]) as tmp:
+            summary = {"record": str(args.record), "response": label, "modes": rows,
+                       "vehicle_frequency_hz": float(idn.vehicle_frequency),
+                       "candidates_hz": idn.candidates.tolist(),
+                       "false_alarm": idn.false_alarm, "resolution_hz": idn.resolution}
+            summary |= modal_summary
+            write_text(tmp / "summary.json", json.dumps(summary, indent=2))
+            if modal["shapes"] is not None:
+                _write_shapes(modal, tmp)
+            head = list(rows[0]) if rows else ["mode"]
+            write_csv(tmp / "summary.csv", head, ([r[h] for h in head] for r in rows))
+            _spectrum_plot(idn, expected, tmp / "spectrum.png", label)
+    return 0
+
+
+def _modal_state(args, t, a, rec, expected) -> dict:
+    """The mode shapes and damping ratios ``identify --shapes/--damping`` asks for (None
+    where not asked), with the FE shapes of ``--bridge`` along the same x."""
+    import numpy as np
+
+    from ..validation import InputError
+
+    out: dict = {"shapes": None, "damping": None, "reference": None}
+    if not (args.shapes or args.damping) and args.bridge is None:
+        return out
+    if args.bridge is not None and not args.shapes:
+        raise InputError("--bridge gives the reference shapes of --shapes; add --shapes.")
+    if not expected:
+        raise InputError("--shapes/--damping need --expected: the bridge frequencies (Hz) "
+                         "whose carriers are followed.")
+    from ..analysis._modal_state import damping_ratios, mode_shapes
+
+    # positions along the bridge: the record's (its front contact) where it has them, else
+    # v t from its first sample (the vehicle's entry), as mode_shapes takes them
+    x = None
+    if rec.position is not None and np.asarray(rec.position).shape[0] == 1 \
+            and np.asarray(rec.position).shape[-1] == t.size:
+        x = np.asarray(rec.position)[0]
+    kw = {} if x is None else {"positions": x}
+    if args.damping:
+        out["damping"] = damping_ratios(t, a, args.speed, args.bridge_length, expected, **kw)
+    if args.shapes:  # the decay the damping found taken out of the envelopes
+        decay = {} if out["damping"] is None else {"damping": out["damping"].ratio}
+        out["shapes"] = mode_shapes(t, a, args.speed, args.bridge_length, expected, **kw,
+                                    **decay)
+    if args.bridge is not None:
+        from ..io._files import read_toml
+        from ..io._schema import bridge_from_table, check_table
+
+        data = read_toml(args.bridge, "--bridge file")
+        bridge = bridge_from_table(check_table("bridge", data.get("bridge", {})),
+                                   where=f"{args.bridge} [bridge]")
+        if abs(bridge.length - args.bridge_length) > 1e-9 * bridge.length:
+            raise InputError(f"--bridge {args.bridge}: its length {bridge.length:g} m is not "
+                             f"--bridge-length {args.bridge_length:g} m.")
+        ms = out["shapes"]
+        n = len(expected)
+        modal = bridge.modal_analysis(n)
+        fe = np.array([np.interp(ms.x, modal.node_positions, s) for s in modal.vertical_shapes])
+        out["reference"] = fe / np.max(np.abs(fe), axis=1, keepdims=True)
+    return out
+
+
+def _print_modal_state(modal: dict) -> dict:
+    """Print the shapes (at tenths of the path) and damping ratios; their summary entries."""
+    import numpy as np
+
+    from ..analysis._modal_state import mac
+
+    summary: dict = {}
+    ms, d, fe = modal["shapes"], modal["damping"], modal["reference"]
+    if ms is not None:
+        at = np.linspace(0, ms.x.size - 1, 11).round().astype(int)
+        print(f"mode shapes ({ms.method}), phi at x = " + " ".join(f"{x:.3g}" for x in ms.x[at])
+              + " m:")
+        rows = []
+        for k in range(ms.shapes.shape[0]):
+            row = {"mode": k + 1, "carrier_hz": float(ms.frequencies[k]),
+                   "quality": float(ms.quality[k])}
+            if fe is not None:
+                row["mac"] = mac(ms.shapes[k], fe[k])
+            print(f"{k + 1:>4} {ms.frequencies[k]:8.3f} Hz  " + " ".join(
+                f"{v:+.2f}" for v in ms.shapes[k][at]) + f"  quality {ms.quality[k]:.3f}"
+                + (f"  MAC {row['mac']:.4f}" if "mac" in row else ""))
+            rows.append(row)
+        summary["shapes"] = rows
+    if d is not None:
+        print("damping ratios (coupled system's):")
+        rows = []
+        for k in range(d.ratio.size):
+            if np.isfinite(d.ratio[k]):
+                print(f"{k + 1:>4} {d.frequencies[k]:8.3f} Hz  {100 * d.ratio[k]:.3f} % "
+                      f"(95 %: {100 * d.low[k]:.3f}-{100 * d.high[k]:.3f} %)")
+            else:
+                print(f"{k + 1:>4} {d.frequencies[k]:8.3f} Hz  none: {d.reason[k]}")
+            rows.append({"mode": k + 1, "carrier_hz": float(d.frequencies[k]),
+                         "ratio": float(d.ratio[k]), "low": float(d.low[k]),
+                         "high": float(d.high[k]), "reason": d.reason[k]})
+        summary["damping"] = rows
+    return summary
+
+
+def _write_shapes(modal: dict, out: Path) -> None:
+    """shapes.csv (x and each identified shape, then the reference's) and shapes.png: the
+    identified shapes beside the reference ones, with the carriers' envelopes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from ..io._files import write_csv
+    from .plotting import save
+
+    ms, fe = modal["shapes"], modal["reference"]
+    n = ms.shapes.shape[0]
+    cols = ["x"] + [f"shape_{k + 1}" for k in range(n)]
+    series = [ms.x, *ms.shapes]
+    if fe is not None:
+        cols += [f"fe_shape_{k + 1}" for k in range(n)]
+        series += list(fe)
+    write_csv(out / "shapes.csv", cols, np.column_stack(series), "{:.8g}".format)
+    fig, axes = plt.subplots(n, 1, figsize=(7, 2.2 * n), sharex=True, squeeze=False,
+                             constrained_layout=True)
+    for k, ax in enumerate(axes[:, 0]):
+        ax.plot(ms.x, ms.shapes[k], "C0", label=f"identified ({ms.method}), "
+                f"{ms.frequencies[k]:.3f} Hz")
+        if fe is not None:
+            ax.plot(ms.x, fe[k], "k--", lw=1, label="FE (--bridge)")
+        env = ms.envelope[k] / max(np.max(ms.envelope[k]), 1e-300)
+        ax.plot(ms.x, env, "C1", lw=0.8, alpha=0.7, label="carrier envelope (scaled)")
+        ax.axhline(0.0, color="0.7", lw=0.5)
+        ax.set_ylabel(f"mode {k + 1}")
+        ax.legend(fontsize=7, loc="lower right")
+    axes[-1, 0].set_xlabel("x along the bridge (m)")
+    save(fig, out / "shapes.png")
+
+
+def _spectrum_plot(idn, expected, path: Path, label: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plotting import save, spectrum_axes
+
+    spec = idn.spectrum
+    top = min(spec.frequency[-1], 1.3 * max(expected) if expected else 50.0)
+    lines = [(f, f"f_b,{k + 1}: {idn.frequencies[k]:.3f} Hz" if idn.identified[k]
+              else f"f_b,{k + 1}: not detected", "C2") for k, f in enumerate(expected or [])]
+    fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
+    spectrum_axes(ax, spec, lines, fmax=top, title=f"{label} (Hann window)")
+    save(fig, path)
