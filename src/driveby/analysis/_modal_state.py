@@ -271,7 +271,7 @@ def _grid_fits(t, a, basis, grid, drift=None):
     pairs_c = pairs.astype(complex)
     phase0 = 2 * np.pi * grid[0] * t if drift is None else 2 * np.pi * grid[0] * t + drift
     row = np.exp(1j * phase0)
-    factor = np.exp(2j * np.pi * (grid[1] - grid[0]) * t) if grid.size > 1 else row
+    factor = np.exp(2j * np.pi * (grid[1] - grid[0]) * t) if grid.size > 1 else 1.0
     out = np.empty((grid.size, k), dtype=complex)
     for lo in range(0, grid.size, 32):  # 32 frequencies a block: bounded memory
         rows = np.empty((min(32, grid.size - lo), t.size), dtype=complex)

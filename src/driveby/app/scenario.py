@@ -247,6 +247,7 @@ def _report(sc: Scenario, res, out_dir: Path) -> str:
                      + ", ".join(f"{f:.3f}" for f in fb) + " Hz", f"{v:g}",
                      sc.road.description, res.time.size, f"{res.dt:.3g}"]])]
     vehicles, offsets = list(sc.vehicles), list(sc.offsets)
+    sensor = sc.instrument(res.dt)
     mean = expected_identified_frequencies(sc.bridge, vehicles, offsets, n)
     low, high = coupled_frequency_band(sc.bridge, vehicles, offsets, n)
     parts.append("<p>Coupled bridge-like frequencies with every vehicle on its path: "
@@ -269,8 +270,7 @@ def _report(sc: Scenario, res, out_dir: Path) -> str:
                      + " Hz; roughness band " + "-".join(f"{f:.3g}" for f in exp.roughness_band)
                      + " Hz.</p>")
         t, a, _ = sc.recorded(res, i)
-        if sc.instrument(res.dt) is not None:
-            sensor = sc.instrument(res.dt)
+        if sensor is not None:
             parts.append(f"<p>Identified from the [sensor] record: {sensor.sampling_rate:g} Hz, "
                          f"noise {sensor.noise_rms:g} m/s<sup>2</sup> rms.</p>")
         try:

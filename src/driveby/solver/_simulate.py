@@ -140,25 +140,26 @@ def simulate(
         return run(system, road, store_bridge=store_bridge, progress=progress)
 
 
-def check_finite(system: VBISystem, vehicle_acceleration, contact_force, bridge) -> None:
+def check_finite(system: VBISystem, vehicle_acceleration, contact_force,
+                 bridge_last) -> None:
     """Refuse a run whose histories are not finite (an overflow: a damping of 1e30 N s/m, a
-    road of 1e300 m), naming the first quantity and time at which it happened."""
+    road of 1e300 m), naming the first quantity and time at which it happened.
+    ``bridge_last`` is the bridge's state at the last step (physical or modal; empty for a
+    rigid bridge): a value that is not finite stays so in Newmark's recursion (every new
+    state depends on the last), so the last step tells whether any step overflowed."""
+    hint = ("check the vehicles' and road's parameters (a stiffness or damping far beyond a "
+            "vehicle's, an elevation far beyond a road's).")
     for name, hist, time_axis in (("vehicle acceleration", vehicle_acceleration, -2),
-                                  ("contact force", contact_force, -1),
-                                  ("bridge displacement", bridge, -2)):
-        # a value that is not finite stays so in Newmark's recursion (every new state
-        # depends on the last): the bridge's last step tells whether any step overflowed
-        last = hist[-1] if name == "bridge displacement" and hist.size else hist
-        if hist.size and not np.isfinite(last).all():
+                                  ("contact force", contact_force, -1)):
+        if hist.size and not np.isfinite(hist).all():
             bad = ~np.isfinite(hist)
             step = int(np.min(np.nonzero(bad.any(axis=tuple(
                 a for a in range(hist.ndim) if a != hist.ndim + time_axis)))[0]))
-            if name == "bridge displacement" and hist.shape[0] == 1:  # its last state only
-                step = system.time.size - 1
             raise InputError(f"the run overflowed: the {name} is not finite from t = "
-                             f"{system.time[step]:.4g} s on; check the vehicles' and road's "
-                             "parameters (a stiffness or damping far beyond a vehicle's, an "
-                             "elevation far beyond a road's).")
+                             f"{system.time[step]:.4g} s on; {hint}")
+    if not np.isfinite(bridge_last).all():
+        raise InputError(f"the run overflowed: the bridge displacement is not finite at the "
+                         f"end of the run (t = {system.time[-1]:.4g} s); {hint}")
 
 
 def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
@@ -189,7 +190,7 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
     outs = (out_ub, out_vb, out_ab, out_q, out_qd, out_qdd, out_uc, out_vc, out_ac, out_f)
     _integrate(lambda first, last: _kernel.integrate(s, rr, rp, rpp, u, ud, udd, *outs,
                                                      first, last), nt, progress)
-    check_finite(system, out_qdd, out_f, out_ub)
+    check_finite(system, out_qdd, out_f, u[:nb])  # u: the state the kernel reached
     bridge = BridgeDofs((out_ub, out_vb if damped else None, out_ab)) if keep else None
     return _result(system, road, (out_q, out_qd, out_qdd), (out_uc, out_vc, out_ac, out_f), rr,
                    bridge)
@@ -305,7 +306,7 @@ def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
     uc, vc, ac = contact_kinematics.py_func(w, wd, wdd, sl, sld, cu, rr, rp, rpp, s.vel, s.acc)
     force = tyre_force.py_func(s.wc[:, None], s.kc[:, None], s.cc[:, None],
                                s.att @ q.T - uc, s.att @ qd.T - vc)
-    check_finite(system, qdd, force, last[None, :nb])  # the last state tells (see there)
+    check_finite(system, qdd, force, last[:nb])
     bridge = None
     if store_bridge and nb > 0:
         damped = any(c != 0.0 for c in system.bridge.rayleigh_coefficients)
