@@ -40,7 +40,7 @@ def main() -> None:
 
     def modal_state():
         d = db.damping_ratios(t, a, 2.0, 30.0, fb)
-        db.mode_shapes(t, a, 2.0, 30.0, fb, damping=d.ratio)
+        db.mode_shapes(t, a, 2.0, 30.0, fb, damping=d)
 
     t_sim = best(lambda: db.simulate(bridge, car, 2.0, road=road))
     t_damp = best(lambda: db.damping_ratios(t, a, 2.0, 30.0, fb))

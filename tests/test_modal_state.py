@@ -321,3 +321,45 @@ def test_a_damped_bridges_shape_needs_its_decay_taken_out(crossings):
     assert mac(decayed.shapes[0], fe) >= 0.99
     with pytest.raises(db.InputError, match="`damping` must hold one ratio per frequency"):
         db.mode_shapes(t, a, 2.0, L, fb, damping=[0.01, 0.02])
+    # the estimate itself: its carriers reused (no second search), its ratios the decay
+    reused = db.mode_shapes(t, a, 2.0, L, fb, damping=d)
+    # the searches find the same carrier on the same record to a fraction of their
+    # 0.1/T grid; the shape's MAC then differs only by that
+    assert reused.frequencies[0] == pytest.approx(decayed.frequencies[0], abs=0.01 / 15.0)
+    assert mac(reused.shapes[0], decayed.shapes[0]) > 1 - 1e-6
+    with pytest.raises(db.InputError, match="`damping` estimates 1 modes"):
+        db.mode_shapes(t, a, 2.0, L, bridge.frequencies(2), damping=d)
+
+
+def test_the_searches_helpers_against_their_direct_forms():
+    # the sines by recurrence against np.sin (round-off: ~k ulp a step); the Butterworth
+    # sections paired by conjugates against scipy's "sos" (same response to round-off)
+    from scipy.signal import butter, sosfreqz
+
+    from driveby.analysis._modal_state import _basis, _lowpass_sos
+
+    x = np.linspace(0.0, L, 997)
+    ks = np.array([1, 2, 3, 5, 8, 13])
+    assert np.allclose(_basis(x, L, ks), np.sin(np.outer(x, ks) * np.pi / L), atol=1e-12)
+    for wn in (0.002, 0.05, 0.5):
+        _, ours = sosfreqz(_lowpass_sos(8, wn), 2048)
+        _, theirs = sosfreqz(butter(8, wn, output="sos"), 2048)
+        assert np.max(np.abs(ours - theirs)) < 1e-9
+
+
+def test_the_baseband_search_finds_a_carrier_among_others():
+    # a carrier at 3.93 Hz (shape sin(pi x / L)), a stronger vehicle component at 3.4 Hz
+    # inside the search span's reach and white noise: the search on the baseband record
+    # finds 3.93 Hz to 0.02/T (a fifth of its grid; the noise moves it less); near 6 Hz,
+    # where there is no carrier, the fit is the noise's: each of its 5 coefficients
+    # ~0.3 sqrt(2 / N) = 0.0025 m/s^2 (N = 30 000 samples), their sum along x < 0.05
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 15.0, 5e-4)
+    x = 2.0 * t
+    a = (np.sin(np.pi * x / L) * np.cos(2 * np.pi * 3.93 * t + 0.4)
+         + 2.0 * np.sin(2 * np.pi * 3.4 * t) + 0.3 * rng.standard_normal(t.size))
+    ms = db.mode_shapes(t, a, 2.0, L, [3.8, 6.0])
+    assert ms.frequencies[0] == pytest.approx(3.93, abs=0.02 / 15.0)
+    assert mac(ms.shapes[0], np.sin(np.pi * ms.x / L)) > 0.999
+    assert ms.quality[0] > 0.99
+    assert np.max(ms.envelope[1]) < 0.05 < 0.9 < np.max(ms.envelope[0])

@@ -33,6 +33,7 @@ predicts it).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -173,7 +174,19 @@ def _frequencies(frequencies) -> np.ndarray:
 
 
 def _basis(x, length, ks):
-    return np.sin(np.outer(x, ks) * np.pi / length)
+    """The (n, K) sines sin(k pi x / L) at the positions x for the integers k of ``ks``,
+    by the recurrence sin((k + 1) u) = 2 cos u sin(k u) - sin((k - 1) u) (stable: |2 cos u|
+    <= 2; a multiply-add a value, where np.sin costs ~20 times as much)."""
+    ks = np.asarray(ks, dtype=int)
+    u = np.pi * np.asarray(x, dtype=float) / length
+    top = int(ks.max())
+    out = np.empty((u.size, top + 1))
+    out[:, 0] = 0.0
+    out[:, 1] = np.sin(u)
+    two_c = 2.0 * np.cos(u)
+    for k in range(1, top):
+        np.subtract(two_c * out[:, k], out[:, k - 1], out=out[:, k + 1])
+    return out[:, ks]
 
 
 def _fit(t, a, basis, f, sigma=0.0, drift=None):
@@ -192,36 +205,13 @@ def _fit(t, a, basis, f, sigma=0.0, drift=None):
     return coef[:n] + 1j * coef[n:], max(rss, 0.0)
 
 
-def _symmetric(k: int, iu, upper) -> np.ndarray:
-    """The (k, k) symmetric matrix of the upper-triangle values ``upper`` (at ``iu``)."""
-    out = np.empty((k, k))
-    out[iu] = upper
-    out[(iu[1], iu[0])] = upper
-    return out
-
-
-def _decay_profile(t, a, basis, f, sigmas, drift=None):
-    """The residual sum of squares of `_fit` at every decay rate of ``sigmas`` (1/s), the
-    same least squares for all of them at once: with D the undamped design and
-    E = e^(-sigma (t - t0)), the normal equations are D^T E^2 D c = D^T E a, so the Gram
-    matrices of every sigma are one product of the decay weights with the products of
-    D's columns (a few of them), and the right-hand sides another."""
-    phase = 2 * np.pi * f * t if drift is None else 2 * np.pi * f * t + drift
-    design = np.hstack([basis * np.cos(phase)[:, None], basis * np.sin(phase)[:, None]])
-    n = design.shape[1]
-    iu = np.triu_indices(n)
-    pairs = design[:, iu[0]] * design[:, iu[1]]  # (nt, n (n + 1) / 2)
-    out = np.empty(sigmas.size)
-    tau = t - t.min()
-    aa = float(a @ a)
-    for lo in range(0, sigmas.size, 64):  # 64 rates a block: bounded memory
-        s = sigmas[lo:lo + 64]
-        decay = np.exp(-np.outer(s, tau))  # (n_s, nt)
-        grams_upper = (decay * decay) @ pairs  # (n_s, n (n + 1) / 2)
-        rhs = (decay * a) @ design  # (n_s, n)
-        for k in range(s.size):
-            coef = np.linalg.solve(_symmetric(n, iu, grams_upper[k]), rhs[k])
-            out[lo + k] = max(aa - float(rhs[k] @ coef), 0.0)
+def _unpack(k: int) -> np.ndarray:
+    """The (k, k) index of each entry of a symmetric matrix in its upper triangle's values
+    (``np.triu_indices(k)`` order): ``upper[..., _unpack(k)]`` is the full matrix."""
+    iu = np.triu_indices(k)
+    out = np.empty((k, k), dtype=int)
+    out[iu] = np.arange(iu[0].size)
+    out[(iu[1], iu[0])] = out[iu]
     return out
 
 
@@ -234,79 +224,173 @@ def _bandpass(t, a, f, half_width):
     return sosfiltfilt(sos, a)
 
 
-def _standing(z, length, ks) -> tuple[float, float]:
-    """Singular values (s1, s2) of [Re A(x), Im A(x)] along the bridge: a standing mode
-    has one phase (s2 = 0), a carrier at the wrong frequency drifts in phase."""
-    amp = _basis(np.linspace(0.0, length, 65), length, ks) @ z
-    s = np.linalg.svd(np.column_stack([amp.real, amp.imag]), compute_uv=False)
-    return float(s[0]), float(s[1])
+def _standing(z, length, ks) -> np.ndarray:
+    """s1^2 - s2^2 of [Re A(x), Im A(x)] along the bridge (s1, s2 its singular values), for
+    each row of amplitudes ``z`` (n, K): the in-phase energy of a standing shape (s2 = 0 for
+    one phase; a carrier at the wrong frequency drifts in phase). With P = sum Re^2,
+    Q = sum Im^2 and R = sum Re Im, s1^2 - s2^2 = sqrt((P - Q)^2 + 4 R^2)."""
+    amp = np.atleast_2d(z) @ _basis(np.linspace(0.0, length, 65), length, ks).T
+    p = np.sum(amp.real ** 2, axis=1)
+    q = np.sum(amp.imag ** 2, axis=1)
+    r = np.sum(amp.real * amp.imag, axis=1)
+    return np.sqrt((p - q) ** 2 + 4 * r * r)
 
 
-def _carrier(t, a, x, length, f0, ks, duration, drift=None):
-    """The carrier frequency near f0 (Hz): on a grid of 0.1/T over +-max(5 %, 3/T), the
-    one whose fitted amplitude is most a standing shape (the largest in-phase energy
-    s1^2 - s2^2, `_standing`; the residual alone barely moves where other components
-    dominate the record), then a parabola through the best three."""
-    span = max(0.05 * f0, 3.0 / duration)
-    step = 0.1 / duration
-    grid = np.arange(f0 - span, f0 + span + 1e-12, step)
-    score = []
-    for z in _grid_fits(t, a, _basis(x, length, ks), grid, drift):
-        s1, s2 = _standing(z, length, ks)
-        score.append(s1 * s1 - s2 * s2)
-    return _grid_minimum(grid, -np.array(score))[0]
+def _lowpass_sos(order: int, wn: float) -> np.ndarray:
+    """The digital Butterworth low-pass of even ``order`` and cutoff ``wn`` (a fraction of
+    the Nyquist frequency) in second-order sections: scipy's poles and gain (``butter``'s
+    "zpk", 0.1 ms), paired here by conjugates, every zero at z = -1 (``output="sos"`` spends
+    ten times as long pairing general zeros and poles)."""
+    from scipy.signal import butter
+
+    _, poles, gain = butter(order, wn, output="zpk")
+    upper = poles[poles.imag > 0]  # one of each conjugate pair
+    sos = np.zeros((upper.size, 6))
+    sos[:, :3] = (1.0, 2.0, 1.0)  # (1 + z^-1)^2
+    sos[:, 3] = 1.0
+    sos[:, 4] = -2.0 * upper.real
+    sos[:, 5] = np.abs(upper) ** 2
+    sos[0, :3] *= gain
+    return sos
 
 
-def _grid_fits(t, a, basis, grid, drift=None):
-    """`_fit`'s amplitudes z (n_f, K) at every frequency of a uniform ``grid`` (Hz), the
-    same least squares at once: with cos^2 = (1 + cos 2 phi) / 2, sin^2 = (1 - cos 2 phi) / 2
-    and sin cos = sin 2 phi / 2, each Gram matrix is the fixed sum of B_i B_j plus the sum
-    of B_i B_j e^(2 i phi), and each right-hand side the sum of a B_k e^(i phi); the
-    carriers e^(i phi) of consecutive frequencies differ by the factor e^(2 pi i df t)."""
-    k = basis.shape[1]
-    iu = np.triu_indices(k)
-    pairs = basis[:, iu[0]] * basis[:, iu[1]]  # (nt, K (K + 1) / 2)
-    fixed = pairs.sum(axis=0)
-    ab = (basis * a[:, None]).astype(complex)
-    pairs_c = pairs.astype(complex)
-    phase0 = 2 * np.pi * grid[0] * t if drift is None else 2 * np.pi * grid[0] * t + drift
-    row = np.exp(1j * phase0)
-    factor = np.exp(2j * np.pi * (grid[1] - grid[0]) * t) if grid.size > 1 else 1.0
-    out = np.empty((grid.size, k), dtype=complex)
-    for lo in range(0, grid.size, 32):  # 32 frequencies a block: bounded memory
-        rows = np.empty((min(32, grid.size - lo), t.size), dtype=complex)
-        for j in range(rows.shape[0]):
-            rows[j] = row
-            row = row * factor
-        double = (rows * rows) @ pairs_c  # sums of B_i B_j e^(2 i phi)
-        rhs = rows @ ab  # sums of a B_k e^(i phi): cos part real, sin part imaginary
-        for j in range(rows.shape[0]):
-            cc, ss, cs = (_symmetric(k, iu, v) for v in ((fixed + double[j].real) / 2,
-                                                         (fixed - double[j].real) / 2,
-                                                         double[j].imag / 2))
-            gram = np.block([[cc, cs], [cs, ss]])
-            coef = np.linalg.solve(gram, np.concatenate([rhs[j].real, rhs[j].imag]))
-            out[lo + j] = coef[:k] + 1j * coef[k:]
-    return out
+def _segments(t) -> list[np.ndarray]:
+    """The indices of each uniform run of samples in ``t`` (one per sensor of a stacked
+    record)."""
+    dt = t[1] - t[0]
+    breaks = np.flatnonzero(~np.isclose(np.diff(t), dt, rtol=1e-6, atol=0.0)) + 1
+    return np.split(np.arange(t.size), breaks)
 
 
-def _reduced(t, a, x, drift, f_top):
-    """The record for the searches (carrier and decay rate): low-passed (8th-order
-    Butterworth, forward and backward: no phase shift) and kept every q-th sample, q the
-    largest with 8 samples a period of ``f_top`` (Hz; the carrier and its sidebands). The
-    searches cost O(samples) per grid point; a 2 kHz record of a 4 Hz carrier needs no
-    more than ~30 Hz. Unchanged (q = 1) where the samples are not one uniform series
-    (several sensors concatenated)."""
+def _lowpassed(t, a, x, drifts, f_top):
+    """The record low-passed (8th-order Butterworth, forward and backward: no phase shift)
+    and kept every q-th sample, q the largest with 8 samples a period of ``f_top`` (Hz: the
+    highest carrier and its sidebands), each sensor's run on its own: what the fits use
+    (they cost O(samples); a 2 kHz record of modes below 40 Hz needs ~320 Hz). Unchanged
+    where q < 2. ``drifts`` as `_drifts` gives them, kept at the same samples."""
     dt = t[1] - t[0]
     q = int(np.floor(1.0 / (8.0 * f_top * dt)))
-    if q < 2 or t.size < 64 * q or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=0.0):
-        return t, a, x, drift
-    from scipy.signal import butter, sosfiltfilt
+    runs = _segments(t)
+    if q < 2 or min(r.size for r in runs) < 64 * q:
+        return t, a, x, drifts
+    from scipy.signal import sosfiltfilt
 
-    sos = butter(8, 0.8 / q, output="sos")  # 0.8 of the reduced Nyquist frequency
-    keep = slice(0, None, q)
-    return (t[keep], sosfiltfilt(sos, a)[keep], x[keep],
-            None if drift is None else drift[keep])
+    sos = _lowpass_sos(8, 0.8 / q)  # 0.8 of the reduced Nyquist frequency
+    keep = [r[::q] for r in runs]
+    a_low = np.concatenate([sosfiltfilt(sos, a[r])[::q] for r in runs])
+    k = np.concatenate(keep)
+    return t[k], a_low, x[k], [(None if d is None else d[k], m) for d, m in drifts]
+
+
+def _for_modes(t, a, x, drifts, f_in, k_top, duration):
+    """`_lowpassed` for the modes of ``f_in`` (Hz; or the carriers' means of ``drifts``):
+    above the highest carrier's search span and its sidebands (k_top sines), 10 % more."""
+    top = max(f if m is None else m for f, (_, m) in zip(f_in, drifts, strict=True))
+    return _lowpassed(t, a, x, drifts,
+                      1.1 * top + _span(top, duration) + 2.0 * (k_top + 1) / duration)
+
+
+class _Band(NamedTuple):
+    """A record brought to baseband about f0 for the searches (`_baseband`)."""
+
+    t: np.ndarray  # (nb,) sample times (s)
+    y: np.ndarray  # (nb,) complex baseband record (m/s^2)
+    x: np.ndarray  # (nb,) positions (m)
+    f0: float  # the heterodyne's frequency (Hz)
+    independent: float  # the fraction of the samples that are independent (the filter)
+
+
+def _baseband(t, a, x, drift, f0, half) -> _Band:
+    """The record about f0 (Hz) for the searches: y = a e^(i phi0), phi0 = 2 pi f0 t + drift,
+    low-passed (8th-order Butterworth, forward and backward: no phase shift) at 1.5 ``half``
+    (Hz: the searched span and the carrier's sidebands) and kept every q-th sample, q the
+    largest with the filter's cutoff below 0.8 of the reduced Nyquist frequency. The
+    component A(x) e^(-i w t) / 2 + conj is then A(x) e^(-i (w - w0) t) / 2, the image at
+    w + w0 filtered out: the searches' least squares on it cost O(samples) per trial, and
+    a 2 kHz record of a 4 Hz mode keeps ~4 samples a second. Each uniform run of samples
+    (one sensor's) is filtered on its own."""
+    from scipy.signal import sosfiltfilt
+
+    dt = t[1] - t[0]
+    cut = 1.5 * half
+    q = max(int(np.floor(1.0 / (8.0 * cut * dt))), 1)  # 8 cut a second: 4 times the band
+    wn = min(2.0 * cut * dt, 0.9)  # the cutoff, as a fraction of the record's Nyquist
+    sos = _lowpass_sos(8, wn)
+    phase = 2 * np.pi * f0 * t + (0.0 if drift is None else drift)
+    y = a * np.exp(1j * phase)
+    ts, ys, xs = [], [], []
+    for seg in _segments(t):
+        ys_seg = y[seg]
+        if seg.size > 3 * (2 * sos.shape[0] + 1):  # sosfiltfilt's padding needs the length
+            ys_seg = sosfiltfilt(sos, ys_seg)
+        keep = slice(0, None, q)
+        ts.append(t[seg][keep])
+        ys.append(ys_seg[keep])
+        xs.append(x[seg][keep])
+    return _Band(np.concatenate(ts), np.concatenate(ys), np.concatenate(xs), float(f0),
+                 min(1.0, 2.0 * cut * dt * q))
+
+
+def _band_fits(band: _Band, basis, grid, sigma=0.0):
+    """The amplitudes z (n_f, K) of A(x) = sum z_k B_k(x) at every frequency of ``grid``
+    (Hz), on the baseband record: least squares of y on B_k e^(-sigma tau) e^(-i dw t) / 2
+    (dw = 2 pi (f - f0), tau = t - t0), whose Gram matrix (1/4) sum B_i B_j e^(-2 sigma tau)
+    is real and the same at every frequency; and the residual sums of squares (n_f,)."""
+    w = np.exp(-sigma * (band.t - band.t.min())) if sigma else np.ones(band.t.size)
+    b = basis * w[:, None]
+    gram = 0.25 * (b.T @ b)
+    carriers = np.exp(2j * np.pi * np.outer(np.asarray(grid) - band.f0, band.t))  # (n_f, nb)
+    rhs = 0.5 * (carriers * band.y) @ b  # (n_f, K)
+    z = np.linalg.solve(gram, rhs.T).T
+    rss = float(np.vdot(band.y, band.y).real) - np.einsum("ij,ij->i", rhs.conj(), z).real
+    return z, np.maximum(rss, 0.0)
+
+
+def _band_profile(band: _Band, basis, f, sigmas):
+    """The residual sums of squares of `_band_fits` at one frequency f (Hz) and every decay
+    rate of ``sigmas`` (1/s), all at once: the Gram matrices are one product of the squared
+    decays with the products of the basis' columns, the right-hand sides another."""
+    k = basis.shape[1]
+    iu = np.triu_indices(k)
+    pairs = basis[:, iu[0]] * basis[:, iu[1]]  # (nb, K (K + 1) / 2)
+    yb = (band.y * np.exp(2j * np.pi * (f - band.f0) * band.t))[:, None] * basis  # (nb, K)
+    decay = np.exp(-np.outer(sigmas, band.t - band.t.min()))  # (n_s, nb)
+    grams = 0.25 * ((decay * decay) @ pairs)[:, _unpack(k)]  # (n_s, K, K)
+    rhs = 0.5 * (decay @ yb)  # (n_s, K)
+    z = np.linalg.solve(grams, rhs[..., None])[..., 0]
+    rss = float(np.vdot(band.y, band.y).real) - np.einsum("ij,ij->i", rhs.conj(), z).real
+    return np.maximum(rss, 0.0)
+
+
+def _carrier(band: _Band, length, ks, duration) -> float:
+    """The carrier frequency near the band's f0 (Hz): the one whose fitted amplitude is most
+    a standing shape (the largest in-phase energy s1^2 - s2^2, `_standing`; the residual
+    alone barely moves where other components dominate the record), searched over
+    +-max(5 %, 3/T) on a grid of 0.5/T (the score's main lobe is ~2/T wide: four points in
+    it), then on a grid of 0.1/T over +-1/T about the best point (within the span), then a
+    parabola through the best three."""
+    f0 = band.f0
+    span = _span(f0, duration)
+    basis = _basis(band.x, length, ks)
+    coarse = np.arange(f0 - span, f0 + span + 1e-12, 0.5 / duration)
+    best = coarse[int(np.argmax(_standing(_band_fits(band, basis, coarse)[0], length, ks)))]
+    lo, hi = max(best - 1.0 / duration, f0 - span), min(best + 1.0 / duration, f0 + span)
+    fine = np.arange(lo, hi + 1e-12, 0.1 / duration)
+    score = _standing(_band_fits(band, basis, fine)[0], length, ks)
+    return _grid_minimum(fine, -score)[0]
+
+
+def _span(f0, duration) -> float:
+    """The carrier's search span about f0 (Hz): +-5 %, at least 3/T."""
+    return max(0.05 * f0, 3.0 / duration)
+
+
+def _search_band(t, a, x, drift, f0, k_max, duration) -> _Band:
+    """The baseband record for the searches about f0 (Hz): its band holds the searched
+    span, the refinement's 1/T and the carrier's sidebands up to the basis' k_max / (2 T)
+    (sin(k pi x / L) along a crossing of T seconds), with half as much again."""
+    return _baseband(t, a, x, drift, f0,
+                     _span(f0, duration) + (1.0 + 0.75 * (k_max + 1)) / duration)
 
 
 def _grid_minimum(grid, y) -> tuple[float, int]:
@@ -372,10 +456,12 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         (`coupled_frequencies` at the vehicle's positions). Its variation about its mean
         is followed, and the carrier is searched near its mean (+-5 %, at least 3/T)
         instead of near ``frequencies``. Default: constant, near ``frequencies``.
-    damping : array_like, optional
-        (n_modes,) damping ratios of the modes (fraction of critical; e.g. `damping_ratios`'
-        ``ratio`` of the same record, NaN taken as 0, a noisy estimate may be slightly
-        negative): the carrier is fitted as decaying by
+    damping : array_like or DampingEstimate, optional
+        (n_modes,) damping ratios of the modes (fraction of critical, NaN taken as 0, a
+        noisy estimate may be slightly negative), or the `damping_ratios` estimate of the
+        same record, whose carrier frequencies are then used (no second search; with the
+        same ``carrier``, ``positions`` and the default basis, they are the ones this
+        function would find): the carrier is fitted as decaying by
         exp(-xi 2 pi f t) along the crossing, so that the envelope is the shape and not the
         shape times the decay (at 2 m/s over the paper's bridge a 1 % damping takes the
         free vibration to e^-3.6 of its entry value; without it mode 1's MAC is 0.70).
@@ -409,6 +495,13 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
                          "together by the demodulation.")
     f_in = _frequencies(frequencies)
     drifts = _drifts(carrier, idx, t_all, f_in.size)
+    known = None  # carriers already found (a DampingEstimate's)
+    if isinstance(damping, DampingEstimate):
+        known = np.asarray(damping.frequencies, dtype=float)
+        if known.shape != f_in.shape:
+            raise InputError(f"`damping` estimates {known.size} modes, `frequencies` has "
+                             f"{f_in.size}.")
+        damping = damping.ratio
     if damping is None:
         xi = np.zeros(f_in.size)
     else:
@@ -424,6 +517,9 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
     duration = t.max() - t.min()
     grid = np.linspace(0.0, length, n_x)
     v_mean = length / duration if duration > 0 else 0.0  # the path's mean speed on the bridge
+    k_top = positive_int("n_basis", n_basis) if n_basis is not None else f_in.size + 3
+    # everything on the record low-passed above the highest carrier and its sidebands
+    t, a, x, drifts = _for_modes(t, a, x, drifts, f_in, k_top, duration)
     shapes, envelopes, phases, found, quality = [], [], [], [], []
     for n, f0 in enumerate(f_in, start=1):
         k_max = positive_int("n_basis", n_basis) if n_basis is not None else n + 3
@@ -433,18 +529,21 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         half = max(1.5 * (k_max + 1) * v_mean / (2 * length), 2.0 / duration)
         drift, mean = drifts[n - 1]
         centre = f0 if mean is None else mean
-        tr, ar, xr, dr = _reduced(t, a, x, drift, 1.1 * centre + half)  # reach + sidebands
-        f_c = _carrier(tr, ar, xr, length, centre, ks, duration, dr)
+        if known is not None:
+            f_c = float(known[n - 1])
+        else:
+            band = _search_band(t, a, x, drift, centre, k_max, duration)
+            f_c = _carrier(band, length, ks, duration)
         sigma = float(xi[n - 1]) * 2 * np.pi * f_c  # the free vibration's decay rate (1/s)
-        if method == "demodulation":  # on the record itself: no filter transients
+        if method == "demodulation":  # the least squares itself: no band-pass transients
             z, _ = _fit(t, a, _basis(x, length, ks), f_c, sigma=sigma, drift=drift)
             amp = _basis(grid, length, ks) @ z
         else:
             from scipy.signal import hilbert
 
-            band = _bandpass(t, a, f_c, half)
+            passed = _bandpass(t, a, f_c, half)
             phase = 2 * np.pi * f_c * t + (0.0 if drift is None else drift)
-            zt = np.conj(hilbert(band) * np.exp(-1j * phase))  # the complex envelope
+            zt = np.conj(hilbert(passed) * np.exp(-1j * phase))  # the complex envelope
             zt = zt * np.exp(sigma * (t - t.min()))  # the decay undone
             amp = np.interp(grid, x, zt.real) + 1j * np.interp(grid, x, zt.imag)
         _, s, vt = np.linalg.svd(np.column_stack([amp.real, amp.imag]), full_matrices=False)
@@ -507,6 +606,8 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
     drifts = _drifts(carrier, idx, t_all, f_in.size)
     floor = positive("noise_floor", noise_floor)
     duration = t.max() - t.min()
+    # the searches on the record low-passed above the highest carrier and its sidebands
+    t, a, x, drifts = _for_modes(t, a, x, drifts, f_in, f_in.size + 3, duration)
     out = np.full(f_in.size, np.nan)
     low, high = out.copy(), out.copy()
     found = np.zeros(f_in.size)
@@ -517,12 +618,12 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         full = np.arange(1, n + 4, dtype=float)
         drift, mean = drifts[i]
         centre = f0 if mean is None else mean
-        # the searches on the reduced record (`_reduced`): the carrier's reach, sidebands
-        tr, ar, xr, dr = _reduced(t, a, x, drift, 1.1 * centre + (n + 5) / duration)
-        f_c = _carrier(tr, ar, xr, length, centre, full, duration, dr)
+        # the searches on the baseband record (`_baseband`)
+        band = _search_band(t, a, x, drift, centre, full.size, duration)
+        f_c = _carrier(band, length, full, duration)
         found[i] = f_c
         # the mode's parity about midspan, from its shape: symmetric (odd k) or not
-        z, _ = _fit(t, a, _basis(x, length, full), f_c, drift=drift)
+        z = _band_fits(band, _basis(band.x, length, full), [f_c])[0][0]
         odd = float(np.sum(np.abs(z[0::2]) ** 2)) >= float(np.sum(np.abs(z[1::2]) ** 2))
         ks = np.arange(1 if odd else 2, 4 * m + 1, 2, dtype=float)[:m]
         w = 2 * np.pi * f_c
@@ -530,7 +631,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         # amplitude falls to 1e-6 over the record
         top = np.log(1e6) / duration
         sig = np.linspace(-0.1 * top, top, 331)
-        rss = _decay_profile(tr, ar, _basis(xr, length, ks), f_c, sig, dr)
+        rss = _band_profile(band, _basis(band.x, length, ks), f_c, sig)
         best, j = _grid_minimum(sig, rss)
         if np.exp(-best * duration) < floor:
             reasons.append(f"mode {n}: the free vibration decays below {floor:g} of its "
@@ -541,7 +642,8 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
             reasons.append(f"mode {n}: the decay rate lies outside the searched range")
             continue
         # a 95 % interval from the profile: (RSS - RSS_min) / s^2 <= 3.84
-        dof = max(ar.size - 2 * ks.size - 1, 1)
+        # (real degrees of freedom: two a complex sample, those the filter leaves)
+        dof = max(2.0 * band.independent * band.t.size - 2 * ks.size - 1, 1.0)
         s2 = rss[j] / dof
         ok = sig[(rss - rss[j]) / s2 <= 3.84]
         step = sig[1] - sig[0]  # the profile's grid: the interval is no finer than it

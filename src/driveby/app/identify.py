@@ -130,8 +130,8 @@ def _modal_state(args, t, a, rec, expected) -> dict:
     kw = {} if x is None else {"positions": x}
     if args.damping:
         out["damping"] = damping_ratios(t, a, args.speed, args.bridge_length, expected, **kw)
-    if args.shapes:  # the decay the damping found taken out of the envelopes
-        decay = {} if out["damping"] is None else {"damping": out["damping"].ratio}
+    if args.shapes:  # the decay the damping found taken out, its carriers reused
+        decay = {} if out["damping"] is None else {"damping": out["damping"]}
         out["shapes"] = mode_shapes(t, a, args.speed, args.bridge_length, expected, **kw,
                                     **decay)
     if args.bridge is not None:
