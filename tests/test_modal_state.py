@@ -189,6 +189,14 @@ def test_several_sensors_fitted_together_see_one_shape():
     assert mac(ms.shapes[0], np.sin(np.pi * ms.x / L)) > 1 - 1e-9
     with pytest.raises(db.InputError, match="hilbert estimator takes one record"):
         db.mode_shapes(t, a, 2.0, L, [3.8], positions=x, method="hilbert")
+    # the short-time FDD on the same sensors, the free vibration decaying (which it does
+    # not model: ratios at one instant cancel it): its segments (2 to 6 periods) blur
+    # sin(pi x / L) by their Hann-weighted travel, ~1e-5 of MAC measured
+    decaying = a * np.exp(-0.2 * t)
+    st = db.mode_shapes(t, decaying, 2.0, L, [3.8], positions=x, method="stfdd")
+    assert mac(st.shapes[0], np.sin(np.pi * st.x / L)) > 1 - 1e-4
+    with pytest.raises(db.InputError, match="stfdd estimator needs several sensors"):
+        db.mode_shapes(t, a[1], 2.0, L, [3.8], method="stfdd")
     with pytest.raises(db.InputError, match="need their `positions`"):
         db.mode_shapes(t, a, 2.0, L, [3.8])
 
@@ -218,6 +226,13 @@ def test_a_trucks_axles_as_sensors():
                            positions=res.contact_x, carrier=carrier)
     assert mac(joint.shapes[0], fe) >= 0.98
     assert joint.frequencies[0] == pytest.approx(path.mean(), rel=0.02)
+    # the short-time FDD of the two axles (ratios at one instant): 0.99997 measured, above
+    # the joint demodulation's 0.992 (the truck's weight changes the carrier's amplitude
+    # along the crossing, which ratios cancel)
+    stfdd = db.mode_shapes(res.time, res.contact_acceleration, 5.0, L, bridge.frequencies(1),
+                           positions=res.contact_x, carrier=carrier, method="stfdd")
+    assert mac(stfdd.shapes[0], fe) >= 0.999 > mac(joint.shapes[0], fe)
+    assert stfdd.quality[0] > 0.9
     blind = db.mode_shapes(res.time, res.contact_acceleration, 5.0, L, bridge.frequencies(1),
                            positions=res.contact_x)
     assert mac(blind.shapes[0], fe) < 0.5
@@ -363,3 +378,37 @@ def test_the_baseband_search_finds_a_carrier_among_others():
     assert mac(ms.shapes[0], np.sin(np.pi * ms.x / L)) > 0.999
     assert ms.quality[0] > 0.99
     assert np.max(ms.envelope[1]) < 0.05 < 0.9 < np.max(ms.envelope[0])
+
+
+def test_three_connected_vehicles_residuals_give_the_shape_on_a_rough_road():
+    # He, Yang and Yan (2023): three Case 1 vehicles 7 m apart, ISO class C (standard
+    # reading), 10 m approach, 5 m/s. Each vehicle's own contact-point record is swamped by
+    # the roughness (MAC 0.005 measured for mode 1); the residuals of consecutive vehicles,
+    # at one instant, are phi(x_i) times one common factor with the roughness removed, and
+    # their short-time FDD gives mode 1 at MAC 0.99995 (0.99 asked of a smooth road)
+    bridge = db.presets.paper_bridge()
+    car = db.presets.case1_vehicle()
+    road = db.RoadProfile.iso8608("C", seed=1, convention="iso", reading="standard")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", db.TimeStepWarning)
+        res = db.simulate(bridge, [car, car, car], 5.0, offsets=[0.0, 7.0, 14.0], road=road,
+                          start="approach", approach_length=10.0)
+    fb = bridge.frequencies(1)
+    modal = bridge.modal_analysis(1)
+    fe = np.interp(np.linspace(0, L, 101), modal.node_positions, modal.vertical_shapes[0])
+    r = db.connected_residuals(res)
+    assert r.acceleration.shape == r.position.shape == (2, r.time.size)
+    assert r.spacing == pytest.approx(7.0, rel=1e-9)
+    assert np.all(np.abs(r.position[1] - r.position[0] - 7.0) < 1e-6)  # one instant
+    st = db.mode_shapes(r.time, r.acceleration, 5.0, L, fb, positions=r.position,
+                        method="stfdd")
+    assert mac(st.shapes[0], fe) >= 0.99
+    own = db.contact_point_acceleration(res.time, res.vehicle_acceleration[0], car)
+    on = res.on_bridge(0)
+    alone = db.mode_shapes(res.time[on], own[on], 5.0, L, fb, positions=res.contact_x[0][on])
+    assert mac(alone.shapes[0], fe) < 0.5  # what the residuals remove
+    with pytest.raises(db.InputError, match="three or more vehicles"):
+        db.connected_residuals(db.simulate(bridge, [car, car], 5.0, offsets=[0.0, 7.0]))
+    with pytest.raises(db.InputError, match="equal spacings"):
+        db.connected_residuals(db.simulate(bridge, [car, car, car], 5.0,
+                                           offsets=[0.0, 7.0, 10.0]))

@@ -43,8 +43,10 @@ from ._methods import (
 )
 from ._modal_state import DampingEstimate, ModeShapes, damping_ratios, mac, mode_shapes
 from ._pair import (
+    ConnectedResiduals,
     PairResponse,
     PairWarning,
+    connected_residuals,
     recommend_spacings,
     spacing_factor,
     subtract_axles,
@@ -64,6 +66,7 @@ __all__ = [
     "OUTCOMES",
     "Amplification",
     "Column",
+    "ConnectedResiduals",
     "CoupledCrossing",
     "DampingEstimate",
     "EstimateInput",
@@ -80,6 +83,7 @@ __all__ = [
     "accepted",
     "amplitude_spectrum",
     "closed_form",
+    "connected_residuals",
     "contact_point_acceleration",
     "coupled_crossing",
     "coupled_damping",

@@ -22,6 +22,17 @@ Two estimators of the shape:
   shape. Its band is set by K (the carrier's sidebands up to K pi v / L), not by a filter's
   transients, which is what keeps it accurate at speed.
 
+- ``"stfdd"`` (several sensors: a truck's axles, connected vehicles; Malekjafarian and
+  OBrien, Engineering Structures 81, 2014): short-time frequency-domain decomposition.
+  The record is cut into short segments (a few carrier periods, a quarter of one apart);
+  in each, the Hann-windowed spectrum of every sensor on the bridge at the carrier gives
+  the cross-spectral matrix c c^H, whose first singular vector is the shape's values at
+  the sensors' positions then, to one factor; the shape (in the sines of the
+  demodulation) is the least-squares solution of phi(x_j) u_i - phi(x_i) u_j = 0 over
+  every segment and pair of sensors (the right singular vector of the smallest singular
+  value). Only ratios of sensors at one instant enter: the free vibration's amplitude and
+  decay cancel, no damping is modelled.
+
 Damping (`damping_ratios`): the same least squares with the decay exp(-sigma t) in the
 model and the shape restricted to the mode's parity about midspan (symmetric for odd n,
 antisymmetric for even n, as on a simple or symmetric continuous bridge), so that the
@@ -42,7 +53,7 @@ from ..validation import InputError, finite_array, positive, positive_int, unifo
 __all__ = ["DampingEstimate", "ModeShapes", "damping_ratios", "mac", "mode_shapes"]
 
 #: Estimators of the mode shapes.
-SHAPE_METHODS = ("demodulation", "hilbert")
+SHAPE_METHODS = ("demodulation", "hilbert", "stfdd")
 
 
 @dataclass(frozen=True, eq=False)
@@ -405,6 +416,46 @@ def _grid_minimum(grid, y) -> tuple[float, int]:
     return float(grid[i]), i
 
 
+def _stfdd(t, a, x, length, f_c, carrier_row, ks, grid, cycles):
+    """The `"stfdd"` shape at ``grid`` (module docstring) from (n_sensors, nt) records ``a``
+    at positions ``x`` (m), the carrier f_c (Hz; ``carrier_row``, (nt,) Hz or None, its
+    local value in each segment), segments of ``cycles`` carrier periods. Returns the shape
+    and the quality 1 - s_min / s_next of the homogeneous system (1: one shape fits every
+    ratio; 0: two fit equally)."""
+    dt = t[1] - t[0]
+    width = max(round(cycles / (f_c * dt)), 8)
+    hop = max(width // 4, 1)
+    window = np.hanning(width)
+    rows = []
+    for lo in range(0, t.size - width + 1, hop):
+        seg = slice(lo, lo + width)
+        xs = x[:, seg]
+        on = np.all((xs >= 0.0) & (xs <= length), axis=1)
+        if on.sum() < 2:
+            continue
+        f_s = f_c if carrier_row is None else f_c + float(carrier_row[seg].mean()
+                                                          - carrier_row.mean())
+        probe = window * np.exp(2j * np.pi * f_s * t[seg])
+        c = a[on][:, seg] @ probe  # each sensor's spectrum at the carrier
+        energy = float(np.vdot(c, c).real)
+        if energy == 0.0:
+            continue
+        u = c / np.sqrt(energy)  # the first singular vector of c c^H
+        u = (u * np.exp(-1j * np.angle(u[np.argmax(np.abs(u))]))).real
+        b = _basis(xs[on].mean(axis=1), length, ks)  # (n_on, K): at the segment's centre
+        w = np.sqrt(energy)
+        for i in range(u.size):
+            for j in range(i + 1, u.size):
+                rows.append(w * (b[j] * u[i] - b[i] * u[j]))
+    if len(rows) < ks.size:
+        raise InputError("stfdd: fewer segments with two sensors on the bridge than unknowns "
+                         f"({len(rows)} < {ks.size}); a longer record or more sensors.")
+    m = np.array(rows)
+    _, s, vt = np.linalg.svd(m / np.max(np.abs(m)), full_matrices=False)
+    quality = 1.0 - s[-1] / s[-2] if s.size > 1 and s[-2] > 0 else 0.0
+    return _basis(grid, length, ks) @ vt[-1], float(quality)
+
+
 def _signed(shape):
     """Normalised to max |phi| = 1, signed so that the first lobe reaching |phi| > 0.5
     from x = 0 is positive."""
@@ -418,7 +469,8 @@ def _signed(shape):
 
 def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positions=None,
                 method: str = "demodulation", n_basis: int | None = None,
-                n_x: int = 101, carrier=None, damping=None) -> ModeShapes:
+                n_x: int = 101, carrier=None, damping=None,
+                segment_cycles: float | None = None) -> ModeShapes:
     """The bridge's mode shapes from a record made on a passing vehicle.
 
     Parameters
@@ -444,8 +496,9 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
     positions : array_like, optional
         (nt,) or (n_sensors, nt) x of each sensor at each sample (m): a speed history, a
         truck's wheels. Required for several sensors.
-    method : {"demodulation", "hilbert"}
-        The estimator (module docstring).
+    method : {"demodulation", "hilbert", "stfdd"}
+        The estimator (module docstring); "stfdd" needs several sensors, and its
+        ``envelope`` is |shape| (only the sensors' ratios enter it).
     n_basis : int, optional
         Sines in the shape's basis (demodulation); default n + 3 for mode n.
     n_x : int
@@ -465,7 +518,12 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         exp(-xi 2 pi f t) along the crossing, so that the envelope is the shape and not the
         shape times the decay (at 2 m/s over the paper's bridge a 1 % damping takes the
         free vibration to e^-3.6 of its entry value; without it mode 1's MAC is 0.70).
-        Default: undamped.
+        Default: undamped. Not used by "stfdd".
+    segment_cycles : float, optional
+        "stfdd": the segments' length in carrier periods. The shape is blurred over the
+        distance the sensors travel in one, fewer cycles resolve neighbouring frequencies
+        less well; default: the time to travel L / (4 (n + 1)) for mode n (an eighth of
+        mode 1's half-wave), between 2 and 6 cycles.
 
     Returns
     -------
@@ -493,6 +551,9 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
     if n_sensors > 1 and method == "hilbert":
         raise InputError("the hilbert estimator takes one record; several sensors are fitted "
                          "together by the demodulation.")
+    if n_sensors < 2 and method == "stfdd":
+        raise InputError("the stfdd estimator needs several sensors ((n_sensors, nt) "
+                         "`acceleration` and `positions`).")
     f_in = _frequencies(frequencies)
     drifts = _drifts(carrier, idx, t_all, f_in.size)
     known = None  # carriers already found (a DampingEstimate's)
@@ -514,6 +575,8 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
             raise InputError(f"`damping` ratios must lie in (-1, 1) (NaN: none), got "
                              f"{np.asarray(damping).tolist()}.")
     n_x = positive_int("n_x", n_x)
+    if segment_cycles is not None:
+        segment_cycles = positive("segment_cycles", segment_cycles)
     duration = t.max() - t.min()
     grid = np.linspace(0.0, length, n_x)
     v_mean = length / duration if duration > 0 else 0.0  # the path's mean speed on the bridge
@@ -535,6 +598,19 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
             band = _search_band(t, a, x, drift, centre, k_max, duration)
             f_c = _carrier(band, length, ks, duration)
         sigma = float(xi[n - 1]) * 2 * np.pi * f_c  # the free vibration's decay rate (1/s)
+        if method == "stfdd":  # ratios at one instant: no amplitude, no decay, no phase
+            row = None if carrier is None else np.asarray(carrier, dtype=float)[n - 1]
+            shape, q = _stfdd(t_all, np.atleast_2d(np.asarray(acceleration, dtype=float)),
+                              np.atleast_2d(np.asarray(positions, dtype=float)), length, f_c,
+                              row, ks, grid, segment_cycles if segment_cycles is not None
+                              else min(max(f_c * length / (4 * (n + 1) * v_mean), 2.0), 6.0))
+            shape = _signed(shape)
+            shapes.append(shape)
+            envelopes.append(np.abs(shape))
+            phases.append(np.where(shape < 0, np.pi, 0.0))
+            found.append(f_c)
+            quality.append(max(0.0, min(1.0, q)))
+            continue
         if method == "demodulation":  # the least squares itself: no band-pass transients
             z, _ = _fit(t, a, _basis(x, length, ks), f_c, sigma=sigma, drift=drift)
             amp = _basis(grid, length, ks) @ z

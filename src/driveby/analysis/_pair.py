@@ -11,6 +11,14 @@ same positions.
 A bridge component of frequency f reaches the two vehicles s / v apart, so the difference
 keeps it scaled by the spacing factor 2 |sin(pi f s / v)| (derived in docs/identification.md); at its nulls
 (f s / v an integer) subtraction removes the bridge too.
+
+Three or more connected vehicles, equally spaced (He, Yang and Yan, 2023): the residual of
+each consecutive pair, taken at one instant t, is phi(x_i(t)) [q(t) - q(t - s / v)] with
+the same factor q(t) - q(t - s / v) for every pair (q the bridge mode's modal coordinate),
+so the residuals are sensors at x_i(t) of one carrier, the roughness removed
+(`connected_residuals`; their shapes by the short-time FDD of `mode_shapes`). A single
+pair's residual is not: as a function of position its envelope is |phi(x)| times a factor
+that changes where the second vehicle enters and the first leaves (docs/identification.md).
 """
 
 from __future__ import annotations
@@ -23,8 +31,9 @@ import numpy as np
 from ..validation import InputError, finite_array, positive
 
 __all__ = [
-    "FREQUENCY_TOLERANCE", "NULL_FACTOR", "PairResponse", "PairWarning", "recommend_spacings",
-    "spacing_factor", "subtract_axles", "subtract_pair", "subtract_records",
+    "FREQUENCY_TOLERANCE", "NULL_FACTOR", "ConnectedResiduals", "PairResponse", "PairWarning",
+    "connected_residuals", "recommend_spacings", "spacing_factor", "subtract_axles",
+    "subtract_pair", "subtract_records",
 ]
 
 
@@ -268,6 +277,90 @@ def subtract_pair(result, rear: int = 0, front: int = 1, *, response: str = "bod
         spacing = float(np.median(result.front_contact_x[front] - result.front_contact_x[rear]))
         _warn_near_nulls(result, spacing, n_modes, "spacing")
     return pair
+
+
+@dataclass(frozen=True, eq=False)
+class ConnectedResiduals:
+    """The residuals of consecutive connected vehicles at common instants.
+
+    Attributes
+    ----------
+    time : ndarray
+        (nt,) the instants (s) at which every residual's rear vehicle is on the bridge.
+    position : ndarray
+        (n_vehicles - 1, nt) each residual's position (m): its rear vehicle's front contact.
+    acceleration : ndarray
+        (n_vehicles - 1, nt) rear minus front, synchronised by position (m/s^2).
+    spacing : float
+        The vehicles' common spacing (m).
+    """
+
+    time: np.ndarray
+    position: np.ndarray
+    acceleration: np.ndarray
+    spacing: float
+
+
+def connected_residuals(result, *, response: str = "contact", n_modes: int = 3,
+                        spacing_tolerance: float = 1e-3) -> ConnectedResiduals:
+    """The residuals of three or more equally spaced connected vehicles, as sensors.
+
+    Vehicle i's residual is vehicle i minus vehicle i + 1 (the one ahead) at vehicle i's
+    positions (`subtract_pair`), kept at the instants when every residual's rear vehicle
+    is on the bridge. Each is phi(x_i(t)) times one common factor (module docstring): pass
+    them to [mode_shapes][driveby.mode_shapes] with ``positions=position`` and
+    ``method="stfdd"``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of three or more vehicles of one model, equally spaced (``offsets``).
+    response : {"contact", "body"}
+        Subtract the contact-point responses (default: the vehicles' own frequencies
+        removed) or the body accelerations.
+    n_modes : int
+        Bridge modes whose spacing factor is checked (a `PairWarning` near a null).
+    spacing_tolerance : float
+        Largest relative difference of the spacings (m) accepted as equal.
+
+    Returns
+    -------
+    ConnectedResiduals
+
+    Raises
+    ------
+    InputError
+        Fewer than three vehicles, unequal spacings, no instant with every residual on the
+        bridge.
+    """
+    n = len(result.vehicles)
+    if n < 3:
+        raise InputError(f"connected residuals need three or more vehicles, got {n}.")
+    tol = positive("spacing_tolerance", spacing_tolerance)
+    gaps = [float(np.median(result.front_contact_x[i + 1] - result.front_contact_x[i]))
+            for i in range(n - 1)]
+    if max(gaps) - min(gaps) > tol * max(gaps):
+        raise InputError(f"connected residuals need equal spacings (their common factor "
+                         f"q(t) - q(t - s / v)), got {[round(g, 6) for g in gaps]} m.")
+    pairs = [subtract_pair(result, rear=i, front=i + 1, response=response, on_bridge=False,
+                           n_modes=n_modes) for i in range(n - 1)]
+    length = result.bridge.length
+    times = result.time
+    keep = np.ones(times.size, dtype=bool)
+    acc = np.zeros((n - 1, times.size))
+    pos = np.zeros((n - 1, times.size))
+    for i, p in enumerate(pairs):
+        idx = np.searchsorted(times, p.time)  # p.time is a run of result.time
+        mask = np.zeros(times.size, dtype=bool)
+        mask[idx] = True
+        keep &= mask
+        acc[i, idx] = p.acceleration
+        pos[i, idx] = p.position
+    keep &= np.all((pos >= 0.0) & (pos <= length), axis=0)
+    if keep.sum() < 16:
+        raise InputError(f"the residuals of {n} vehicles {gaps[0]:.3g} m apart are on the "
+                         f"bridge together at {int(keep.sum())} instants (at least 16).")
+    return ConnectedResiduals(times[keep], pos[:, keep], acc[:, keep], float(np.mean(gaps)))
 
 
 def _warn_near_nulls(result, spacing: float, n_modes: int, what: str) -> None:
