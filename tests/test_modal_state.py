@@ -244,15 +244,18 @@ def test_a_trucks_axles_as_sensors():
 def test_sweeps_run_the_estimators_they_name_and_the_report_shows_them(tmp_path):
     # a sweep's [run] estimators adds each estimator's columns (declared once, in
     # analysis._estimators) to its rows, on its method's record. The paper's class A
-    # preset at 5 m/s, Rayleigh 1 %: the contact point's mode-1 shape at MAC 0.93 on these
-    # seeds (> 0.85 asserted: the roughness realisation moves it); an ISO class A road
-    # drops it to 0.001-0.56 (the contact point carries the road itself): what a sweep maps
+    # preset at 5 m/s, Rayleigh 1 %: mode 1's shape, its decay modelled with the damping
+    # of the same record, at MAC 0.998 from the contact point and the body, 0.987 from the
+    # pair residual (its envelope's factor changes where the second vehicle enters:
+    # docs/identification.md) and 0.99993 from the two vehicles as sensors (STFDD); the
+    # roughness realisation moves these by ~1e-3 (asserted with that margin)
     from driveby.analysis import estimators
     from driveby.app import report, sweep
     from driveby.app.sweep import storage
 
     spec = sweep.parse_spec({"bridge": {"damping_ratio": 0.01},
-                             "run": {"estimators": ["shape", "damping"], "n_modes": 1,
+                             "run": {"estimators": ["shape", "shape_single", "shape_pair",
+                                                    "shape_sensors", "damping"], "n_modes": 1,
                                      "convention": "paper", "reading": "literal"},
                              "grid": {"speed": [5.0], "seed": [1, 2], "road_class": ["A"]}})
     rows = sweep.evaluate_points(spec, spec.points())
@@ -261,7 +264,9 @@ def test_sweeps_run_the_estimators_they_name_and_the_report_shows_them(tmp_path)
         for name, _, _ in est.columns(1):
             assert name in rows[0], name
     for r in rows:
-        assert r["shape_status"] == "ok" and r["shape_mac_1"] > 0.85
+        assert r["shape_status"] == "ok" and r["shape_mac_1"] > 0.99
+        assert r["shape_single_mac_1"] > 0.99 and r["shape_pair_mac_1"] > 0.97
+        assert r["shape_sensors_status"] == "ok" and r["shape_sensors_mac_1"] > 0.999
         # measured 0.975 % and 1.062 % (coupled 0.987 %): the issue's 0.2 points
         assert r["damping_status"] == "ok" and abs(r["damping_error_1"]) < 0.002
         assert r["damping_coupled_1"] == pytest.approx(0.00987, abs=2e-4)

@@ -1,7 +1,8 @@
 """Estimators of the bridge's modal state, each declared once (mode shapes, damping).
 
 An estimator is made on the record of an identification method (`driveby.analysis.methods`:
-"contact", "single", "pair") and adds per-mode quantities to a sweep's rows: names, units,
+"contact", "single", "pair"), or on ``"sensors"`` (the pair's two contact-point records at
+one instant, each at its own position), and adds per-mode quantities to a sweep's rows: names, units,
 meaning. Sweeps run the ones their ``[run] estimators`` list names; the report shows what
 they add. A new estimator is one `Estimator` and one `register_estimator` call.
 
@@ -29,7 +30,8 @@ __all__ = ["EstimateInput", "Estimator", "estimators", "register_estimator", "un
 class EstimateInput:
     """What an estimator is given: a method's record on the bridge (time (s), acceleration
     (m/s^2), the first sample at the vehicle's entry), the speed (m/s), the point's bridge
-    and vehicle, and how many modes."""
+    and vehicle, and how many modes; for ``"sensors"`` the acceleration is (n_sensors, nt)
+    and ``positions`` (n_sensors, nt) their x (m)."""
 
     time: np.ndarray
     acceleration: np.ndarray
@@ -37,6 +39,7 @@ class EstimateInput:
     bridge: Any
     vehicle: Any
     n_modes: int
+    positions: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -104,11 +107,18 @@ def _fe_shapes(bridge, n: int, x: np.ndarray) -> np.ndarray:
     return np.array([np.interp(x, modal.node_positions, s) for s in modal.vertical_shapes])
 
 
-def _shape(rec: EstimateInput) -> dict[str, np.ndarray]:
-    from ._modal_state import mac, mode_shapes
+def _shape(rec: EstimateInput, method: str = "demodulation") -> dict[str, np.ndarray]:
+    """MAC and quality of the shapes, as ``identify --shapes --damping`` finds them: the
+    damping of the same record estimated first and its decay modelled (one record), or
+    the short-time FDD (several sensors)."""
+    from ._modal_state import damping_ratios, mac, mode_shapes
 
     fb = rec.bridge.frequencies(rec.n_modes)
-    ms = mode_shapes(rec.time, rec.acceleration, rec.speed, rec.bridge.length, fb)
+    args = (rec.time, rec.acceleration, rec.speed, rec.bridge.length, fb)
+    if method == "stfdd":
+        ms = mode_shapes(*args, positions=rec.positions, method="stfdd")
+    else:
+        ms = mode_shapes(*args, damping=damping_ratios(*args))
     fe = _fe_shapes(rec.bridge, rec.n_modes, ms.x)
     return {"mac": np.array([mac(ms.shapes[k], fe[k]) for k in range(rec.n_modes)]),
             "quality": ms.quality}
@@ -131,10 +141,17 @@ def _damping(rec: EstimateInput) -> dict[str, np.ndarray]:
     return {"ratio": d.ratio, "error": d.ratio - coupled, "coupled": coupled}
 
 
+_SHAPE_QUANTITIES = (("mac", "", "modal assurance criterion against the FE mode shape"),
+                     ("quality", "", "how much the carrier is one standing shape (0 to 1)"))
+register_estimator(Estimator("shape", "mode shape (contact point)", "contact",
+                             _SHAPE_QUANTITIES, _shape))
+register_estimator(Estimator("shape_single", "mode shape (body)", "single",
+                             _SHAPE_QUANTITIES, _shape))
+register_estimator(Estimator("shape_pair", "mode shape (pair residual)", "pair",
+                             _SHAPE_QUANTITIES, _shape))
 register_estimator(Estimator(
-    "shape", "mode shape (contact point)", "contact",
-    (("mac", "", "modal assurance criterion against the FE mode shape"),
-     ("quality", "", "how much the carrier is one standing shape (0 to 1)")), _shape))
+    "shape_sensors", "mode shape (two vehicles as sensors, STFDD)", "sensors",
+    _SHAPE_QUANTITIES, functools.partial(_shape, method="stfdd")))
 register_estimator(Estimator(
     "damping", "damping (contact point)", "contact",
     (("ratio", "", "damping ratio of the mode, coupled with the vehicle (NaN: none)"),

@@ -32,8 +32,8 @@ from ..validation import InputError, finite_array, positive
 
 __all__ = [
     "FREQUENCY_TOLERANCE", "NULL_FACTOR", "ConnectedResiduals", "PairResponse", "PairWarning",
-    "connected_residuals", "recommend_spacings", "spacing_factor", "subtract_axles",
-    "subtract_pair", "subtract_records",
+    "connected_residuals", "recommend_spacings", "residual_sensors", "spacing_factor",
+    "subtract_axles", "subtract_pair", "subtract_records",
 ]
 
 
@@ -330,28 +330,82 @@ def connected_residuals(result, *, response: str = "contact", n_modes: int = 3,
     Raises
     ------
     InputError
-        Fewer than three vehicles, unequal spacings, no instant with every residual on the
-        bridge.
+        Fewer than three vehicles, an unknown ``response``, unequal spacings, no instant
+        with every residual on the bridge.
     """
     n = len(result.vehicles)
     if n < 3:
         raise InputError(f"connected residuals need three or more vehicles, got {n}.")
+    from ._contact_point import contact_point_acceleration
+
+    if response not in ("body", "contact"):
+        raise InputError(f"`response` must be 'body' or 'contact', got {response!r}.")
+    records = []
+    for i in range(n):
+        acc = result.vehicle_acceleration[i]
+        if response == "contact":
+            veh = result.vehicles[i]
+            axle = result.vehicle(i).acceleration[-1] if veh.n_dof > 1 else None
+            acc = contact_point_acceleration(result.time, acc, veh, axle_acceleration=axle)
+        records.append(acc)
+    out = residual_sensors(result.time, np.array(result.front_contact_x), np.array(records),
+                           result.bridge.length, spacing_tolerance=spacing_tolerance)
+    if not result.rigid_bridge:
+        _warn_near_nulls(result, out.spacing, n_modes, "spacing")
+    return out
+
+
+def residual_sensors(time, positions, accelerations, bridge_length, *,
+                     spacing_tolerance: float = 1e-3) -> ConnectedResiduals:
+    """`connected_residuals` from records: three or more vehicles' records on one time base.
+
+    Parameters
+    ----------
+    time : array_like
+        (nt,) sample times (s), common to the vehicles (e.g. through one sensor model).
+    positions : array_like
+        (n_vehicles, nt) each vehicle's contact position (m), rear vehicle first.
+    accelerations : array_like
+        (n_vehicles, nt) their records (m/s^2; contact-point responses remove their own
+        frequencies).
+    bridge_length : float
+        Length of the bridge (m).
+    spacing_tolerance : float
+        Largest relative difference of the spacings accepted as equal.
+
+    Returns
+    -------
+    ConnectedResiduals
+
+    Raises
+    ------
+    InputError
+        Fewer than three vehicles, shapes that differ, unequal spacings, no instant with
+        every residual on the bridge.
+    """
+    t = finite_array("time", time, ndim=1)
+    x = finite_array("positions", positions, ndim=2)
+    a = finite_array("accelerations", accelerations, ndim=2)
+    if x.shape != a.shape or x.shape[1] != t.size:
+        raise InputError(f"`positions` {x.shape} and `accelerations` {a.shape} must both be "
+                         f"(n_vehicles, {t.size}).")
+    n = x.shape[0]
+    if n < 3:
+        raise InputError(f"connected residuals need three or more vehicles, got {n}.")
     tol = positive("spacing_tolerance", spacing_tolerance)
-    gaps = [float(np.median(result.front_contact_x[i + 1] - result.front_contact_x[i]))
-            for i in range(n - 1)]
-    if max(gaps) - min(gaps) > tol * max(gaps):
-        raise InputError(f"connected residuals need equal spacings (their common factor "
-                         f"q(t) - q(t - s / v)), got {[round(g, 6) for g in gaps]} m.")
-    pairs = [subtract_pair(result, rear=i, front=i + 1, response=response, on_bridge=False,
-                           n_modes=n_modes) for i in range(n - 1)]
-    length = result.bridge.length
-    times = result.time
-    keep = np.ones(times.size, dtype=bool)
-    acc = np.zeros((n - 1, times.size))
-    pos = np.zeros((n - 1, times.size))
-    for i, p in enumerate(pairs):
-        idx = np.searchsorted(times, p.time)  # p.time is a run of result.time
-        mask = np.zeros(times.size, dtype=bool)
+    length = positive("bridge_length", bridge_length)
+    gaps = [float(np.median(x[i + 1] - x[i])) for i in range(n - 1)]
+    if min(gaps) <= 0 or max(gaps) - min(gaps) > tol * max(gaps):
+        raise InputError(f"connected residuals need equal spacings, rear vehicle first (their "
+                         f"common factor q(t) - q(t - s / v)), got "
+                         f"{[round(g, 6) for g in gaps]} m.")
+    keep = np.ones(t.size, dtype=bool)
+    acc = np.zeros((n - 1, t.size))
+    pos = np.zeros((n - 1, t.size))
+    for i in range(n - 1):
+        p = subtract_records(t, x[i], a[i], t, x[i + 1], a[i + 1])
+        idx = np.searchsorted(t, p.time)  # p.time is a run of t
+        mask = np.zeros(t.size, dtype=bool)
         mask[idx] = True
         keep &= mask
         acc[i, idx] = p.acceleration
@@ -360,7 +414,7 @@ def connected_residuals(result, *, response: str = "contact", n_modes: int = 3,
     if keep.sum() < 16:
         raise InputError(f"the residuals of {n} vehicles {gaps[0]:.3g} m apart are on the "
                          f"bridge together at {int(keep.sum())} instants (at least 16).")
-    return ConnectedResiduals(times[keep], pos[:, keep], acc[:, keep], float(np.mean(gaps)))
+    return ConnectedResiduals(t[keep], pos[:, keep], acc[:, keep], float(np.mean(gaps)))
 
 
 def _warn_near_nulls(result, spacing: float, n_modes: int, what: str) -> None:

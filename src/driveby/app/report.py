@@ -122,10 +122,67 @@ def estimate_figure(rows, key: str, est, n_modes: int = 3):
     return fig
 
 
-def _estimates_html(rows, key: str, n_modes: int) -> str:
-    """The estimators' section: per estimator a figure against ``key`` and a table of the
-    median and 10-90 % range of each quantity over all rows, with how many were made."""
+def shapes_compared_figure(rows, key: str, n_modes: int = 3):
+    """The median MAC of every shape estimator the rows hold against one grid key, one
+    panel per mode (10-90 % shaded): the records compared on the same crossings."""
+    import matplotlib.pyplot as plt
+
+    ests = [e for e in estimators() if e.column("mac", 1) in rows.columns]
+    xs = sorted(rows[key].unique())
+    numeric = all(isinstance(x, int | float | np.number) for x in xs)
+    pos = np.asarray(xs, dtype=float) if numeric else np.arange(len(xs), dtype=float)
+    fig, axes = plt.subplots(1, n_modes, figsize=(3.8 * n_modes, 2.8), constrained_layout=True,
+                             squeeze=False)
+    for k in range(n_modes):
+        ax = axes[0, k]
+        for est in ests:
+            groups = [rows.loc[rows[key] == x, est.column("mac", k + 1)].dropna().to_numpy()
+                      for x in xs]
+            med = [np.median(g) if g.size else np.nan for g in groups]
+            line, = ax.plot(pos, med, "o-", ms=3, label=est.title)
+            ax.fill_between(pos, [np.percentile(g, 10) if g.size else np.nan for g in groups],
+                            [np.percentile(g, 90) if g.size else np.nan for g in groups],
+                            alpha=0.12, lw=0, color=line.get_color())
+        ax.set_xticks(pos, [tick(x) for x in xs])
+        ax.set_xlabel(label(key))
+        ax.set_ylabel("MAC")
+        ax.set_ylim(0, 1.02)
+        ax.set_title(f"mode {k + 1}", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=6)
+    return fig
+
+
+def _estimate_cells_html(rows, by: tuple[str, str], est, n_modes: int) -> str:
+    """An estimator's map: per cell of ``by``, the median [10 %, 90 %] of its first
+    quantity per mode and the number of estimates."""
+    q = est.quantities[0][0]
+    cols = [est.column(q, k + 1) for k in range(n_modes)]
+    out = [f"<p>{html.escape(q)} per cell of {html.escape(label(by[0]))} × "
+           f"{html.escape(label(by[1]))}:</p><table><tr>"
+           + "".join(f"<th>{html.escape(label(b))}</th>" for b in by)
+           + "".join(f"<th>mode {k + 1}</th>" for k in range(n_modes)) + "<th>n</th></tr>"]
+    for cell, group in sorted(rows.groupby(list(by)), key=lambda kv: _cell_order(kv[0])):
+        cells = "".join(f"<td>{html.escape(tick(v))}</td>" for v in cell)
+        for c in cols:
+            v = group[c].dropna().to_numpy()
+            cells += (f"<td>{np.median(v):.3g} [{np.percentile(v, 10):.3g}, "
+                      f"{np.percentile(v, 90):.3g}]</td>" if v.size else "<td>-</td>")
+        out.append(f"<tr>{cells}<td>{len(group)}</td></tr>")
+    return "".join(out) + "</table>"
+
+
+def _estimates_html(rows, key: str, n_modes: int, by: tuple[str, str] | None = None) -> str:
+    """The estimators' section: the shape estimators compared against ``key``; per
+    estimator a figure against ``key``, a table of the median and 10-90 % range of each
+    quantity over all rows, with how many were made, and its map over ``by``."""
     parts = []
+    shapes = [e for e in estimators() if e.column("mac", 1) in rows.columns]
+    if len(shapes) > 1 and key in rows.columns:
+        parts.append("<h2>Mode shapes: the records compared</h2><p>Median MAC against the "
+                     "FE mode (shaded: 10-90 %), every shape estimator on the same "
+                     "crossings.</p>" + figure(shapes_compared_figure(rows, key, n_modes),
+                                                f"shapes against {key}"))
     for est in estimators():
         if est.column("status") not in rows.columns:
             continue
@@ -145,7 +202,9 @@ def _estimates_html(rows, key: str, n_modes: int) -> str:
                          + "".join(cells) + "</tr>")
         fig = (figure(estimate_figure(rows, key, est, n_modes), f"{est.title} against {key}")
                if key in rows.columns else "")
-        parts.append(head + fig + "".join(table) + "</table>")
+        cell_map = (_estimate_cells_html(rows, by, est, n_modes)
+                    if by is not None and all(b in rows.columns for b in by) else "")
+        parts.append(head + fig + "".join(table) + "</table>" + cell_map)
     return "".join(parts)
 
 
@@ -285,7 +344,7 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
                         for k in range(n_modes))
         summary.append(f"<tr><td>{html.escape(method.title)}</td>{cells}</tr>")
     parts.append("".join(summary) + "</table>")
-    parts.append(_estimates_html(rows, key, n_modes))
+    parts.append(_estimates_html(rows, key, n_modes, layouts[0]))
     text = page("driveby sweep report", parts)
     if out_file:
         write_text(target, text)

@@ -212,6 +212,8 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
             records[method.name] = method.record(crossing)
         except InputError as exc:
             records[method.name] = str(exc)
+    if "sensors" in _estimator_records(spec):
+        records["sensors"] = _sensors(crossing, bridge.length)
     for k, f in enumerate(spacing_factor(fb, s, v)):
         row[f"spacing_factor_{k + 1}"] = float(f)
     # what the methods should find: the coupled frequencies averaged over the crossing, of
@@ -302,6 +304,32 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     return rows
 
 
+def _estimator_records(spec: SweepSpec) -> set[str]:
+    """The records the sweep's estimators use."""
+    from ...analysis._estimators import estimators
+
+    wanted = spec.run.get("estimators", [])
+    return {e.record for e in estimators() if e.name in wanted}
+
+
+def _sensors(crossing, length: float):
+    """The pair's two contact-point records at one instant, each at its own x: (time,
+    (2, nt) acceleration, (2, nt) positions) while either is on the bridge, or the reason
+    there is none."""
+    from ...analysis._contact_point import contact_point_acceleration
+
+    (tr, ar, xr), (tf, af, xf) = crossing.pair
+    if tr.size != tf.size or not np.array_equal(tr, tf):
+        return "the pair's records are not on one time base"
+    try:
+        acc = np.stack([contact_point_acceleration(tr, a, crossing.vehicle) for a in (ar, af)])
+    except InputError as exc:
+        return f"contact-point response: {exc}"
+    pos = np.stack([xr, xf])
+    on = np.any((pos >= 0.0) & (pos <= length), axis=0)
+    return tr[on], acc[:, on], pos[:, on]
+
+
 def _estimate(spec: SweepSpec, bridge, car, m: _Measured, row: dict) -> None:
     """The columns of the estimators the sweep runs (``[run] estimators``), each on its
     method's record; a record that is missing or an estimate that cannot be made leaves
@@ -319,8 +347,9 @@ def _estimate(spec: SweepSpec, bridge, car, m: _Measured, row: dict) -> None:
             status = rec
         else:
             try:
-                values = est.estimate(EstimateInput(rec[0], rec[1], float(m.point["speed"]),
-                                                    bridge, car, n))
+                values = est.estimate(EstimateInput(
+                    rec[0], rec[1], float(m.point["speed"]), bridge, car, n,
+                    rec[2] if len(rec) > 2 else None))
                 status = "ok"
             except InputError as exc:
                 status = f"{est.name}: {exc}"
