@@ -24,10 +24,31 @@ def test_documented_scenarios_run(example, tmp_path):
     # per vehicle in the outcome vocabulary of every report
     page = (out / "report.html").read_text()
     n_vehicles = len(summary["max_abs_vehicle_acceleration_m_per_s2"])
-    assert page.count("data:image/png;base64,") == n_vehicles + 1
+    # each vehicle's spectrum and identified shapes, the bridge's deflection
+    assert page.count("data:image/png;base64,") == 2 * n_vehicles + 1
+    assert page.count("The bridge's modes from this record") == n_vehicles
+    assert len(summary["modal_state"]) == n_vehicles
     assert page.count("<th>outcome</th>") == n_vehicles
     cells = sum(page.count(f"<td>{w}</td>") for w in ("identified", "misidentified", "hidden"))
     assert cells == 3 * n_vehicles  # one outcome for each of three modes
+
+
+def test_a_runs_report_shows_the_bridges_modes_from_the_record(tmp_path):
+    # the paper's Case 1 on a smooth road at 2 m/s, 1 % Rayleigh: the report identifies,
+    # from the contact-point response, the damping (the coupled system's 0.99 %: within the
+    # issue's 0.2 points) and mode 1's shape with its decay modelled (MAC 0.9997 measured,
+    # >= 0.99 asked), beside the FE modes
+    f = tmp_path / "case.toml"
+    f.write_text("[bridge]\ndamping_ratio = 0.01\n[[vehicles]]\ntype = \"sprung_mass\"\n"
+                 "mass = 1000.0\nstiffness = 170e3\n[motion]\nspeed = 2.0\n")
+    out = tmp_path / "out"
+    assert cli.main(["simulate", str(f), "--out", str(out), "--quiet"]) == 0
+    state = json.loads((out / "summary.json").read_text())["modal_state"][0]
+    assert state["record"] == "contact point"
+    mode1 = state["modes"][0]
+    assert mode1["mac_fe"] >= 0.99 and abs(mode1["damping_ratio"] - 0.0099) < 0.002
+    assert (out / "shapes_0.png").is_file()
+    assert "MAC against FE" in (out / "report.html").read_text()
 
 
 def test_example_scenario_is_the_documented_file(capsys):

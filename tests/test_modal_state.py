@@ -417,3 +417,28 @@ def test_three_connected_vehicles_residuals_give_the_shape_on_a_rough_road():
     with pytest.raises(db.InputError, match="equal spacings"):
         db.connected_residuals(db.simulate(bridge, [car, car, car], 5.0,
                                            offsets=[0.0, 7.0, 10.0]))
+
+
+def test_a_sweep_maps_the_three_vehicle_residuals_batched_as_point_by_point():
+    # "shape_residuals" asks for a third run per point (three vehicles at the spacing):
+    # batched (one simulate_batch per group, a class a scale of its seed's road) and point
+    # by point they agree to round-off (1e-9 asserted; 1e-12 measured); on ISO A and C with
+    # a 200 Hz sensor and its noise, mode 1 at MAC 0.9995-0.99999 measured where the two
+    # vehicles as sensors give 0.05-0.43 (the roughness in each record)
+    from driveby.app import sweep
+    from driveby.app.sweep.run import evaluate_point
+
+    spec = sweep.parse_spec({
+        "bridge": {"damping_ratio": 0.01},
+        "run": {"estimators": ["shape_residuals", "shape_sensors"], "n_modes": 1,
+                "convention": "iso", "reading": "standard"},
+        "grid": {"speed": [5.0], "seed": [1, 2], "road_class": ["A", "C"], "spacing": [7.0],
+                 "approach_length": [10.0], "noise_rms": [1e-3], "sampling_rate": [200.0]}})
+    points = spec.points()
+    rows = sweep.evaluate_points(spec, points)
+    for p, r in zip(points, rows, strict=True):
+        assert r["shape_residuals_status"] == "ok" and r["shape_residuals_mac_1"] > 0.99
+        assert r["shape_sensors_mac_1"] < 0.9
+        alone = evaluate_point(spec, p)
+        assert alone["shape_residuals_mac_1"] == pytest.approx(r["shape_residuals_mac_1"],
+                                                              abs=1e-9)

@@ -2,7 +2,9 @@
 
 An estimator is made on the record of an identification method (`driveby.analysis.methods`:
 "contact", "single", "pair"), or on ``"sensors"`` (the pair's two contact-point records at
-one instant, each at its own position), and adds per-mode quantities to a sweep's rows: names, units,
+one instant, each at its own position) or ``"residuals"`` (three connected vehicles at the
+pair's spacing, their consecutive residuals at one instant: a third run per point, made
+only when an estimator asks for it), and adds per-mode quantities to a sweep's rows: names, units,
 meaning. Sweeps run the ones their ``[run] estimators`` list names; the report shows what
 they add. A new estimator is one `Estimator` and one `register_estimator` call.
 
@@ -151,6 +153,9 @@ register_estimator(Estimator("shape_pair", "mode shape (pair residual)", "pair",
                              _SHAPE_QUANTITIES, _shape))
 register_estimator(Estimator(
     "shape_sensors", "mode shape (two vehicles as sensors, STFDD)", "sensors",
+    _SHAPE_QUANTITIES, functools.partial(_shape, method="stfdd")))
+register_estimator(Estimator(
+    "shape_residuals", "mode shape (three vehicles' residuals, STFDD)", "residuals",
     _SHAPE_QUANTITIES, functools.partial(_shape, method="stfdd")))
 register_estimator(Estimator(
     "damping", "damping (contact point)", "contact",

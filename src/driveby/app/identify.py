@@ -197,11 +197,10 @@ def _write_shapes(modal: dict, out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
 
     from ..io._files import write_csv
-    from .plotting import save
+    from .plotting import save, shapes_figure
 
     ms, fe = modal["shapes"], modal["reference"]
     n = ms.shapes.shape[0]
@@ -211,20 +210,7 @@ def _write_shapes(modal: dict, out: Path) -> None:
         cols += [f"fe_shape_{k + 1}" for k in range(n)]
         series += list(fe)
     write_csv(out / "shapes.csv", cols, np.column_stack(series), "{:.8g}".format)
-    fig, axes = plt.subplots(n, 1, figsize=(7, 2.2 * n), sharex=True, squeeze=False,
-                             constrained_layout=True)
-    for k, ax in enumerate(axes[:, 0]):
-        ax.plot(ms.x, ms.shapes[k], "C0", label=f"identified ({ms.method}), "
-                f"{ms.frequencies[k]:.3f} Hz")
-        if fe is not None:
-            ax.plot(ms.x, fe[k], "k--", lw=1, label="FE (--bridge)")
-        env = ms.envelope[k] / max(np.max(ms.envelope[k]), 1e-300)
-        ax.plot(ms.x, env, "C1", lw=0.8, alpha=0.7, label="carrier envelope (scaled)")
-        ax.axhline(0.0, color="0.7", lw=0.5)
-        ax.set_ylabel(f"mode {k + 1}")
-        ax.legend(fontsize=7, loc="lower right")
-    axes[-1, 0].set_xlabel("x along the bridge (m)")
-    save(fig, out / "shapes.png")
+    save(shapes_figure(ms, fe, "FE (--bridge)"), out / "shapes.png")
 
 
 def _spectrum_plot(idn, expected, path: Path, label: str) -> None:

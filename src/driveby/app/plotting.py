@@ -7,7 +7,8 @@ import numpy as np
 from ..analysis._spectra import ExpectedFrequencies, Spectrum
 from ..solver._response import SimulationResult
 
-__all__ = ["png_base64", "response_figure", "save", "spectrum_axes"]
+__all__ = ["modal_state_table", "png_base64", "response_figure", "save", "shapes_figure",
+           "spectrum_axes"]
 
 
 def response_figure(result: SimulationResult, spectrum: Spectrum,
@@ -84,3 +85,49 @@ def png_base64(fig, dpi: int = 90) -> str:
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
     return base64.b64encode(buf.getvalue()).decode()
+
+
+def shapes_figure(ms, reference=None, reference_label: str = "FE"):
+    """Identified mode shapes (a `ModeShapes`) beside the reference ones ((n_modes, n_x) at
+    ``ms.x``, max |phi| = 1, or None), with the carriers' envelopes scaled to 1."""
+    import matplotlib.pyplot as plt
+
+    n = ms.shapes.shape[0]
+    fig, axes = plt.subplots(n, 1, figsize=(7, 2.2 * n), sharex=True, squeeze=False,
+                             constrained_layout=True)
+    for k, ax in enumerate(axes[:, 0]):
+        ax.plot(ms.x, ms.shapes[k], "C0", label=f"identified ({ms.method}), "
+                f"{ms.frequencies[k]:.3f} Hz")
+        if reference is not None:
+            ax.plot(ms.x, reference[k], "k--", lw=1, label=reference_label)
+        env = ms.envelope[k] / max(np.max(ms.envelope[k]), 1e-300)
+        ax.plot(ms.x, env, "C1", lw=0.8, alpha=0.7, label="carrier envelope (scaled)")
+        ax.axhline(0.0, color="0.7", lw=0.5)
+        ax.set_ylabel(f"mode {k + 1}")
+        ax.legend(fontsize=7, loc="lower right")
+    axes[-1, 0].set_xlabel("x along the bridge (m)")
+    return fig
+
+
+def modal_state_table(ms, damping, reference=None) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of a table of identified shapes (carrier, quality, MAC against
+    ``reference`` where given) and damping ratios (with their interval or the reason there
+    is none), one row per mode."""
+    from ..analysis._modal_state import mac
+
+    head = ["mode", "carrier (Hz)", "shape quality"]
+    head += ["MAC against FE"] if reference is not None else []
+    head += ["damping ratio (%)", "95 % interval (%)"] if damping is not None else []
+    rows = []
+    for k in range(ms.shapes.shape[0]):
+        row = [str(k + 1), f"{ms.frequencies[k]:.3f}", f"{ms.quality[k]:.3f}"]
+        if reference is not None:
+            row.append(f"{mac(ms.shapes[k], reference[k]):.4f}")
+        if damping is not None:
+            if np.isfinite(damping.ratio[k]):
+                row += [f"{100 * damping.ratio[k]:.3f}",
+                        f"{100 * damping.low[k]:.3f}-{100 * damping.high[k]:.3f}"]
+            else:
+                row += ["none", damping.reason[k]]
+        rows.append(row)
+    return head, rows

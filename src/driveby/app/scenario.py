@@ -208,11 +208,19 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
                       np.column_stack(sc.recorded(res, i)), "{:.10g}".format)
     if sc.output["plots"]:
         _plots(res, out_dir)
+    modal = _modal_states(sc, res)
+    if sc.output["plots"]:
+        from .plotting import save, shapes_figure
+
+        for i, m in enumerate(modal):
+            if m.get("shapes") is not None:
+                save(shapes_figure(m["shapes"], m["reference"]), out_dir / f"shapes_{i}.png")
     summary = {"n_steps": int(res.time.size), "dt_s": res.dt,
                "max_abs_vehicle_acceleration_m_per_s2":
                    np.max(np.abs(res.vehicle_acceleration), axis=1).tolist(),
                "bridge_frequencies_hz": sc.bridge.frequencies(3).tolist(),
-               "lift_off": bool(res.lift_off.any())}
+               "lift_off": bool(res.lift_off.any()),
+               "modal_state": [_modal_summary(m) for m in modal]}
     if not res.rigid_bridge:
         summary["min_midspan_displacement_m"] = res.midspan_displacement.min(axis=1).tolist()
         amp = res.dynamic_amplification()
@@ -222,13 +230,66 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
         summary["max_abs_support_reaction_N"] = np.max(np.abs(res.support_reactions),
                                                        axis=1).tolist()
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
-    write_text(out_dir / "report.html", _report(sc, res, out_dir))
+    write_text(out_dir / "report.html", _report(sc, res, out_dir, modal))
     return summary
 
 
-def _report(sc: Scenario, res, out_dir: Path) -> str:
+#: Bridge modes whose shapes and damping a run's report identifies.
+MODAL_MODES = 3
+
+
+def _modal_states(sc: Scenario, res) -> list[dict]:
+    """Per vehicle, the bridge's modal state from its record (the [sensor]'s where there is
+    one), as ``identify --shapes --damping`` finds it: the contact-point response where
+    the vehicle's model gives it (else the body's), the damping, then the shapes with the
+    decay modelled; the FE shapes along the path for reference; or the reason there is
+    none."""
+    from ..analysis._contact_point import contact_point_acceleration
+    from ..analysis._modal_state import damping_ratios, mode_shapes
+
+    out: list[dict] = []
+    if res.rigid_bridge:
+        return [{"reason": "a rigid bridge has no modes"} for _ in sc.vehicles]
+    fb = sc.bridge.frequencies(MODAL_MODES)
+    modal = sc.bridge.modal_analysis(MODAL_MODES)
+    v = float(res.speed.speed(0.0))
+    for i, veh in enumerate(sc.vehicles):
+        t, a, x = sc.recorded(res, i)
+        record = "contact point"
+        try:
+            a = contact_point_acceleration(t, a, veh)
+        except InputError:
+            record = "body"
+        try:
+            d = damping_ratios(t, a, v, sc.bridge.length, fb, positions=x)
+            ms = mode_shapes(t, a, v, sc.bridge.length, fb, positions=x, damping=d)
+        except InputError as exc:
+            out.append({"reason": str(exc)})
+            continue
+        fe = np.array([np.interp(ms.x, modal.node_positions, s) for s in modal.vertical_shapes])
+        fe /= np.max(np.abs(fe), axis=1, keepdims=True)
+        out.append({"record": record, "shapes": ms, "damping": d, "reference": fe})
+    return out
+
+
+def _modal_summary(m: dict) -> dict:
+    """A vehicle's modal state for summary.json."""
+    from ..analysis._modal_state import mac
+
+    if "reason" in m:
+        return {"reason": m["reason"]}
+    ms, d, fe = m["shapes"], m["damping"], m["reference"]
+    return {"record": m["record"], "modes": [
+        {"mode": k + 1, "carrier_hz": float(ms.frequencies[k]), "quality": float(ms.quality[k]),
+         "mac_fe": mac(ms.shapes[k], fe[k]), "damping_ratio": float(d.ratio[k]),
+         "damping_low": float(d.low[k]), "damping_high": float(d.high[k]),
+         "damping_reason": d.reason[k]} for k in range(ms.shapes.shape[0])]}
+
+
+def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
     """report.html of one run: the model, each vehicle's figure, expected frequencies and
-    identification (outcomes against the coupled band of the whole fleet), the bridge."""
+    identification (outcomes against the coupled band of the whole fleet), the bridge's
+    modal state from its record (``modal``, `_modal_states`), the bridge."""
     import base64
     import html
 
@@ -285,11 +346,32 @@ def _report(sc: Scenario, res, out_dir: Path) -> str:
                 for k, r in enumerate(idn.mode_rows())]
         parts.append(table(["mode", "f_b (FE, Hz)", "found (Hz)", "visibility (dB)",
                             "threshold (dB)", "outcome"], rows))
+        parts.append(_modal_html(modal[i], out_dir / f"shapes_{i}.png"))
     png = out_dir / "bridge_deflection.png"
     if png.is_file():
         parts.append("<h2>bridge</h2>" + figure_png(base64.b64encode(png.read_bytes()).decode(),
                                                       png.name))
     return page("driveby simulation", parts)
+
+
+def _modal_html(m: dict, png: Path) -> str:
+    """A vehicle's modal-state part of the report."""
+    import base64
+    import html
+
+    from .html_page import figure_png, table
+    from .plotting import modal_state_table
+
+    if "reason" in m:
+        return f"<p>Mode shapes and damping unavailable: {html.escape(m['reason'])}</p>"
+    head, rows = modal_state_table(m["shapes"], m["damping"], m["reference"])
+    text = (f"<h3>The bridge's modes from this record</h3><p>From the {m['record']} "
+            "response: the damping ratios (the coupled system's), then the shapes with the "
+            "decay modelled (demodulation), against the FE modes along the path "
+            "(docs/identification.md).</p>" + table(head, rows))
+    if png.is_file():
+        text += figure_png(base64.b64encode(png.read_bytes()).decode(), png.name)
+    return text
 
 
 def _plots(res, out_dir: Path) -> None:

@@ -66,9 +66,15 @@ def evaluate_point(spec: SweepSpec, point: dict) -> dict:
         one = simulate(bridge, car, _speed(point), **kw)
         two = simulate(bridge, [car, car], _speed(point), offsets=[0.0, point["spacing"]],
                        **kw)
+        trio = None
+        if "residuals" in _estimator_records(spec):  # three connected vehicles
+            s = point["spacing"]
+            run3 = simulate(bridge, [car] * 3, _speed(point), offsets=[0.0, s, 2 * s], **kw)
+            trio = Record(run3.time, run3.vehicle_acceleration, run3.front_contact_x)
     pending = _measure(spec, point, bridge, car,
                        Record(one.time, one.vehicle_acceleration, one.front_contact_x),
-                       Record(two.time, two.vehicle_acceleration, two.front_contact_x), one.dt)
+                       Record(two.time, two.vehicle_acceleration, two.front_contact_x), one.dt,
+                       trio=trio)
     return _identify_rows(spec, bridge, car, [pending])[0]
 
 
@@ -119,11 +125,17 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
             one = simulate_batch(bridge, car, _speed(p0), roads=roads, threads=threads, **kw)
             two = simulate_batch(bridge, [car, car], _speed(p0), offsets=[0.0, p0["spacing"]],
                                  roads=roads, threads=threads, **kw)
+            batches = [one, two]
+            if "residuals" in _estimator_records(spec):  # three connected vehicles
+                s = p0["spacing"]
+                batches.append(simulate_batch(bridge, [car] * 3, _speed(p0),
+                                              offsets=[0.0, s, 2 * s], roads=roads,
+                                              threads=threads, **kw))
         # the sensor's filter and sampling are linear too: applied once per road (smooth
         # and one per seed), combined per class like the raw histories; noise per point
         sensor = point_sensor(spec, p0, one.dt)
         sampled = []
-        for batch in (one, two):
+        for batch in batches:
             acc = batch.vehicle_acceleration
             if acc is None:  # kept by default
                 raise RuntimeError("simulate_batch kept no accelerations")
@@ -136,10 +148,11 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
         for p in group:
             k = 1 + seeds.index(p["seed"])
             a = float(np.sqrt(table[p["road_class"]] / table[ref_class]))
-            single, pair = (Record(t, acc[0] + a * (acc[k] - acc[0]), x)
-                            for t, acc, x in sampled)
+            single, pair, *trio = (Record(t, acc[0] + a * (acc[k] - acc[0]), x)
+                                   for t, acc, x in sampled)
             pending.append(_measure(spec, p, bridge, car, single, pair, one.dt,
-                                    sampled=sensor is not None))
+                                    sampled=sensor is not None,
+                                    trio=trio[0] if trio else None))
         for p, row in zip(group, _identify_rows(spec, bridge, car, pending), strict=True):
             rows_by_point[p["point"]] = row
     return [rows_by_point[p["point"]] for p in points]
@@ -173,12 +186,14 @@ class _Measured:
 
 
 def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record, dt: float,
-             sampled: bool = False) -> _Measured:
+             sampled: bool = False, trio: Record | None = None) -> _Measured:
     """Measure (sensor) and subtract: the records of one point, ready to identify.
 
     ``one``, ``two``: the single vehicle's and the pair's body accelerations and front-contact
     x; ``dt`` the simulation's time step (s); ``sampled``: the records are through the
-    point's sensor filter and sampling already (its noise not yet added)."""
+    point's sensor filter and sampling already (its noise not yet added); ``trio``: three
+    connected vehicles' (for the ``"residuals"`` record; their noise drawn after the
+    others')."""
     from ...analysis._methods import Measurement, methods
     from ...analysis._pair import spacing_factor
 
@@ -214,6 +229,9 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
             records[method.name] = str(exc)
     if "sensors" in _estimator_records(spec):
         records["sensors"] = _sensors(crossing, bridge.length)
+    if trio is not None:
+        records["residuals"] = _residuals([measured(trio, i) for i in range(3)], car,
+                                          bridge.length)
     for k, f in enumerate(spacing_factor(fb, s, v)):
         row[f"spacing_factor_{k + 1}"] = float(f)
     # what the methods should find: the coupled frequencies averaged over the crossing, of
@@ -328,6 +346,23 @@ def _sensors(crossing, length: float):
     pos = np.stack([xr, xf])
     on = np.any((pos >= 0.0) & (pos <= length), axis=0)
     return tr[on], acc[:, on], pos[:, on]
+
+
+def _residuals(records, vehicle, length: float):
+    """Three connected vehicles' contact-point residuals at one instant (time, (2, nt)
+    acceleration, (2, nt) positions; `residual_sensors`), or the reason there are none."""
+    from ...analysis._contact_point import contact_point_acceleration
+    from ...analysis._pair import residual_sensors
+
+    t = records[0][0]
+    if any(r[0].size != t.size or not np.array_equal(r[0], t) for r in records):
+        return "the three vehicles' records are not on one time base"
+    try:
+        acc = np.stack([contact_point_acceleration(t, a, vehicle) for _, a, _ in records])
+        r = residual_sensors(t, np.stack([x for _, _, x in records]), acc, length)
+    except InputError as exc:
+        return f"residuals: {exc}"
+    return r.time, r.acceleration, r.position
 
 
 def _estimate(spec: SweepSpec, bridge, car, m: _Measured, row: dict) -> None:
