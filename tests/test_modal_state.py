@@ -442,3 +442,51 @@ def test_a_sweep_maps_the_three_vehicle_residuals_batched_as_point_by_point():
         alone = evaluate_point(spec, p)
         assert alone["shape_residuals_mac_1"] == pytest.approx(r["shape_residuals_mac_1"],
                                                               abs=1e-9)
+
+
+def test_the_damping_interval_covers_the_truth_at_its_rate():
+    # a decaying carrier (xi = 0.8 %) in white noise (0.2 m/s^2 rms at 1 kHz), 40 seeds:
+    # the 95 % interval covers the truth in >= 34 of 40 (at a true 95 %, P(<= 33) = 3 %),
+    # and is no wider than three times the estimates' spread (measured 1.2 times: the
+    # interval uses the in-band residual, whose correlation the band's filter sets; with
+    # scipy's default odd padding the edges' transients had made it 3.6 times too wide)
+    t = np.arange(0.0, 15.0, 1e-3)
+    v, f, xi = 2.0, 3.9, 0.008
+    clean = (np.sin(np.pi * v * t / L) * np.exp(-xi * 2 * np.pi * f * t)
+             * np.cos(2 * np.pi * f * t))
+    est, covered, half = [], 0, []
+    for seed in range(40):
+        a = clean + 0.2 * np.random.default_rng(seed).standard_normal(t.size)
+        d = db.damping_ratios(t, a, v, L, [3.8])
+        est.append(d.ratio[0])
+        covered += int(d.low[0] <= xi <= d.high[0])
+        half.append((d.high[0] - d.low[0]) / 2 / 1.96)
+    assert covered >= 34
+    assert np.mean(half) < 3 * np.std(est)
+    assert abs(np.mean(est) - xi) < 3 * np.std(est) / np.sqrt(40)  # unbiased to its spread
+
+
+def test_the_pair_residuals_shape_is_limited_by_what_it_covers_and_its_factor():
+    # two Case 1 vehicles 7 m apart, smooth road, 5 m/s. Under the on-bridge start the
+    # front vehicle starts at x = 7 m: the residual covers [7, 30] m only (`observed`),
+    # and the shape beyond it is extrapolation (MAC 0.07 over the whole bridge). From a
+    # 10 m approach it covers the bridge, and mode 1's MAC is 0.983 measured (the
+    # residual's envelope factor |q(t) - q(t - s / v)| changes where the rear vehicle
+    # enters and the front one leaves); a single vehicle's contact point gives 0.9999
+    bridge = db.presets.paper_bridge()
+    car = db.presets.case1_vehicle()
+    fb = bridge.frequencies(1)
+    modal = bridge.modal_analysis(1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for start, low, high in (({}, 0.0, 0.2), ({"start": "approach",
+                                                   "approach_length": 10.0}, 0.95, 0.999)):
+            two = db.simulate(bridge, [car, car], 5.0, offsets=[0.0, 7.0], **start)
+            p = db.subtract_pair(two, response="contact")
+            ms = db.mode_shapes(p.time, p.acceleration, 5.0, L, fb, positions=p.position)
+            fe = np.interp(ms.x, modal.node_positions, modal.vertical_shapes[0])
+            assert low <= mac(ms.shapes[0], fe) <= high
+            if not start:
+                assert ms.observed[0] == pytest.approx(7.0, abs=0.01)
+            else:
+                assert ms.observed[0] < 0.01 and ms.observed[1] > L - 0.01

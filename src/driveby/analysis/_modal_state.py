@@ -80,6 +80,10 @@ class ModeShapes:
         a wrong carrier make it drift).
     method : str
         The estimator.
+    observed : (float, float)
+        The positions the record covers (m): outside them the shapes are the basis'
+        extrapolation, not an estimate (a pair residual under the on-bridge start covers
+        only [s, L]: the front vehicle starts at x = s).
     """
 
     x: np.ndarray
@@ -89,6 +93,7 @@ class ModeShapes:
     frequencies: np.ndarray
     quality: np.ndarray
     method: str
+    observed: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,6 +270,18 @@ def _lowpass_sos(order: int, wn: float) -> np.ndarray:
     return sos
 
 
+def _padding(wn: float) -> int:
+    """Samples of padding each side for a zero-phase Butterworth low-pass of cutoff ``wn``
+    (cycles a sample): four periods of the cutoff, by which its transient has died out;
+    scipy's default (27 samples for 8th order) is a fraction of one period at a low cutoff.
+    The padding is the record's mirror image ("even"): scipy's default odd extension
+    2 x[0] - x(-t) carries the constant 2 x[0] into the pad, which a low-pass keeps, and
+    on a heterodyned record that single sample's broadband noise became an edge transient
+    of 40 times the in-band noise power (measured), which widened the damping intervals
+    3.6 times."""
+    return int(np.ceil(4.0 / wn))
+
+
 def _segments(t) -> list[np.ndarray]:
     """The indices of each uniform run of samples in ``t`` (one per sensor of a stacked
     record)."""
@@ -288,7 +305,9 @@ def _lowpassed(t, a, x, drifts, f_top):
 
     sos = _lowpass_sos(8, 0.8 / q)  # 0.8 of the reduced Nyquist frequency
     keep = [r[::q] for r in runs]
-    a_low = np.concatenate([sosfiltfilt(sos, a[r])[::q] for r in runs])
+    pad = _padding(0.4 / (q * dt))
+    a_low = np.concatenate([sosfiltfilt(sos, a[r], padtype="even",
+                                        padlen=min(pad, r.size - 1))[::q] for r in runs])
     k = np.concatenate(keep)
     return t[k], a_low, x[k], [(None if d is None else d[k], m) for d, m in drifts]
 
@@ -332,8 +351,9 @@ def _baseband(t, a, x, drift, f0, half) -> _Band:
     ts, ys, xs = [], [], []
     for seg in _segments(t):
         ys_seg = y[seg]
-        if seg.size > 3 * (2 * sos.shape[0] + 1):  # sosfiltfilt's padding needs the length
-            ys_seg = sosfiltfilt(sos, ys_seg)
+        if seg.size > 3 * (2 * sos.shape[0] + 1):
+            ys_seg = sosfiltfilt(sos, ys_seg, padtype="even",
+                                 padlen=min(_padding(cut * dt), seg.size - 1))
         keep = slice(0, None, q)
         ts.append(t[seg][keep])
         ys.append(ys_seg[keep])
@@ -575,13 +595,17 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
             raise InputError(f"`damping` ratios must lie in (-1, 1) (NaN: none), got "
                              f"{np.asarray(damping).tolist()}.")
     n_x = positive_int("n_x", n_x)
+    observed = (float(x.min()), float(x.max()))
     if segment_cycles is not None:
         segment_cycles = positive("segment_cycles", segment_cycles)
     duration = t.max() - t.min()
     grid = np.linspace(0.0, length, n_x)
     v_mean = length / duration if duration > 0 else 0.0  # the path's mean speed on the bridge
     k_top = positive_int("n_basis", n_basis) if n_basis is not None else f_in.size + 3
-    # everything on the record low-passed above the highest carrier and its sidebands
+    # the 2014 method's band-pass on the record as given (its transients are its own: on
+    # a low-passed, decimated record they differ, and at 20 m/s it lost mode 1)
+    full = (t, a, x, drifts)
+    # the rest on the record low-passed above the highest carrier and its sidebands
     t, a, x, drifts = _for_modes(t, a, x, drifts, f_in, k_top, duration)
     shapes, envelopes, phases, found, quality = [], [], [], [], []
     for n, f0 in enumerate(f_in, start=1):
@@ -617,11 +641,13 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         else:
             from scipy.signal import hilbert
 
-            passed = _bandpass(t, a, f_c, half)
-            phase = 2 * np.pi * f_c * t + (0.0 if drift is None else drift)
+            tf, af, xf, df = full
+            drift_f = df[n - 1][0]
+            passed = _bandpass(tf, af, f_c, half)
+            phase = 2 * np.pi * f_c * tf + (0.0 if drift_f is None else drift_f)
             zt = np.conj(hilbert(passed) * np.exp(-1j * phase))  # the complex envelope
-            zt = zt * np.exp(sigma * (t - t.min()))  # the decay undone
-            amp = np.interp(grid, x, zt.real) + 1j * np.interp(grid, x, zt.imag)
+            zt = zt * np.exp(sigma * (tf - tf.min()))  # the decay undone
+            amp = np.interp(grid, xf, zt.real) + 1j * np.interp(grid, xf, zt.imag)
         _, s, vt = np.linalg.svd(np.column_stack([amp.real, amp.imag]), full_matrices=False)
         axis = np.arctan2(vt[0, 1], vt[0, 0])
         shape = amp.real * vt[0, 0] + amp.imag * vt[0, 1]  # the in-phase (standing) part
@@ -634,7 +660,7 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         found.append(f_c)
         quality.append(max(0.0, min(1.0, q)))
     return ModeShapes(grid, np.array(shapes), np.array(envelopes), np.array(phases),
-                      np.array(found), np.array(quality), method)
+                      np.array(found), np.array(quality), method, observed)
 
 
 def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, positions=None,
