@@ -21,9 +21,11 @@ def test_report_has_every_figure_and_table(out):
     page = (out / "report.html").read_text()
     for title in ("Fig. 2", "Fig. 3", "Fig. 4", "Fig. 5", "Fig. 8", "Fig. 9", "Fig. 10",
                   "Fig. 11 and Tables 1-2", "readings tested", "realistic variant",
-                  "identifiability study", "Conventions", "ambiguities"):
+                  "identifiability study", "Conventions", "ambiguities",
+                  "the bridge&#x27;s modes from the vehicle"):
         assert title in page
-    assert page.count("data:image/png;base64,") == 1 + 1 + 1 + 1 + 3 + 1 + 1  # + the study
+    # + the study and the identified shapes
+    assert page.count("data:image/png;base64,") == 1 + 1 + 1 + 1 + 3 + 1 + 1 + 1
     rows = list(csv.reader((out / "table2.csv").open()))
     assert [r[1] for r in rows[1:]] == ["3", "6", "9", "12", "15"]
 
@@ -49,6 +51,13 @@ def test_summary_numbers_are_the_library_numbers(out):
     assert len(summary["readings"]["verdicts"]) == len(reproduce.READINGS)
     assert set(summary["realistic"]["numbers"]) == {"A, c = 0", "A, c = 5000", "C, c = 0",
                                                     "C, c = 5000"}
+    # the modes beyond the paper (measured: mode 1 MAC 0.9997, class A 0.90 from one
+    # vehicle, 0.99996 from three vehicles' residuals; damping 1.005 % vs coupled 0.987 %;
+    # mode 2 of the 1 % bridge decays before the vehicle leaves at 2 m/s, and says so)
+    modes = summary["modes"]["numbers"]
+    assert modes["mac_smooth_2mps"][0] >= 0.99 and "decays below" in modes["mode2_reason"]
+    assert modes["mac_class_A_three_residuals"] >= 0.99 > modes["mac_class_A_contact"]
+    assert abs(modes["damping_mode1"] - modes["damping_coupled"]) <= 0.002
     factor = summary["fig11"]["numbers"]["12"]["spacing_factor"]
     assert factor[0] == pytest.approx(0.17, abs=0.01)  # docs/verification.md
 

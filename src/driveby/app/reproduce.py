@@ -34,7 +34,7 @@ from ..solver._sources import separate_sources
 __all__ = [
     "AMBIGUITIES", "CONVENTIONS", "READINGS", "SEED", "TABLE2",
     "VISIBLE_DB", "Section", "V", "build", "example4", "fig2", "fig5", "grade", "graded_verdict",
-    "identifiability", "readings", "realistic", "write",
+    "identifiability", "modes", "readings", "realistic", "write",
 ]
 
 V = 2.0
@@ -423,6 +423,83 @@ def identifiability(seeds=range(1, 5)) -> Section:
     return sec
 
 
+def modes() -> Section:
+    """Beyond the paper: the bridge's mode shapes and damping from the vehicle (the
+    authors' 2014 follow-up), from the paper's Case 1 on its bridge with 1 % Rayleigh
+    damping, smooth road and the paper's class A preset, 2 and 10 m/s."""
+    from ..analysis._contact_point import contact_point_acceleration
+    from ..analysis._coupled import coupled_damping
+    from ..analysis._modal_state import damping_ratios, mac, mode_shapes
+    from ..analysis._pair import connected_residuals
+    from .plotting import shapes_figure
+
+    sec = Section("modes", "Beyond the paper: the bridge's modes from the vehicle",
+                  "Yang, Li and Chang (2014): the mode shapes can be constructed from a "
+                  "passing vehicle's response, best at low speed; roughness hampers it.")
+    bridge = paper_bridge(damping_ratio=0.01)
+    car = SprungMass(**CASE1_VEHICLE)
+    fb = bridge.frequencies(2)
+    modal = bridge.modal_analysis(2)
+
+    def fe_at(x):
+        out = np.array([np.interp(x, modal.node_positions, s) for s in modal.vertical_shapes])
+        return out / np.max(np.abs(out), axis=1, keepdims=True)
+
+    def state(v, road=None, method="demodulation"):
+        res = simulate(bridge, car, v, road=road)
+        on = res.on_bridge(0)
+        t = res.time[on]
+        a = contact_point_acceleration(t, res.vehicle_acceleration[0][on], car)
+        d = damping_ratios(t, a, v, bridge.length, fb)
+        return mode_shapes(t, a, v, bridge.length, fb, damping=d, method=method), d
+
+    smooth, d_smooth = state(V)
+    fe = fe_at(smooth.x)
+    sec.images.append(_png(shapes_figure(smooth, fe)))
+    macs = [mac(smooth.shapes[k], fe[k]) for k in range(2)]
+    slow_h = mac(state(V, method="hilbert")[0].shapes[0], fe[0])
+    fast_h = mac(state(10.0, method="hilbert")[0].shapes[0], fe[0])
+    fast_d = mac(state(10.0)[0].shapes[0], fe[0])
+    fastest_h = mac(state(20.0, method="hilbert")[0].shapes[0], fe[0])
+    rough, _ = state(V, _road("A"))
+    rough_mac = mac(rough.shapes[0], fe[0])
+    three = simulate(bridge, [car] * 3, V, offsets=[0.0, 7.0, 14.0], road=_road("A"),
+                     start="approach", approach_length=10.0)
+    r = connected_residuals(three)
+    trio = mode_shapes(r.time, r.acceleration, V, bridge.length, fb, positions=r.position,
+                       method="stfdd")
+    trio_mac = mac(trio.shapes[0], fe_at(trio.x)[0])
+    coupled = float(np.mean([coupled_damping(bridge, car, [x], 1)[0][0]
+                             for x in np.linspace(3.0, 27.0, 9)]))
+    sec.numbers = {"mac_smooth_2mps": macs, "mac_hilbert_2mps": slow_h,
+                   "mac_hilbert_10mps": fast_h, "mac_hilbert_20mps": fastest_h,
+                   "mac_demodulation_10mps": fast_d, "mode2_reason": d_smooth.reason[1],
+                   "mac_class_A_contact": rough_mac, "mac_class_A_three_residuals": trio_mac,
+                   "damping_mode1": float(d_smooth.ratio[0]), "damping_coupled": coupled}
+    sec.verdicts += [
+        ("mode 1's shape can be constructed from the vehicle at low speed (smooth road)",
+         "holds" if macs[0] >= 0.99 else "does not hold",
+         f"MAC {macs[0]:.4f} at {V:g} m/s from the contact point, the decay modelled with the "
+         f"damping found on the same record; mode 2: {macs[1]:.3f}, because on this 1 % "
+         f"bridge {d_smooth.reason[1] or 'its free vibration is weak'}"),
+        ("the 2014 method (band-pass and Hilbert envelope) is best at low speed",
+         "holds" if slow_h > max(fast_h, fastest_h) else "does not hold",
+         f"mode 1 MAC {slow_h:.4f} at {V:g} m/s, {fast_h:.4f} at 10 m/s, {fastest_h:.4f} at "
+         f"20 m/s: it falls only at 20 m/s (1.5 s on the bridge), not between 2 and 10; "
+         f"driveby's demodulation keeps {fast_d:.4f} at 10 m/s"),
+        ("roughness hampers the shapes",
+         "holds" if rough_mac < 0.99 else "does not hold",
+         f"paper class A preset: mode 1 MAC {rough_mac:.3f} from one vehicle's contact point; "
+         f"three connected vehicles' residuals (7 m apart, 10 m approach; their short-time "
+         f"FDD) restore {trio_mac:.4f}"),
+        ("the damping of mode 1 from the vehicle (not in the paper)",
+         "holds" if abs(d_smooth.ratio[0] - coupled) <= 0.002 else "does not hold",
+         f"{100 * d_smooth.ratio[0]:.3f} % against the coupled system's {100 * coupled:.3f} % "
+         "(bridge 1 %): within the 0.2 points asked"),
+    ]
+    return sec
+
+
 def build(progress=None) -> list[Section]:
     """Every section of the report (runs the simulations)."""
     bridge = paper_bridge()  # the paper's mesh, 20 elements
@@ -449,6 +526,7 @@ def build(progress=None) -> list[Section]:
         ("readings", lambda: readings(bridge)),
         ("realistic variant", lambda: realistic(bridge)),
         ("identifiability study", identifiability),
+        ("the bridge's modes", modes),
     ]
     out = []
     for label, make in steps:
