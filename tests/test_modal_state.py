@@ -447,7 +447,7 @@ def test_a_sweep_maps_the_three_vehicle_residuals_batched_as_point_by_point():
 def test_the_damping_interval_covers_the_truth_at_its_rate():
     # a decaying carrier (xi = 0.8 %) in white noise (0.2 m/s^2 rms at 1 kHz), 40 seeds:
     # the 95 % interval covers the truth in >= 34 of 40 (at a true 95 %, P(<= 33) = 3 %),
-    # and is no wider than three times the estimates' spread (measured 1.2 times: the
+    # and is no wider than three times the estimates' spread (measured 1.1 times: the
     # interval uses the in-band residual, whose correlation the band's filter sets; with
     # scipy's default odd padding the edges' transients had made it 3.6 times too wide)
     t = np.arange(0.0, 15.0, 1e-3)

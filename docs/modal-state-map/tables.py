@@ -11,12 +11,18 @@ bridge, 20 elements; MAC against the FE eigenvector sampled along the path):
    point, the pair residual, the two vehicles as sensors (STFDD), three vehicles'
    residuals (STFDD).
 
-    python docs/modal-state-map/tables.py
+    python docs/modal-state-map/tables.py [--figure]
+
+``--figure`` also writes docs/img/modal_state.png (docs/verification.md): the shapes of
+the paper's Case 1 at 2 m/s (smooth road) by both estimators beside the FE modes, and
+mode 1 on an ISO class C road from one vehicle and from three vehicles' residuals.
 """
 
 from __future__ import annotations
 
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -134,8 +140,58 @@ def connected_table() -> None:
                   f"{macs(sensors)} | {macs(trio)} |")
 
 
+def figure(path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    bridge = db.presets.paper_bridge()
+    car = db.presets.case1_vehicle()
+    res = db.simulate(bridge, car, 2.0)
+    on = res.on_bridge(0)
+    t, a = res.time[on], res.contact_acceleration[0][on]
+    d = db.mode_shapes(t, a, 2.0, L, bridge.frequencies(2))
+    h = db.mode_shapes(t, a, 2.0, L, bridge.frequencies(2), method="hilbert")
+    # FE signed as the estimates are (the first lobe above 0.5 positive)
+    fe = [s / np.max(np.abs(s)) * np.sign(s[np.argmax(np.abs(s) > 0.5 * np.max(np.abs(s)))])
+          for s in fe_shapes(bridge, 2, d.x)]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.2), constrained_layout=True)
+    for k in range(2):
+        ax = axes[k]
+        ax.plot(d.x, fe[k], "k--", lw=1, label="FE")
+        ax.plot(d.x, d.shapes[k], "C0", label=f"demodulation, MAC {mac(d.shapes[k], fe[k]):.5f}")
+        ax.plot(h.x, h.shapes[k], "C1", lw=0.9,
+                label=f"Hilbert (2014), MAC {mac(h.shapes[k], fe[k]):.5f}")
+        ax.set_title(f"Case 1, smooth road, 2 m/s: mode {k + 1}", fontsize=9)
+    road = db.RoadProfile.iso8608("C", seed=1, convention="iso", reading="standard")
+    kw = {"road": road, "start": "approach", "approach_length": 10.0}
+    three = db.simulate(bridge, [car] * 3, 5.0, offsets=[0.0, 7.0, 14.0], **kw)
+    r = db.connected_residuals(three)
+    st = db.mode_shapes(r.time, r.acceleration, 5.0, L, bridge.frequencies(1),
+                        positions=r.position, method="stfdd")
+    on = three.on_bridge(2)
+    alone = db.mode_shapes(three.time[on], three.contact_acceleration[2][on], 5.0, L,
+                           bridge.frequencies(1), positions=three.contact_x[2][on])
+    ax = axes[2]
+    ax.plot(st.x, fe[0], "k--", lw=1, label="FE")
+    ax.plot(alone.x, alone.shapes[0], "C3", label=f"one vehicle's contact point, MAC "
+            f"{mac(alone.shapes[0], fe[0]):.3f}")
+    ax.plot(st.x, st.shapes[0], "C2", label=f"three vehicles' residuals (STFDD), MAC "
+            f"{mac(st.shapes[0], fe[0]):.5f}")
+    ax.set_title("ISO class C, 10 m approach, 5 m/s: mode 1", fontsize=9)
+    for ax in axes:
+        ax.set_xlabel("x along the bridge (m)")
+        ax.axhline(0.0, color="0.7", lw=0.5)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=90)
+
+
 def main() -> None:
     warnings.simplefilter("ignore")  # the time-step rule's and the pair's notes
+    if "--figure" in sys.argv:
+        figure(Path(__file__).resolve().parents[1] / "img" / "modal_state.png")
     for title, table in (("Mode shapes, Case 1", shapes_table), ("Damping", damping_table),
                          ("Trucks", trucks_table), ("Connected vehicles", connected_table)):
         print(f"\n{title} (modes 1/2 where two)\n")
