@@ -169,13 +169,21 @@ def test_coupled_damping_of_a_light_vehicle_is_the_bridges():
     ({"method": "svd"}, "`method` must be one of"),
     ({"frequencies": [-1.0]}, "`frequencies` must be positive"),
     ({"speed": 0.0}, "`speed` must be > 0"),
+    ({"frequencies": [3.8, 600.0]}, r"`frequencies` \[600.0\] Hz lie outside the record's band"),
+    ({"frequencies": [0.1]}, "outside the record's band"),
+    ({"time": np.arange(0.0, 5.0, 1e-3)}, "shorter than half a crossing"),
+    ({"positions": np.minimum(2.0 * np.arange(0.0, 15.0, 1e-3), 20.0)},
+     "must increase on the bridge.*x = 20 m"),
 ])
 def test_bad_input_is_named(kw, message):
-    t = np.arange(0.0, 15.0, 1e-3)
+    t = kw.get("time", np.arange(0.0, 15.0, 1e-3))
     args = dict(time=t, acceleration=np.sin(t), speed=2.0, bridge_length=L,
                 frequencies=[3.8]) | kw
     with pytest.raises(db.InputError, match=message):
         db.mode_shapes(**args)
+    if "method" not in kw:  # the damping takes the same record, checked the same way
+        with pytest.raises(db.InputError, match=message):
+            db.damping_ratios(**args)
 
 
 def test_several_sensors_fitted_together_see_one_shape():
@@ -490,3 +498,22 @@ def test_the_pair_residuals_shape_is_limited_by_what_it_covers_and_its_factor():
                 assert ms.observed[0] == pytest.approx(7.0, abs=0.01)
             else:
                 assert ms.observed[0] < 0.01 and ms.observed[1] > L - 0.01
+
+
+def test_a_speed_history_takes_its_positions_from_the_motion():
+    # Case 1 accelerating from 2 m/s at 0.4 m/s^2 (8.2 s on the bridge, leaving at 5.3 m/s),
+    # smooth road: with the contact's positions from the motion, modes 1 and 2 at MAC
+    # 0.99997 / 0.99998 measured; read as v t from the initial speed, 0.23 / 0.41
+    bridge = db.presets.paper_bridge()
+    car = db.presets.case1_vehicle()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", db.TimeStepWarning)
+        res = db.simulate(bridge, car, db.ConstantAcceleration(2.0, 0.4))
+    on = res.on_bridge(0)
+    t, a, x = res.time[on], res.contact_acceleration[0][on], res.contact_x[0][on]
+    modal = bridge.modal_analysis(2)
+    moved = db.mode_shapes(t, a, 2.0, L, bridge.frequencies(2), positions=x)
+    naive = db.mode_shapes(t, a, 2.0, L, bridge.frequencies(2))
+    for k in range(2):
+        fe = np.interp(moved.x, modal.node_positions, modal.vertical_shapes[k])
+        assert mac(moved.shapes[k], fe) >= 0.999 > 0.9 > mac(naive.shapes[k], fe)

@@ -159,8 +159,32 @@ def _record(time, acceleration, speed, bridge_length, positions):
     on = (x2 >= 0.0) & (x2 <= length)
     if on.sum() < 16:
         raise InputError("fewer than 16 samples lie on the bridge (0 <= x <= bridge_length).")
+    for k, (row, keep) in enumerate(zip(x2, on, strict=True)):
+        step = np.diff(row[keep])
+        if step.size and np.any(step <= 0):
+            where = float(row[keep][1:][step <= 0][0])
+            raise InputError(f"`positions` of sensor {k} must increase on the bridge (the "
+                             f"vehicle moving forward); they stop or go back at x = "
+                             f"{where:.4g} m (a speed history that stops is not a crossing).")
+    lo, hi = float(x2[on].min()), float(x2[on].max())
+    if hi - lo < 0.5 * length:
+        raise InputError(f"the record covers x = {lo:.4g} to {hi:.4g} m of the {length:g} m "
+                         "bridge: shorter than half a crossing (the shapes need the bridge "
+                         "travelled; `time` from the entry, or `positions`).")
     idx = np.concatenate([np.flatnonzero(row) for row in on])
     return (np.concatenate([t[row] for row in on]), a2[on], x2[on], length, idx, a2.shape[0])
+
+
+def _in_band(f, t) -> None:
+    """The expected frequencies (Hz) must lie where the record can show a carrier: above
+    2/T (two periods over the time on the bridge) and below 0.45 of the sampling rate."""
+    duration = float(t.max() - t.min())
+    fs = 1.0 / float(t[1] - t[0])
+    bad = [float(x) for x in f if not 2.0 / duration < x < 0.45 * fs]
+    if bad:
+        raise InputError(f"`frequencies` {bad} Hz lie outside the record's band ({2 / duration:.3g}"
+                         f" to {0.45 * fs:.4g} Hz: two periods over its {duration:.3g} s on the "
+                         f"bridge, 0.45 of its {fs:.4g} Hz sampling rate).")
 
 
 def _drifts(carrier, idx, t, n_modes):
@@ -575,6 +599,7 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         raise InputError("the stfdd estimator needs several sensors ((n_sensors, nt) "
                          "`acceleration` and `positions`).")
     f_in = _frequencies(frequencies)
+    _in_band(f_in, t)
     drifts = _drifts(carrier, idx, t_all, f_in.size)
     known = None  # carriers already found (a DampingEstimate's)
     if isinstance(damping, DampingEstimate):
@@ -705,6 +730,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
     t_all = finite_array("time", time, ndim=1)
     t, a, x, length, idx, _ = _record(time, acceleration, speed, bridge_length, positions)
     f_in = _frequencies(frequencies)
+    _in_band(f_in, t)
     drifts = _drifts(carrier, idx, t_all, f_in.size)
     floor = positive("noise_floor", noise_floor)
     duration = t.max() - t.min()
