@@ -409,7 +409,7 @@ def test_three_connected_vehicles_residuals_give_the_shape_on_a_rough_road():
     fb = bridge.frequencies(1)
     modal = bridge.modal_analysis(1)
     fe = np.interp(np.linspace(0, L, 101), modal.node_positions, modal.vertical_shapes[0])
-    r = db.connected_residuals(res)
+    r = db.analysis.connected_residuals(res)
     assert r.acceleration.shape == r.position.shape == (2, r.time.size)
     assert r.spacing == pytest.approx(7.0, rel=1e-9)
     assert np.all(np.abs(r.position[1] - r.position[0] - 7.0) < 1e-6)  # one instant
@@ -421,9 +421,9 @@ def test_three_connected_vehicles_residuals_give_the_shape_on_a_rough_road():
     alone = db.mode_shapes(res.time[on], own[on], 5.0, L, fb, positions=res.contact_x[0][on])
     assert mac(alone.shapes[0], fe) < 0.5  # what the residuals remove
     with pytest.raises(db.InputError, match="three or more vehicles"):
-        db.connected_residuals(db.simulate(bridge, [car, car], 5.0, offsets=[0.0, 7.0]))
+        db.analysis.connected_residuals(db.simulate(bridge, [car, car], 5.0, offsets=[0.0, 7.0]))
     with pytest.raises(db.InputError, match="equal spacings"):
-        db.connected_residuals(db.simulate(bridge, [car, car, car], 5.0,
+        db.analysis.connected_residuals(db.simulate(bridge, [car, car, car], 5.0,
                                            offsets=[0.0, 7.0, 10.0]))
 
 
@@ -456,8 +456,8 @@ def test_the_damping_interval_covers_the_truth_at_its_rate():
     # a decaying carrier (xi = 0.8 %) in white noise (0.2 m/s^2 rms at 1 kHz), 40 seeds:
     # the 95 % interval covers the truth in >= 34 of 40 (at a true 95 %, P(<= 33) = 3 %),
     # and is no wider than three times the estimates' spread (measured 1.1 times: the
-    # interval uses the in-band residual, whose correlation the band's filter sets; with
-    # scipy's default odd padding the edges' transients had made it 3.6 times too wide)
+    # interval uses the in-band residual, whose correlation the band's filter sets; the
+    # filters' mirror padding keeps the edges' transients out of it)
     t = np.arange(0.0, 15.0, 1e-3)
     v, f, xi = 2.0, 3.9, 0.008
     clean = (np.sin(np.pi * v * t / L) * np.exp(-xi * 2 * np.pi * f * t)

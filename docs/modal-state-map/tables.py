@@ -133,7 +133,7 @@ def connected_table() -> None:
                                       positions=pair.position)
             sensors = db.mode_shapes(two.time, two.contact_acceleration, v, L, fb,
                                      positions=two.contact_x, method="stfdd")
-            r = db.connected_residuals(three)
+            r = db.analysis.connected_residuals(three)
             trio = db.mode_shapes(r.time, r.acceleration, v, L, fb, positions=r.position,
                                   method="stfdd")
             print(f"| {cls or 'smooth'} | {v:g} | {macs(alone)} | {macs(residual)} | "
@@ -167,7 +167,7 @@ def figure(path: Path) -> None:
     road = db.RoadProfile.iso8608("C", seed=1, convention="iso", reading="standard")
     kw = {"road": road, "start": "approach", "approach_length": 10.0}
     three = db.simulate(bridge, [car] * 3, 5.0, offsets=[0.0, 7.0, 14.0], **kw)
-    r = db.connected_residuals(three)
+    r = db.analysis.connected_residuals(three)
     st = db.mode_shapes(r.time, r.acceleration, 5.0, L, bridge.frequencies(1),
                         positions=r.position, method="stfdd")
     on = three.on_bridge(2)

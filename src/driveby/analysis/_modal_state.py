@@ -299,10 +299,10 @@ def _padding(wn: float) -> int:
     (cycles a sample): four periods of the cutoff, by which its transient has died out;
     scipy's default (27 samples for 8th order) is a fraction of one period at a low cutoff.
     The padding is the record's mirror image ("even"): scipy's default odd extension
-    2 x[0] - x(-t) carries the constant 2 x[0] into the pad, which a low-pass keeps, and
-    on a heterodyned record that single sample's broadband noise became an edge transient
-    of 40 times the in-band noise power (measured), which widened the damping intervals
-    3.6 times."""
+    2 x[0] - x(-t) carries the constant 2 x[0] into the pad, which a low-pass keeps; on a
+    heterodyned noisy record that one sample's broadband noise makes an edge transient of
+    ~40 times the in-band noise power (measured) and widens the damping intervals ~3.6
+    times."""
     return int(np.ceil(4.0 / wn))
 
 
@@ -627,8 +627,9 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
     grid = np.linspace(0.0, length, n_x)
     v_mean = length / duration if duration > 0 else 0.0  # the path's mean speed on the bridge
     k_top = positive_int("n_basis", n_basis) if n_basis is not None else f_in.size + 3
-    # the 2014 method's band-pass on the record as given (its transients are its own: on
-    # a low-passed, decimated record they differ, and at 20 m/s it lost mode 1)
+    # the 2014 method's band-pass on the record as given: its transients are its own, and
+    # on the low-passed, decimated record they differ (at 20 m/s mode 1's MAC is 0.16
+    # there, 0.96 on the record as given)
     full = (t, a, x, drifts)
     # the rest on the record low-passed above the highest carrier and its sidebands
     t, a, x, drifts = _for_modes(t, a, x, drifts, f_in, k_top, duration)
