@@ -117,7 +117,8 @@ def test_version_on_the_command_line(capsys):
 
 #: The packages in layer order: each may import the top-level modules and the packages
 #: before it, never one after it.
-LAYERS = ["driveby.model", "driveby.io", "driveby.analysis", "driveby.solver", "driveby.app"]
+LAYERS = ["driveby.model", "driveby.io", "driveby.analysis", "driveby.solver", "driveby.campaign",
+          "driveby.app"]
 TOP_LEVEL = {"driveby", "driveby.validation", "driveby.version"}
 #: Modules that are namespaces a user reaches (db.presets, db.closed_form).
 PUBLIC_MODULES = {"driveby.model.presets", "driveby.analysis.closed_form"}

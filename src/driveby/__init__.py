@@ -12,6 +12,7 @@ The package in layers, each importing only those before it:
 - `driveby.analysis`: spectra, identification and its declared methods, the pair residual,
   the contact-point response, coupled frequencies, closed forms, internal forces;
 - `driveby.solver`: assembly, the compiled step loops, results;
+- `driveby.campaign`: many passes over one bridge, damage and its detection;
 - `driveby.app`: the command line, output directories, scenario and sweep files, reports.
 
 This namespace holds what a user of the library needs; the rest is in the packages.
@@ -25,7 +26,7 @@ beneath the contact (a weight is negative). Rotations are counter-clockwise posi
 (dw/dx for the bridge, nose-up for a vehicle's pitch).
 """
 
-from . import analysis, io, model, solver
+from . import analysis, campaign, io, model, solver
 from .analysis import (
     Identification,
     PairWarning,
@@ -99,6 +100,7 @@ __all__ = [
     "__version__",
     "amplitude_spectrum",
     "analysis",
+    "campaign",
     "closed_form",
     "contact_point_acceleration",
     "coupled_frequencies",

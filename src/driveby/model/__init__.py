@@ -10,6 +10,7 @@ models with their sources (`presets`). Nothing here integrates or identifies: th
 
 from . import presets
 from ._bridge import Bridge, ModalResult, vehicle_on_bridge
+from ._damage import StiffnessLoss, damaged, first_order_shift, strain_energy_share
 from ._harmonic_grid import Harmonics
 from ._kinematics import ConstantAcceleration, ConstantSpeed, SpeedHistory, SpeedProfile
 from ._newmark import AVERAGE_ACCELERATION, Newmark
@@ -22,5 +23,6 @@ from ._vehicles import GRAVITY, Contacts, HalfCar, QuarterCar, SprungMass, Vehic
 __all__ = ["AVERAGE_ACCELERATION", "GRAVITY", "ISO_CLASSES", "Axle", "AxleGroup", "Body", "Bridge",
            "ConstantAcceleration", "ConstantSpeed", "Contacts", "HalfCar", "Harmonics", "Hinge",
            "ModalResult", "Newmark", "QuarterCar", "RoadProfile", "RunOptions", "Sensor",
-           "SpeedHistory", "SpeedProfile", "SprungMass", "Start", "Truck", "Vehicle", "convoy",
-           "presets", "vehicle_on_bridge"]
+           "SpeedHistory", "SpeedProfile", "SprungMass", "Start", "StiffnessLoss", "Truck",
+           "Vehicle", "convoy", "damaged", "first_order_shift", "presets",
+           "strain_energy_share", "vehicle_on_bridge"]

@@ -126,6 +126,10 @@ class Bridge:
         (default 0: undamped).
     damping_modes : (int, int)
         1-based numbers of the flexural modes that get ``damping_ratio``.
+    support_springs : sequence of float, optional
+        A rotational spring at each support (N m/rad, in the order of
+        ``support_positions``; 0: a free rotation, the default): a stiffened or seized
+        bearing. The supports' moments k theta are not in the internal-force recovery.
     """
 
     node_positions: np.ndarray
@@ -135,6 +139,7 @@ class Bridge:
     support_positions: tuple[float, ...]
     damping_ratio: float | tuple[float, float] = (0.0, 0.0)
     damping_modes: tuple[int, int] = (1, 2)
+    support_springs: tuple[float, ...] = ()
     _support_nodes: tuple[int, ...] = field(default=(), repr=False)
 
     def __post_init__(self) -> None:
@@ -165,6 +170,12 @@ class Bridge:
             raise InputError(f"`support_positions` must be distinct, got {sup}.")
         object.__setattr__(self, "support_positions", sup)
         object.__setattr__(self, "_support_nodes", tuple(nodes))
+        springs = tuple(self.support_springs)
+        if springs and len(springs) != len(sup):
+            raise InputError(f"`support_springs` must hold one stiffness per support "
+                             f"({len(sup)}), got {len(springs)}.")
+        object.__setattr__(self, "support_springs",
+                           tuple(non_negative("support_springs", k) for k in springs))
         given = self.damping_ratio
         ratio = (given, given) if np.ndim(given) == 0 else tuple(given)  # type: ignore[arg-type]
         if len(ratio) != 2:
@@ -279,8 +290,18 @@ class Bridge:
             raise InputError(f"`x_range` {x_range} contains no element midpoint.")
         ei = self.flexural_rigidity.copy()
         ei[sel] *= f
-        return Bridge(self.node_positions, ei, self.axial_rigidity, self.mass_per_length,
-                      self.support_positions, self.damping_ratio, self.damping_modes)
+        return self.with_rigidity(ei)
+
+    def with_rigidity(self, flexural_rigidity, axial_rigidity=None, *,
+                      support_springs=None) -> Bridge:
+        """A copy with another EI per element (N m^2), optionally another EA (N) and other
+        support springs (N m/rad); everything else (mesh, mass, supports, damping ratios)
+        kept."""
+        return Bridge(self.node_positions, flexural_rigidity,
+                      self.axial_rigidity if axial_rigidity is None else axial_rigidity,
+                      self.mass_per_length, self.support_positions, self.damping_ratio,
+                      self.damping_modes,
+                      self.support_springs if support_springs is None else support_springs)
 
     # ---------------------------------------------------------------- geometry
     @property
@@ -315,9 +336,15 @@ class Bridge:
         idx = 3 * np.arange(self.n_elements)[:, None] + np.arange(6)[None, :]
         rows = np.repeat(idx, 6, axis=1).ravel()
         cols = np.tile(idx, (1, 6)).ravel()
-        k = coo_matrix((ke.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+        k = coo_matrix((ke.ravel(), (rows, cols)), shape=(n, n))
+        if any(self.support_springs):  # rotational springs on the supports' theta DOFs
+            from scipy.sparse import diags
+
+            spring = np.zeros(n)
+            spring[3 * np.array(self._support_nodes) + 2] = self.support_springs
+            k = k + diags(spring)
         m = coo_matrix((me.ravel(), (rows, cols)), shape=(n, n)).tocsr()
-        return k, m
+        return k.tocsr(), m
 
     @cached_property
     def free_dofs(self) -> np.ndarray:

@@ -1,0 +1,177 @@
+"""Is the bridge damaged? A detector over two campaigns, its probability of detection and
+the smallest damage a campaign design detects.
+
+The statistic (one mode, one-sided: damage lowers stiffness and so the frequency): the
+healthy baseline campaign's identified frequencies are regressed on temperature,
+f = a + b (T - T_b) (b = 0 without a temperature law), and the test campaign's
+residuals r = f - (a + b (T - T_b)) are averaged. Under "no change", with the passes'
+scatter s (pooled over both campaigns: the same instrument and road),
+
+    t = mean(r) / (s sqrt(1 / N_b + (T_t - T_b)^2 / S_TT + 1 / N_t))
+
+is Student's t with N_b + N_t - 3 degrees of freedom (N_b + N_t - 2 without the
+temperature term): the prediction error of a new group's mean, exact for normal scatter.
+The alarm is t below that distribution's ``false_alarm`` quantile.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..validation import InputError, positive, positive_int
+from ._run import CampaignResult
+
+__all__ = ["Detection", "DetectionRate", "detect", "detection_rate", "minimum_detectable_damage"]
+
+
+@dataclass(frozen=True)
+class Detection:
+    """The detector's verdict on one test campaign against one baseline.
+
+    Attributes
+    ----------
+    statistic : float
+        t (module docstring); NaN where it could not be formed.
+    threshold : float
+        The alarm threshold: the t distribution's ``false_alarm`` quantile.
+    alarm : bool
+        statistic < threshold.
+    shift : float
+        The test passes' mean residual (Hz): the frequency change seen.
+    reason : str
+        "" or why there is no statistic (too few passes identified the mode).
+    """
+
+    statistic: float
+    threshold: float
+    alarm: bool
+    shift: float
+    reason: str = ""
+
+
+def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
+           false_alarm: float = 0.05, temperature: bool | None = None) -> Detection:
+    """Compare a test campaign with a healthy baseline (module docstring).
+
+    Parameters
+    ----------
+    baseline, test : CampaignResult
+    mode : int
+        The bridge mode (1-based).
+    false_alarm : float
+        The probability of an alarm when nothing changed, in (0, 0.5).
+    temperature : bool, optional
+        Compensate temperature (regress on it); default: where the passes have one.
+
+    Returns
+    -------
+    Detection
+    """
+    from scipy.stats import t as student
+
+    p = positive("false_alarm", false_alarm)
+    if not p < 0.5:
+        raise InputError(f"`false_alarm` must lie in (0, 0.5), got {false_alarm!r}.")
+    m = positive_int("mode", mode) - 1
+    if m >= baseline.frequencies.shape[1] or m >= test.frequencies.shape[1]:
+        raise InputError(f"`mode` {mode}: the campaigns identified "
+                         f"{min(baseline.frequencies.shape[1], test.frequencies.shape[1])} modes.")
+    fb, tb = baseline.frequencies[:, m], baseline.temperature
+    ft, tt = test.frequencies[:, m], test.temperature
+    okb, okt = np.isfinite(fb), np.isfinite(ft)
+    use_t = bool(np.all(np.isfinite(tb)) and np.all(np.isfinite(tt))) if temperature is None \
+        else bool(temperature)
+    fb, tb, ft, tt = fb[okb], tb[okb], ft[okt], tt[okt]
+    n_b, n_t = fb.size, ft.size
+    params = 2 if use_t else 1
+    dof = n_b + n_t - params - 1
+    threshold = float(student.ppf(p, max(dof, 1)))
+    if n_t < 1 or n_b < params + 1 or dof < 1:
+        return Detection(np.nan, threshold, False, np.nan,
+                         f"mode {mode} identified in {n_b} baseline and {n_t} test passes: "
+                         f"too few for the statistic (at least {params + 1} and 1)")
+    t_b = tb.mean() if use_t else 0.0
+    if use_t:
+        stt = float(np.sum((tb - t_b) ** 2))
+        if stt <= 0:
+            raise InputError("temperature compensation needs baseline passes at different "
+                             "temperatures.")
+        slope = float(np.sum((tb - t_b) * (fb - fb.mean())) / stt)
+    else:
+        stt, slope = np.inf, 0.0
+    a = fb.mean()
+    rb = fb - (a + slope * (tb - t_b)) if use_t else fb - a
+    rt = ft - (a + slope * (tt - t_b)) if use_t else ft - a
+    shift = float(rt.mean())
+    ss = float(np.sum(rb**2) + np.sum((rt - shift) ** 2))
+    s = np.sqrt(ss / dof)
+    lever = (float(tt.mean()) - t_b) ** 2 / stt if use_t else 0.0
+    se = s * np.sqrt(1.0 / n_b + lever + 1.0 / n_t)
+    if not se > 0:
+        return Detection(np.nan, threshold, False, shift, f"mode {mode}: the passes' "
+                         "frequencies do not scatter (no noise): no scale to judge a shift by")
+    stat = shift / se
+    return Detection(float(stat), threshold, bool(stat < threshold), shift)
+
+
+@dataclass(frozen=True)
+class DetectionRate:
+    """How often a detector alarmed over repeated campaign pairs.
+
+    Attributes
+    ----------
+    rate : float
+        Alarms / trials (trials: the pairs where the statistic could be formed).
+    low, high : float
+        The 95 % Wilson interval of ``rate``.
+    alarms, trials : int
+    unavailable : int
+        Pairs without a statistic (too few passes identified the mode).
+    """
+
+    rate: float
+    low: float
+    high: float
+    alarms: int
+    trials: int
+    unavailable: int
+
+
+def detection_rate(make_baseline: Callable[[int], CampaignResult],
+                   make_test: Callable[[int], CampaignResult], repeats: int, *,
+                   mode: int = 1, false_alarm: float = 0.05, seed: int = 0) -> DetectionRate:
+    """P(alarm) over ``repeats`` independent campaign pairs: ``make_baseline(seed)`` and
+    ``make_test(seed)`` run a campaign from a seed (`run_campaign`), the seeds distinct
+    across pairs and between the two campaigns of a pair."""
+    from ..analysis._statistics import wilson_interval
+
+    n = positive_int("repeats", repeats)
+    alarms = trials = missing = 0
+    for r in range(n):
+        d = detect(make_baseline(seed + 2 * r), make_test(seed + 2 * r + 1), mode=mode,
+                   false_alarm=false_alarm)
+        if d.reason:
+            missing += 1
+            continue
+        trials += 1
+        alarms += int(d.alarm)
+    rate = alarms / trials if trials else np.nan
+    low, high = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
+    return DetectionRate(rate, low, high, alarms, trials, missing)
+
+
+def minimum_detectable_damage(severities: Sequence[float], rates: Sequence[DetectionRate], *,
+                              target: float = 0.9) -> float:
+    """The smallest severity whose detection rate reaches ``target`` (and every larger one
+    does), NaN if none: from rates measured at increasing ``severities``."""
+    s = np.asarray(severities, dtype=float)
+    if s.size != len(rates) or np.any(np.diff(s) <= 0):
+        raise InputError("`severities` must increase and pair with `rates`.")
+    hit = np.array([r.rate >= target for r in rates])
+    for i in range(s.size):
+        if hit[i:].all():
+            return float(s[i])
+    return float("nan")

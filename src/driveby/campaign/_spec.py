@@ -1,0 +1,156 @@
+"""What a campaign is: passes over one bridge and one road, their conditions drawn from
+stated distributions.
+
+SI units: speeds in m/s, temperatures in degrees Celsius, stiffness coefficients per
+degree Celsius.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..validation import InputError, choice, non_negative, positive_int, real
+
+__all__ = ["Campaign", "Distribution", "Temperature"]
+
+#: The distributions a pass's conditions are drawn from.
+KINDS = ("fixed", "normal", "uniform")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A pass quantity's distribution.
+
+    Parameters
+    ----------
+    kind : {"fixed", "normal", "uniform"}
+        ``fixed``: always ``a``; ``normal``: mean ``a``, standard deviation ``b``;
+        ``uniform``: between ``a`` and ``b``.
+    a, b : float
+        Its parameters, in the quantity's unit.
+    name : str
+        The quantity, for messages.
+    """
+
+    kind: str
+    a: float
+    b: float = 0.0
+    name: str = "value"
+
+    def __post_init__(self) -> None:
+        choice(f"{self.name} distribution", self.kind, KINDS)
+        real(f"{self.name} a", self.a)
+        real(f"{self.name} b", self.b)
+        if self.kind == "normal" and self.b < 0:
+            raise InputError(f"`{self.name}`: a normal distribution's scale (standard "
+                             f"deviation) must be >= 0, got {self.b!r}.")
+        if self.kind == "uniform" and self.b < self.a:
+            raise InputError(f"`{self.name}`: a uniform distribution needs low <= high, got "
+                             f"({self.a!r}, {self.b!r}).")
+
+    @classmethod
+    def fixed(cls, value: float, name: str = "value") -> Distribution:
+        return cls("fixed", value, 0.0, name)
+
+    @classmethod
+    def normal(cls, mean: float, sd: float, name: str = "value") -> Distribution:
+        return cls("normal", mean, sd, name)
+
+    @classmethod
+    def uniform(cls, low: float, high: float, name: str = "value") -> Distribution:
+        return cls("uniform", low, high, name)
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` values."""
+        if self.kind == "fixed":
+            return np.full(n, float(self.a))
+        if self.kind == "normal":
+            return rng.normal(self.a, self.b, n)
+        return rng.uniform(self.a, self.b, n)
+
+
+@dataclass(frozen=True)
+class Temperature:
+    """The bridge's stiffness against temperature: E(T) = E_ref (1 + coefficient (T - reference)),
+    T drawn per pass from ``season`` (deg C). Concrete's E falls ~0.2-0.4 % per deg C
+    (coefficient -0.002 to -0.004 /deg C), which moves f by half that: field records show
+    seasonal swings of a few percent.
+
+    Parameters
+    ----------
+    coefficient : float
+        d(E/E_ref)/dT (1/deg C).
+    season : Distribution
+        The pass temperatures (deg C).
+    reference : float
+        The temperature of the bridge model's E (deg C).
+    """
+
+    coefficient: float
+    season: Distribution
+    reference: float = 15.0
+
+    def __post_init__(self) -> None:
+        real("temperature coefficient", self.coefficient)
+        real("temperature reference", self.reference)
+
+    def factor(self, temperature) -> np.ndarray:
+        """E(T) / E_ref; refused where it is not positive."""
+        out = 1.0 + self.coefficient * (np.asarray(temperature, dtype=float) - self.reference)
+        if np.any(out <= 0):
+            raise InputError(f"the temperature law gives a non-positive stiffness (factor "
+                             f"{float(np.min(out)):.3g}): coefficient {self.coefficient:g} /deg C "
+                             f"over the season's temperatures.")
+        return out
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """Passes of one vehicle over one bridge and one road (the road does not change
+    between passes: averaging buys only what the passes' differences allow).
+
+    Parameters
+    ----------
+    bridge : Bridge
+        The bridge as modelled at the temperature law's reference (healthy or damaged).
+    vehicle : Vehicle
+        The instrumented vehicle.
+    road : RoadProfile
+        The road every pass drives over.
+    n_passes : int
+        How many passes (>= 1).
+    speed : Distribution
+        The pass speeds (m/s), each > 0 once drawn.
+    sensor : Sensor, optional
+        The instrument (its noise drawn per pass); default the exact response.
+    temperature : Temperature, optional
+        The stiffness per pass; default the bridge as given for every pass.
+    n_modes : int
+        Bridge modes identified per pass.
+    options : dict
+        `simulate` keywords common to every pass (``start``, ``approach_length``, ``dt``).
+    """
+
+    bridge: Any
+    vehicle: Any
+    road: Any
+    n_passes: int
+    speed: Distribution
+    sensor: Any = None
+    temperature: Temperature | None = None
+    n_modes: int = 1
+    options: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        positive_int("n_passes", self.n_passes)
+        positive_int("n_modes", self.n_modes)
+        if not isinstance(self.speed, Distribution):
+            raise InputError(f"`speed` must be a Distribution, got {type(self.speed).__name__}.")
+        if self.speed.kind == "uniform" and self.speed.a <= 0:
+            raise InputError(f"`speed`: a uniform distribution's low end must be > 0 m/s, got "
+                             f"{self.speed.a!r}.")
+        if self.speed.kind in ("fixed", "normal"):
+            non_negative("speed", self.speed.a)

@@ -1,0 +1,174 @@
+"""Campaigns (issue 18, first part): damage as stiffness loss and support springs, their
+frequency shifts against closed forms, many passes over one road, and a detector whose
+false-alarm rate and power are checked by repetition."""
+
+import numpy as np
+import pytest
+
+import driveby as db
+from driveby.campaign import (
+    Campaign,
+    DetectionRate,
+    Distribution,
+    Temperature,
+    detect,
+    detection_rate,
+    minimum_detectable_damage,
+    run_campaign,
+)
+from driveby.model import StiffnessLoss, damaged, first_order_shift, strain_energy_share
+
+L = 30.0
+
+
+def test_a_uniform_loss_scales_the_frequencies_by_its_square_root():
+    # K -> (1 - alpha) K with M unchanged: omega -> omega sqrt(1 - alpha), exactly (to the
+    # eigensolver's ~1e-11)
+    bridge = db.presets.paper_bridge()
+    for alpha in (0.1, 0.3):
+        hurt = damaged(bridge, StiffnessLoss(L / 2, L, alpha))
+        np.testing.assert_allclose(hurt.frequencies(3) / bridge.frequencies(3),
+                                   np.sqrt(1 - alpha), rtol=1e-9)
+
+
+def test_a_local_loss_shifts_the_frequency_as_its_strain_energy_share():
+    # a 3 m zone at midspan of the paper's bridge (60 elements of 0.5 m: the zone is six).
+    # The zone's share of mode 1's strain energy in closed form (phi'' ~ sin(pi x / L)):
+    # int_zone sin^2 / int_0^L sin^2, against the FE's element energies (1e-3: the mesh).
+    # The first order -alpha share / 2 against the FE shift: its relative error grows as
+    # alpha (the softened zone draws the curvature in; measured 1.7 % at 0.02, 9.3 % at
+    # 0.1, 52 % at 0.4); holding the moments (flexibility form) stays within 0.5 %
+    bridge = db.presets.paper_bridge(n_elements=60)
+    lo, hi = L / 2 - 1.5, L / 2 + 1.5
+    x = np.linspace(lo, hi, 20001)
+    share = np.trapezoid(np.sin(np.pi * x / L) ** 2, x) / (L / 2)
+    np.testing.assert_allclose(strain_energy_share(bridge, (lo, hi), 1)[0], share, rtol=1e-3)
+    errors, flexible = [], []
+    for alpha in (0.02, 0.05, 0.1, 0.2, 0.4):
+        hurt = damaged(bridge, StiffnessLoss(L / 2, 3.0, alpha))
+        shift = hurt.frequencies(1)[0] / bridge.frequencies(1)[0] - 1
+        errors.append(abs(shift / first_order_shift(share, alpha) - 1))
+        flexible.append(abs(shift / first_order_shift(share, alpha, form="flexibility") - 1))
+    assert errors[0] < 0.03 and errors[2] < 0.10  # first order: to ~10 % up to alpha 0.1
+    assert np.all(np.diff(errors) > 0)
+    assert max(flexible) < 0.005
+
+
+def test_a_stiff_support_spring_makes_a_simple_span_pinned_clamped():
+    # a rotational spring at one support: from 0 (simply supported, f ratio 1) to very stiff
+    # (pinned-clamped: (3.9266 / pi)^2 = 1.5622, the first root of tan(bL) = tanh(bL));
+    # 60 elements: the FE's own discretisation ~1e-5
+    bridge = db.presets.paper_bridge(n_elements=60)
+    f0 = bridge.frequencies(1)[0]
+    ei = float(bridge.flexural_rigidity[0])
+    ratios = [damaged(bridge, support_springs=[k * ei / L, 0.0]).frequencies(1)[0] / f0
+              for k in (0.0, 1.0, 10.0, 1e6)]
+    beta = 3.926602312047919  # tan(x) = tanh(x), first root
+    assert ratios[0] == pytest.approx(1.0, abs=1e-12)
+    assert ratios[-1] == pytest.approx((beta / np.pi) ** 2, rel=1e-4)
+    assert np.all(np.diff(ratios) > 0)
+    with pytest.raises(db.InputError, match="one stiffness per support"):
+        damaged(bridge, support_springs=[1.0])
+
+
+def test_bad_damage_and_campaigns_are_named():
+    bridge = db.presets.paper_bridge()
+    with pytest.raises(db.InputError, match=r"`severity` must lie in \(0, 1\)"):
+        StiffnessLoss(15.0, 2.0, 1.2)
+    with pytest.raises(db.InputError, match="reaches outside the 30 m bridge"):
+        damaged(bridge, StiffnessLoss(29.5, 2.0, 0.1))
+    car = db.presets.case1_vehicle()
+    with pytest.raises(db.InputError, match="`n_passes` must be"):
+        Campaign(bridge, car, None, 0, Distribution.fixed(5.0))
+    with pytest.raises(db.InputError, match=r"scale .* must be >= 0"):
+        Distribution.normal(5.0, -1.0, "speed")
+    with pytest.raises(db.InputError, match=r"drew .* m/s"):
+        run_campaign(Campaign(bridge, car, None, 50, Distribution.normal(0.5, 2.0, "speed")),
+                     seed=1)
+    with pytest.raises(db.InputError, match="non-positive stiffness"):
+        Temperature(-0.05, Distribution.fixed(40.0)).factor(40.0)
+
+
+def _noisy(bridge, n_passes, *, temperature=None, speed=None, noise=0.01):
+    """Case 1 over a smooth road at 5 m/s, a 200 Hz sensor with ``noise`` m/s^2 rms."""
+    return Campaign(bridge, db.presets.case1_vehicle(), db.RoadProfile.smooth(), n_passes,
+                    speed or Distribution.fixed(5.0, "speed"),
+                    sensor=db.Sensor(200.0, noise_rms=noise), temperature=temperature)
+
+
+@pytest.mark.slow
+def test_the_pooled_estimate_falls_as_one_over_root_n():
+    # sensor noise only (one road, one speed: every pass the same crossing): the spread of
+    # the pooled mode-1 frequency over 60 campaigns of 4 and of 64 passes is in the ratio
+    # sqrt(64 / 4) = 4; each spread from 60 campaigns is known to ~9 %, so their ratio to
+    # ~13 % (4.15 measured on these seeds; 2.8-5.6 asserted, about 3 sigma); the campaign's
+    # own standard error `pooled_error` matches the spread it predicts (30 %)
+    bridge = db.presets.paper_bridge()
+    spreads, errors = {}, {}
+    for n in (4, 64):
+        runs = [run_campaign(_noisy(bridge, n), seed=s) for s in range(60)]
+        assert all(r.identified[0] == n for r in runs)
+        spreads[n] = np.std([r.pooled[0] for r in runs], ddof=1)
+        errors[n] = np.mean([r.pooled_error[0] for r in runs])
+    assert 2.8 < spreads[4] / spreads[64] < 5.6
+    assert errors[64] == pytest.approx(spreads[64], rel=0.3)
+
+
+@pytest.mark.slow
+def test_the_detector_alarms_at_its_rate_on_healthy_campaigns_and_sees_damage():
+    # two healthy campaigns of 6 passes, 200 pairs: alarms at the stated 5 % (binomial:
+    # 3-19 alarms of 200 hold 99.8 % of outcomes; 9 measured); a 10 % loss over 3 m at
+    # midspan (mode 1 -1.08 %, 0.042 Hz, against a pass's 0.020 Hz scatter) is detected in
+    # every one of 20 pairs
+    bridge = db.presets.paper_bridge()
+    healthy = detection_rate(lambda s: run_campaign(_noisy(bridge, 6), seed=s),
+                             lambda s: run_campaign(_noisy(bridge, 6), seed=s), 200, seed=10)
+    assert healthy.trials == 200 and 3 <= healthy.alarms <= 19
+    assert healthy.low <= 0.05 <= healthy.high
+    hurt = damaged(bridge, StiffnessLoss(L / 2, 3.0, 0.1))
+    seen = detection_rate(lambda s: run_campaign(_noisy(bridge, 6), seed=s),
+                          lambda s: run_campaign(_noisy(hurt, 6), seed=s), 20, seed=1000)
+    assert seen.alarms == 20
+
+
+@pytest.mark.slow
+def test_temperature_is_compensated_by_the_baseline_regression():
+    # E falling 0.3 % per deg C, seasons N(15, 8) deg C: a pass's mode 1 moves by
+    # ~0.15 %/deg C (0.006 Hz), more than the sensor noise. Healthy against healthy over
+    # 60 pairs of 8 passes (each pass its own run): the temperature-compensated detector
+    # alarms at its rate (0-9 of 60 hold 99.7 % at 5 %; 2 measured), and a 10 % midspan
+    # loss is seen in every pair
+    bridge = db.presets.paper_bridge()
+    law = Temperature(-0.003, Distribution.normal(15.0, 8.0, "temperature"))
+    healthy = detection_rate(lambda s: run_campaign(_noisy(bridge, 8, temperature=law), seed=s),
+                             lambda s: run_campaign(_noisy(bridge, 8, temperature=law), seed=s),
+                             60, seed=20)
+    assert healthy.alarms <= 9
+    hurt = damaged(bridge, StiffnessLoss(L / 2, 3.0, 0.1))
+    seen = detection_rate(lambda s: run_campaign(_noisy(bridge, 8, temperature=law), seed=s),
+                          lambda s: run_campaign(_noisy(hurt, 8, temperature=law), seed=s),
+                          10, seed=2000)
+    assert seen.alarms == 10
+    r = run_campaign(_noisy(bridge, 8, temperature=law), seed=3)
+    # each pass looked near the bridge's frequency at its temperature
+    np.testing.assert_allclose(r.expected[:, 0] / bridge.frequencies(1)[0],
+                               np.sqrt(law.factor(r.temperature)), rtol=1e-9)
+
+
+def test_the_minimum_detectable_damage_is_the_smallest_severity_reaching_the_target():
+    def rate(p):
+        return DetectionRate(p, p, p, 0, 1, 0)
+
+    s = [0.02, 0.05, 0.1, 0.2]
+    assert minimum_detectable_damage(s, [rate(0.1), rate(0.5), rate(0.95), rate(1.0)]) == 0.1
+    assert minimum_detectable_damage(s, [rate(0.9), rate(0.8), rate(0.95), rate(1.0)]) == 0.1
+    assert np.isnan(minimum_detectable_damage(s, [rate(0.1)] * 4))
+
+
+def test_detect_names_what_it_cannot_do():
+    bridge = db.presets.paper_bridge()
+    r = run_campaign(_noisy(bridge, 1), seed=1)
+    d = detect(r, r)
+    assert np.isnan(d.statistic) and "too few" in d.reason and not d.alarm
+    with pytest.raises(db.InputError, match="`false_alarm` must lie in"):
+        detect(r, r, false_alarm=0.7)
