@@ -2,6 +2,8 @@
 frequency shifts against closed forms, many passes over one road, and a detector whose
 false-alarm rate and power are checked by repetition."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -172,3 +174,38 @@ def test_detect_names_what_it_cannot_do():
     assert np.isnan(d.statistic) and "too few" in d.reason and not d.alarm
     with pytest.raises(db.InputError, match="`false_alarm` must lie in"):
         detect(r, r, false_alarm=0.7)
+
+
+def test_campaigns_run_together_equal_campaigns_run_alone():
+    # run_campaigns groups every pass sharing a run across campaigns into one
+    # identify_batch call; each result is what run_campaign gives (identify_batch's own
+    # equality with identify: round-off)
+    from driveby.campaign import run_campaigns
+
+    bridge = db.presets.paper_bridge()
+    law = Temperature(-0.003, Distribution.normal(15.0, 8.0, "temperature"))
+    logged = replace(_noisy(bridge, 5, temperature=law,
+                            speed=Distribution.normal(5.0, 0.5, "speed")),
+                     speed_step=0.5, temperature_step=5.0)
+    jobs = [(logged, s) for s in range(4)]
+    together = run_campaigns(jobs)
+    for (c, s), got in zip(jobs, together, strict=True):
+        alone = run_campaign(c, seed=s)
+        np.testing.assert_allclose(got.frequencies, alone.frequencies, rtol=1e-12)
+        np.testing.assert_array_equal(got.speed, alone.speed)
+        assert np.all(np.abs(got.temperature / 5.0 - np.round(got.temperature / 5.0)) < 1e-12)
+
+
+def test_a_detection_curve_finds_the_minimum_detectable_damage():
+    # 6 passes, fixed speed, noise only, 30 repeats: the healthy pairs alarm at most 6 times
+    # (5 % of 30: 0-6 hold 99.6 %); a 10 % midspan loss (-1.08 %) is always detected and a
+    # 0.5 % one (-0.05 %, 0.002 Hz, a tenth of a pass's scatter) rarely: the minimum
+    # detectable damage of the two is 0.1
+    from driveby.campaign import detection_curve
+
+    bridge = db.presets.paper_bridge()
+    curve = detection_curve(_noisy(bridge, 6), lambda s: damaged(bridge, StiffnessLoss(
+        L / 2, 3.0, s)), [0.005, 0.1], [6], 30, seed=3)
+    assert curve.false_alarms[0].alarms <= 6 and curve.false_alarms[0].trials == 30
+    assert curve.probability[0, 1] == 1.0 and curve.probability[0, 0] < 0.5
+    assert curve.minimum[0] == 0.1

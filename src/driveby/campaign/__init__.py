@@ -2,14 +2,28 @@
 
 from ._detect import (
     Detection,
+    DetectionCurve,
     DetectionRate,
     detect,
+    detection_curve,
     detection_rate,
     minimum_detectable_damage,
 )
-from ._run import CampaignResult, run_campaign
+from ._run import CampaignResult, run_campaign, run_campaigns
 from ._spec import Campaign, Distribution, Temperature
 
-__all__ = ["Campaign", "CampaignResult", "Detection", "DetectionRate", "Distribution",
-           "Temperature", "detect", "detection_rate", "minimum_detectable_damage",
-           "run_campaign"]
+__all__ = [
+    "Campaign",
+    "CampaignResult",
+    "Detection",
+    "DetectionCurve",
+    "DetectionRate",
+    "Distribution",
+    "Temperature",
+    "detect",
+    "detection_curve",
+    "detection_rate",
+    "minimum_detectable_damage",
+    "run_campaign",
+    "run_campaigns",
+]

@@ -24,7 +24,8 @@ import numpy as np
 from ..validation import InputError, positive, positive_int
 from ._run import CampaignResult
 
-__all__ = ["Detection", "DetectionRate", "detect", "detection_rate", "minimum_detectable_damage"]
+__all__ = ["Detection", "DetectionCurve", "DetectionRate", "detect", "detection_curve",
+           "detection_rate", "minimum_detectable_damage"]
 
 
 @dataclass(frozen=True)
@@ -97,8 +98,9 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
     if use_t:
         stt = float(np.sum((tb - t_b) ** 2))
         if stt <= 0:
-            raise InputError("temperature compensation needs baseline passes at different "
-                             "temperatures.")
+            return Detection(np.nan, threshold, False, np.nan,
+                             f"mode {mode}: the baseline's passes that identified it share one "
+                             "temperature: no slope to compensate by")
         slope = float(np.sum((tb - t_b) * (fb - fb.mean())) / stt)
     else:
         stt, slope = np.inf, 0.0
@@ -175,3 +177,123 @@ def minimum_detectable_damage(severities: Sequence[float], rates: Sequence[Detec
         if hit[i:].all():
             return float(s[i])
     return float("nan")
+
+
+@dataclass(frozen=True, eq=False)
+class DetectionCurve:
+    """P(detect) against damage severity and the number of passes.
+
+    Attributes
+    ----------
+    severities : ndarray
+        (n_s,) the damage severities tried (fraction of EI lost in the zone).
+    passes : ndarray
+        (n_p,) the passes per campaign tried.
+    rates : tuple of tuple of DetectionRate
+        ``rates[i][j]``: N = passes[i], severity j.
+    false_alarms : tuple of DetectionRate
+        Per pass count, the alarms of healthy against healthy (the stated rate, checked).
+    minimum : ndarray
+        (n_p,) the minimum detectable damage (`minimum_detectable_damage`; NaN where no
+        severity tried reaches the target).
+    target : float
+        The P(detect) the minimum is defined by.
+    """
+
+    severities: np.ndarray
+    passes: np.ndarray
+    rates: tuple
+    false_alarms: tuple
+    minimum: np.ndarray
+    target: float
+
+    @property
+    def probability(self) -> np.ndarray:
+        """(n_p, n_s) the detection rates."""
+        return np.array([[r.rate for r in row] for row in self.rates])
+
+
+def detection_curve(campaign, damage: Callable[[float], object], severities: Sequence[float],
+                    passes: Sequence[int], repeats: int, *, mode: int = 1,
+                    false_alarm: float = 0.05, target: float = 0.9, seed: int = 0,
+                    baseline_passes: int | None = None) -> DetectionCurve:
+    """The detection rate of a campaign design against damage severity and pass count.
+
+    For each pass count N and repeat r, one healthy baseline campaign (``baseline_passes``
+    passes, default N) is compared with a healthy test campaign (the false alarms) and
+    with a test campaign on ``damage(s)`` for every severity s (common random numbers:
+    the same baseline for every severity of a repeat). Runs are shared through one cache:
+    a campaign's cost is its distinct pass conditions (`Campaign.speed_step`) plus one
+    identification per pass.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The healthy campaign; its ``n_passes`` is replaced by each of ``passes``.
+    damage : callable
+        ``damage(severity) -> Bridge``: the damaged bridge (e.g. `damaged` with a
+        `StiffnessLoss` of that severity).
+    severities : sequence of float
+        Increasing severities in (0, 1).
+    passes : sequence of int
+        Passes per campaign (>= 1; the baseline needs >= 2 for a scatter).
+    repeats : int
+        Campaign pairs per cell.
+    mode, false_alarm : as for `detect`.
+    target : float
+        P(detect) defining the minimum detectable damage (0.9 in the issue).
+    seed : int
+        Every campaign's seed derives from it, its pass count, repeat and severity.
+    baseline_passes : int, optional
+        Passes of the baseline campaign (default: as the test's).
+
+    Returns
+    -------
+    DetectionCurve
+    """
+    from dataclasses import replace
+
+    from ..analysis._statistics import wilson_interval
+    from ._run import run_campaigns
+
+    sev = np.asarray(severities, dtype=float)
+    if sev.ndim != 1 or sev.size == 0 or np.any(np.diff(sev) <= 0):
+        raise InputError(f"`severities` must increase, got {list(severities)}.")
+    counts = [positive_int("passes", n) for n in passes]
+    reps = positive_int("repeats", repeats)
+    hurt = [damage(float(s)) for s in sev]
+    cache: dict = {}
+
+    def rate(alarms, trials, missing):
+        lo, hi = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
+        return DetectionRate(alarms / trials if trials else np.nan, lo, hi, alarms, trials,
+                             missing)
+
+    rows, fas, minimum = [], [], []
+    for n in counts:
+        nb = n if baseline_passes is None else positive_int("baseline_passes", baseline_passes)
+        tests = [replace(campaign, n_passes=n)] + [replace(campaign, bridge=b, n_passes=n)
+                                                   for b in hurt]
+        base = replace(campaign, n_passes=nb)
+        jobs = []
+        for r in range(reps):  # the repeat's baseline, then its healthy and damaged tests
+            jobs.append((base, np.random.default_rng([seed, n, r, 0])))
+            jobs += [(c, np.random.default_rng([seed, n, r, j + 1])) for j, c in enumerate(tests)]
+        found = run_campaigns(jobs, runs=cache)
+        tallies = np.zeros((len(tests), 3), dtype=int)  # alarms, trials, unavailable
+        per = len(tests) + 1
+        for r in range(reps):
+            for j in range(len(tests)):
+                d = detect(found[r * per], found[r * per + 1 + j], mode=mode,
+                           false_alarm=false_alarm)
+                if d.reason:
+                    tallies[j, 2] += 1
+                else:
+                    tallies[j, 0] += int(d.alarm)
+                    tallies[j, 1] += 1
+        fas.append(rate(*tallies[0]))
+        row = tuple(rate(*tallies[j + 1]) for j in range(sev.size))
+        rows.append(row)
+        minimum.append(minimum_detectable_damage(sev.tolist(), row, target=target))
+    return DetectionCurve(sev, np.array(counts), tuple(rows), tuple(fas), np.array(minimum),
+                          float(target))

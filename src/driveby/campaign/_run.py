@@ -18,7 +18,7 @@ import numpy as np
 from ..validation import InputError, as_generator
 from ._spec import Campaign
 
-__all__ = ["CampaignResult", "run_campaign"]
+__all__ = ["CampaignResult", "run_campaign", "run_campaigns"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,7 +69,7 @@ class CampaignResult:
             return np.nanstd(self.frequencies, axis=0, ddof=1) / np.sqrt(self.identified)
 
 
-def run_campaign(campaign: Campaign, seed=None) -> CampaignResult:
+def run_campaign(campaign: Campaign, seed=None, *, runs: dict | None = None) -> CampaignResult:
     """Run every pass of ``campaign`` (module docstring).
 
     Parameters
@@ -77,6 +77,9 @@ def run_campaign(campaign: Campaign, seed=None) -> CampaignResult:
     campaign : Campaign
     seed : int or numpy.random.Generator, optional
         Draws the passes' speeds and temperatures, then each pass's sensor noise.
+    runs : dict, optional
+        A cache of runs shared between calls (campaigns over the same bridge, vehicle,
+        road and sensor at the same conditions reuse them): pass the same dict.
 
     Returns
     -------
@@ -88,51 +91,112 @@ def run_campaign(campaign: Campaign, seed=None) -> CampaignResult:
         A drawn speed <= 0 (a distribution that reaches it), a temperature law that gives a
         non-positive stiffness.
     """
-    from ..analysis._identification import identify_batch
-    from ..solver import simulate
+    return run_campaigns([(campaign, seed)], runs=runs)[0]
 
-    rng = as_generator(seed)
+
+def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
+    """`run_campaign` for many (campaign, seed) pairs at once: every pass of every campaign
+    that shares a run (the same bridge, vehicle, road, sensor, options and logged
+    conditions) is identified in one `identify_batch` call. Each result equals what
+    `run_campaign` gives for its pair."""
+    from ..analysis._identification import identify_batch, records_per_stack
+
+    cache = {} if runs is None else runs
+    plans = [_plan(c, as_generator(s)) for c, s in jobs]
+    results = [(np.full((p.n, p.campaign.n_modes), np.nan),
+                np.empty((p.n, p.campaign.n_modes))) for p in plans]
+    groups: dict[tuple, list[tuple[int, int]]] = {}
+    for j, p in enumerate(plans):
+        c = p.campaign
+        for i in range(p.n):
+            key = (id(c.bridge), id(c.vehicle), id(c.road), id(c.sensor),
+                   repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
+                   c.n_modes)
+            groups.setdefault(key, []).append((j, i))
+    for key, members in groups.items():  # one run each, its passes' noise apart
+        c = plans[members[0][0]].campaign
+        speed, factor = key[5], key[6]
+        if key not in cache:
+            cache[key] = _run(c, speed, factor, c.n_modes, cache)
+        t, a, fb = cache[key][:3]
+        fv = float(c.vehicle.frequencies()[0])
+        step = records_per_stack(t.size)
+        for lo in range(0, len(members), step):
+            part = members[lo:lo + step]
+            if c.sensor is not None:
+                records = np.stack([a + c.sensor.noise(t.size, np.random.default_rng(
+                    plans[j].noise_seeds[i])) for j, i in part])
+            else:
+                records = np.repeat(a[None, :], len(part), axis=0)
+            found = identify_batch(t, records, speed, c.bridge.length, fb, fv)
+            for (j, i), idn in zip(part, found, strict=True):
+                results[j][0][i] = np.where(idn.identified, idn.frequencies, np.nan)
+                results[j][1][i] = fb
+    return [CampaignResult(p.speeds, p.temperatures, f, e)
+            for p, (f, e) in zip(plans, results, strict=True)]
+
+
+@dataclass(frozen=True, eq=False)
+class _Plan:
+    """A campaign's passes drawn: logged speeds (m/s), temperatures (deg C, NaN without a
+    law), stiffness factors and noise seeds."""
+
+    campaign: Campaign
+    speeds: np.ndarray
+    temperatures: np.ndarray
+    factors: np.ndarray
+    noise_seeds: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.speeds.size)
+
+
+def _plan(campaign: Campaign, rng: np.random.Generator) -> _Plan:
+    """Draw a campaign's passes (in this order: speeds, temperatures, noise seeds)."""
     n = campaign.n_passes
-    speeds = campaign.speed.draw(rng, n)
+    speeds = _logged(campaign.speed.draw(rng, n), campaign.speed_step)
     if np.any(speeds <= 0):
         raise InputError(f"`speed` drew {float(np.min(speeds)):.3g} m/s: a pass needs a speed > 0 "
                          "(narrow the distribution).")
     law = campaign.temperature
-    temps = law.season.draw(rng, n) if law is not None else np.full(n, np.nan)
+    temps = (_logged(law.season.draw(rng, n), campaign.temperature_step) if law is not None
+             else np.full(n, np.nan))
     factors = law.factor(temps) if law is not None else np.ones(n)
-    noise_seeds = rng.integers(0, 2**63 - 1, n)
-    k = campaign.n_modes
-    found = np.full((n, k), np.nan)
-    expected = np.empty((n, k))
-    fv = float(campaign.vehicle.frequencies()[0])
-    groups: dict[tuple[float, float], list[int]] = {}  # passes with equal conditions
-    for i in range(n):
-        groups.setdefault((float(speeds[i]), float(factors[i])), []).append(i)
-    for (speed, factor), members in groups.items():  # one run each, its passes' noise apart
-        bridge = _at(campaign.bridge, factor)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # the time-step rule's note
-            res = simulate(bridge, campaign.vehicle, speed, road=campaign.road,
-                           **campaign.options)
-        on = res.on_bridge(0)
-        t, a = res.time[on], res.vehicle_acceleration[0][on]
-        fb = bridge.frequencies(k)
-        expected[members] = fb
-        if campaign.sensor is not None:
-            t, a = campaign.sensor.sample(t, a)
-            records = np.stack([a + campaign.sensor.noise(t.size, np.random.default_rng(
-                noise_seeds[i])) for i in members])
-        else:
-            records = np.repeat(a[None, :], len(members), axis=0)
-        for i, idn in zip(members, identify_batch(t, records, speed, bridge.length, fb, fv),
-                          strict=True):
-            found[i] = np.where(idn.identified, idn.frequencies, np.nan)
-    return CampaignResult(speeds, temps, found, expected)
+    return _Plan(campaign, speeds, temps, factors, rng.integers(0, 2**63 - 1, n))
 
 
-def _at(bridge, factor: float):
-    """The bridge with its E scaled by ``factor`` (EI and EA; a uniform change)."""
+def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
+    """``values`` rounded to multiples of ``step`` (unchanged without one)."""
+    return values if step is None else np.round(values / step) * step
+
+
+def _run(campaign: Campaign, speed: float, factor: float, n_modes: int, cache: dict) -> tuple:
+    """One pass's run: (time, record through the sensor without its noise, the bridge's
+    frequencies at ``factor``) on the bridge, and the objects the cache's key names (kept
+    alive, so that their ids stay theirs)."""
+    from ..solver import simulate
+
+    bridge = _at(campaign.bridge, factor, cache)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the time-step rule's note
+        res = simulate(bridge, campaign.vehicle, speed, road=campaign.road, **campaign.options)
+    on = res.on_bridge(0)
+    t, a = res.time[on], res.vehicle_acceleration[0][on]
+    if campaign.sensor is not None:
+        t, a = campaign.sensor.sample(t, a)
+    return (t, a, bridge.frequencies(n_modes), campaign.bridge, campaign.vehicle,
+            campaign.road, campaign.sensor)
+
+
+def _at(bridge, factor: float, cache: dict):
+    """The bridge with its E scaled by ``factor`` (EI and EA; a uniform change): one object
+    per (bridge, factor) in ``cache`` (so its modes are computed once), kept with its
+    source so that the id stays its own."""
     if factor == 1.0:
         return bridge
-    return bridge.with_rigidity(bridge.flexural_rigidity * factor,
-                                bridge.axial_rigidity * factor)
+    key = ("bridge", id(bridge), float(factor))
+    if key not in cache:
+        cache[key] = (bridge.with_rigidity(bridge.flexural_rigidity * factor,
+                                           bridge.axial_rigidity * factor), bridge)
+    return cache[key][0]

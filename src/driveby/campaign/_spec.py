@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..validation import InputError, choice, non_negative, positive_int, real
+from ..validation import InputError, choice, non_negative, positive, positive_int, real
 
 __all__ = ["Campaign", "Distribution", "Temperature"]
 
@@ -132,6 +132,10 @@ class Campaign:
         Bridge modes identified per pass.
     options : dict
         `simulate` keywords common to every pass (``start``, ``approach_length``, ``dt``).
+    speed_step, temperature_step : float, optional
+        The resolution (m/s, deg C) the passes' speeds and temperatures are logged at:
+        each drawn value is rounded to a multiple of it, and passes with equal rounded
+        values share one run (their noise apart). Default: exact, every pass its own run.
     """
 
     bridge: Any
@@ -143,6 +147,8 @@ class Campaign:
     temperature: Temperature | None = None
     n_modes: int = 1
     options: dict = field(default_factory=dict)
+    speed_step: float | None = None
+    temperature_step: float | None = None
 
     def __post_init__(self) -> None:
         positive_int("n_passes", self.n_passes)
@@ -154,3 +160,6 @@ class Campaign:
                              f"{self.speed.a!r}.")
         if self.speed.kind in ("fixed", "normal"):
             non_negative("speed", self.speed.a)
+        for name in ("speed_step", "temperature_step"):
+            if getattr(self, name) is not None:
+                positive(name, getattr(self, name))
