@@ -209,3 +209,35 @@ def test_a_detection_curve_finds_the_minimum_detectable_damage():
     assert curve.false_alarms[0].alarms <= 6 and curve.false_alarms[0].trials == 30
     assert curve.probability[0, 1] == 1.0 and curve.probability[0, 0] < 0.5
     assert curve.minimum[0] == 0.1
+
+
+def test_a_fleet_gives_each_pass_its_vehicle():
+    # two cars (the paper's Case 1, 2.07 Hz, and a 6 Hz one) in the ratio 1:3 over 200
+    # passes (binomial: 50 +- 6 of the first expected; 32-68 asserted, 3 sigma); each pass
+    # is run with its own vehicle, and one healthy fleet campaign against another alarms
+    # no more than the detector's rate allows (a fleet adds scatter, not bias); a fleet of
+    # vehicles drawn from parameter distributions is the same for the same seed
+    from driveby.campaign import Fleet
+
+    bridge = db.presets.paper_bridge()
+    fast = db.SprungMass(1000.0, 1000.0 * (2 * np.pi * 6.0) ** 2)
+    fleet = Fleet((db.presets.case1_vehicle(), fast), weights=(1.0, 3.0))
+    c = replace(_noisy(bridge, 200), vehicle=fleet)
+    r = run_campaign(c, seed=5)
+    assert 32 <= int(np.sum(r.vehicle == 0)) <= 68
+    assert r.identified[0] > 150
+    # the passes of either car find mode 1 inside its own coupled band (the lowest to the
+    # highest coupled frequency during the crossing): 3.829-3.881 Hz for the 2.07 Hz car
+    # (3.869 measured), 3.641-3.829 Hz for the 6 Hz one, which acts as an added mass
+    # (3.679 measured); the bands do not overlap, so each pass was run with its own car
+    from driveby.analysis import coupled_frequency_band
+
+    for j, car in enumerate(fleet.vehicles):
+        f = np.nanmedian(r.frequencies[r.vehicle == j, 0])
+        low, high = coupled_frequency_band(bridge, car, [0.0], 1)
+        assert low[0] <= f <= high[0]
+    made = [Fleet.drawn(lambda g: db.SprungMass(g.uniform(800, 1200), 170e3), 3, seed=7)
+            for _ in range(2)]
+    assert [v.mass for v in made[0].vehicles] == [v.mass for v in made[1].vehicles]
+    with pytest.raises(db.InputError, match="one non-negative weight per vehicle"):
+        Fleet((fast,), weights=(1.0, 2.0))

@@ -10,7 +10,7 @@ from ._detect import (
     minimum_detectable_damage,
 )
 from ._run import CampaignResult, run_campaign, run_campaigns
-from ._spec import Campaign, Distribution, Temperature
+from ._spec import Campaign, Distribution, Fleet, Temperature
 
 __all__ = [
     "Campaign",
@@ -19,6 +19,7 @@ __all__ = [
     "DetectionCurve",
     "DetectionRate",
     "Distribution",
+    "Fleet",
     "Temperature",
     "detect",
     "detection_curve",

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validation import InputError, as_generator
-from ._spec import Campaign
+from ._spec import Campaign, Fleet
 
 __all__ = ["CampaignResult", "run_campaign", "run_campaigns"]
 
@@ -32,17 +32,24 @@ class CampaignResult:
     temperature : ndarray
         (n_passes,) each pass's temperature (deg C; NaN without a temperature law).
     frequencies : ndarray
-        (n_passes, n_modes) the identified bridge frequencies (Hz), NaN where the mode was
-        not identified (nothing detected above the false-alarm threshold).
+        (n_passes, n_modes) the frequencies `identify` found (Hz): a peak above the
+        false-alarm threshold in the window about the pass's expected frequency; NaN where
+        there was none. Whether it is the bridge's (and not the vehicle's, a driving
+        harmonic or the road's) is not known in the field, and is not checked here: the
+        campaign's scatter carries it into the detector.
     expected : ndarray
         (n_passes, n_modes) the bridge's frequencies at each pass's temperature (Hz):
         where each pass looked.
+    vehicle : ndarray
+        (n_passes,) the index of each pass's vehicle in the campaign's `Fleet` (0 for one
+        vehicle).
     """
 
     speed: np.ndarray
     temperature: np.ndarray
     frequencies: np.ndarray
     expected: np.ndarray
+    vehicle: np.ndarray
 
     @property
     def n_passes(self) -> int:
@@ -109,17 +116,18 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     for j, p in enumerate(plans):
         c = p.campaign
         for i in range(p.n):
-            key = (id(c.bridge), id(c.vehicle), id(c.road), id(c.sensor),
+            key = (id(c.bridge), id(p.vehicles[i]), id(c.road), id(c.sensor),
                    repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
                    c.n_modes)
             groups.setdefault(key, []).append((j, i))
     for key, members in groups.items():  # one run each, its passes' noise apart
-        c = plans[members[0][0]].campaign
+        first = plans[members[0][0]]
+        c, vehicle = first.campaign, first.vehicles[members[0][1]]
         speed, factor = key[5], key[6]
         if key not in cache:
-            cache[key] = _run(c, speed, factor, c.n_modes, cache)
+            cache[key] = _run(c, vehicle, speed, factor, c.n_modes, cache)
         t, a, fb = cache[key][:3]
-        fv = float(c.vehicle.frequencies()[0])
+        fv = float(vehicle.frequencies()[0])
         step = records_per_stack(t.size)
         for lo in range(0, len(members), step):
             part = members[lo:lo + step]
@@ -132,20 +140,22 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
             for (j, i), idn in zip(part, found, strict=True):
                 results[j][0][i] = np.where(idn.identified, idn.frequencies, np.nan)
                 results[j][1][i] = fb
-    return [CampaignResult(p.speeds, p.temperatures, f, e)
+    return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index)
             for p, (f, e) in zip(plans, results, strict=True)]
 
 
 @dataclass(frozen=True, eq=False)
 class _Plan:
     """A campaign's passes drawn: logged speeds (m/s), temperatures (deg C, NaN without a
-    law), stiffness factors and noise seeds."""
+    law), stiffness factors, noise seeds and vehicles (their index in the fleet)."""
 
     campaign: Campaign
     speeds: np.ndarray
     temperatures: np.ndarray
     factors: np.ndarray
     noise_seeds: np.ndarray
+    vehicle_index: np.ndarray
+    vehicles: tuple
 
     @property
     def n(self) -> int:
@@ -153,7 +163,8 @@ class _Plan:
 
 
 def _plan(campaign: Campaign, rng: np.random.Generator) -> _Plan:
-    """Draw a campaign's passes (in this order: speeds, temperatures, noise seeds)."""
+    """Draw a campaign's passes (in this order: speeds, temperatures, noise seeds, then
+    the fleet's vehicles)."""
     n = campaign.n_passes
     speeds = _logged(campaign.speed.draw(rng, n), campaign.speed_step)
     if np.any(speeds <= 0):
@@ -163,7 +174,11 @@ def _plan(campaign: Campaign, rng: np.random.Generator) -> _Plan:
     temps = (_logged(law.season.draw(rng, n), campaign.temperature_step) if law is not None
              else np.full(n, np.nan))
     factors = law.factor(temps) if law is not None else np.ones(n)
-    return _Plan(campaign, speeds, temps, factors, rng.integers(0, 2**63 - 1, n))
+    seeds = rng.integers(0, 2**63 - 1, n)
+    fleet = campaign.vehicle if isinstance(campaign.vehicle, Fleet) else Fleet((campaign.vehicle,))
+    index = fleet.draw(rng, n)
+    return _Plan(campaign, speeds, temps, factors, seeds, index,
+                 tuple(fleet.vehicles[j] for j in index))
 
 
 def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
@@ -171,7 +186,8 @@ def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
     return values if step is None else np.round(values / step) * step
 
 
-def _run(campaign: Campaign, speed: float, factor: float, n_modes: int, cache: dict) -> tuple:
+def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
+         cache: dict) -> tuple:
     """One pass's run: (time, record through the sensor without its noise, the bridge's
     frequencies at ``factor``) on the bridge, and the objects the cache's key names (kept
     alive, so that their ids stay theirs)."""
@@ -180,13 +196,13 @@ def _run(campaign: Campaign, speed: float, factor: float, n_modes: int, cache: d
     bridge = _at(campaign.bridge, factor, cache)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
-        res = simulate(bridge, campaign.vehicle, speed, road=campaign.road, **campaign.options)
+        res = simulate(bridge, vehicle, speed, road=campaign.road, **campaign.options)
     on = res.on_bridge(0)
     t, a = res.time[on], res.vehicle_acceleration[0][on]
     if campaign.sensor is not None:
         t, a = campaign.sensor.sample(t, a)
-    return (t, a, bridge.frequencies(n_modes), campaign.bridge, campaign.vehicle,
-            campaign.road, campaign.sensor)
+    return (t, a, bridge.frequencies(n_modes), campaign.bridge, vehicle, campaign.road,
+            campaign.sensor)
 
 
 def _at(bridge, factor: float, cache: dict):

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..validation import InputError, choice, non_negative, positive, positive_int, real
 
-__all__ = ["Campaign", "Distribution", "Temperature"]
+__all__ = ["Campaign", "Distribution", "Fleet", "Temperature"]
 
 #: The distributions a pass's conditions are drawn from.
 KINDS = ("fixed", "normal", "uniform")
@@ -107,6 +107,51 @@ class Temperature:
         return out
 
 
+@dataclass(frozen=True, eq=False)
+class Fleet:
+    """The vehicles a campaign's passes are made with: each pass draws one, with the
+    ``weights``' probabilities (default equal). Vehicles drawn from parameter
+    distributions are a list built from them (`Fleet.drawn`).
+
+    Parameters
+    ----------
+    vehicles : sequence of Vehicle
+    weights : sequence of float, optional
+        Relative frequencies of the vehicles among the passes (>= 0, not all 0).
+    """
+
+    vehicles: tuple
+    weights: tuple | None = None
+
+    def __post_init__(self) -> None:
+        vehicles = tuple(self.vehicles)
+        if not vehicles:
+            raise InputError("a `Fleet` needs at least one vehicle.")
+        object.__setattr__(self, "vehicles", vehicles)
+        if self.weights is not None:
+            w = tuple(non_negative("weights", x) for x in self.weights)
+            if len(w) != len(vehicles) or sum(w) <= 0:
+                raise InputError(f"`weights` must give one non-negative weight per vehicle "
+                                 f"({len(vehicles)}), not all 0; got {list(self.weights)}.")
+            object.__setattr__(self, "weights", w)
+
+    @classmethod
+    def drawn(cls, make, n_models: int, seed=None) -> Fleet:
+        """``n_models`` vehicles ``make(rng)`` builds from a generator seeded by ``seed``
+        (its parameters drawn from stated distributions), equally likely."""
+        from ..validation import as_generator
+
+        rng = as_generator(seed)
+        return cls(tuple(make(rng) for _ in range(positive_int("n_models", n_models))))
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` indices into ``vehicles``."""
+        if len(self.vehicles) == 1:
+            return np.zeros(n, dtype=int)
+        p = None if self.weights is None else np.asarray(self.weights) / sum(self.weights)
+        return rng.choice(len(self.vehicles), size=n, p=p)
+
+
 @dataclass(frozen=True)
 class Campaign:
     """Passes of one vehicle over one bridge and one road (the road does not change
@@ -116,8 +161,8 @@ class Campaign:
     ----------
     bridge : Bridge
         The bridge as modelled at the temperature law's reference (healthy or damaged).
-    vehicle : Vehicle
-        The instrumented vehicle.
+    vehicle : Vehicle or Fleet
+        The instrumented vehicle, or the fleet each pass draws its vehicle from.
     road : RoadProfile
         The road every pass drives over.
     n_passes : int
