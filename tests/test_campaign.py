@@ -241,3 +241,69 @@ def test_a_fleet_gives_each_pass_its_vehicle():
     assert [v.mass for v in made[0].vehicles] == [v.mass for v in made[1].vehicles]
     with pytest.raises(db.InputError, match="one non-negative weight per vehicle"):
         Fleet((fast,), weights=(1.0, 2.0))
+
+
+SMALL = """\
+[[vehicles]]
+type = "sprung_mass"
+mass = 1000.0
+stiffness = 170e3
+[sensor]
+sampling_rate = 200.0
+noise_rms = 0.01
+[campaign]
+passes = [4]
+repeats = 12
+speed_mean = 5.0
+[damage]
+location = 15.0
+length = 3.0
+severities = [0.005, 0.3]
+"""
+
+
+def test_the_campaign_command_writes_its_curve_and_report(tmp_path, capsys):
+    # the command line over the same machinery: 12 pairs of 4-pass campaigns; a 30 %
+    # midspan loss (-3.4 %) is detected in every pair, a 0.5 % one (-0.05 %) rarely
+    import json
+
+    from driveby.app import cli
+
+    f = tmp_path / "c.toml"
+    f.write_text(SMALL)
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["p_detect"][0][1] == 1.0 and summary["p_detect"][0][0] < 0.5
+    assert summary["minimum_detectable_damage"] == [0.3]
+    assert (tmp_path / "o" / "curve.csv").read_text().startswith("passes,severity,p_alarm")
+    assert "P(detect)" in (tmp_path / "o" / "report.html").read_text()
+    assert cli.main(["example-campaign"]) == 0
+    example = tmp_path / "e.toml"
+    example.write_text(capsys.readouterr().out)
+    from driveby.app.campaign import load_campaign
+
+    assert load_campaign(example).passes == (3, 10, 30)  # the example parses
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("severities = [0.005, 0.3]", "severities = [0.005, 1.5]"), r"`severity` must lie in \(0, 1\)"),
+    (("location = 15.0", "location = 29.5"), "reaches outside the 30 m bridge"),
+    (("passes = [4]", "passes = [0]"), "passes must be pass counts >= 1"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nspeed_sd = -1.0"), "must be >= 0"),
+    (("[damage]", "[motion]\nspeed = 3.0\n[damage]"), "a campaign draws its speeds"),
+    (("sampling_rate = 200.0\n", ""), "a campaign needs its instrument"),
+    (("[damage]", "[output]\ncsv = true\n[damage]"), r"unknown section \[output\]"),
+])
+def test_bad_campaign_files_are_one_line_errors(tmp_path, capsys, edit, message):
+    from driveby.app import cli
+
+    f = tmp_path / "c.toml"
+    assert edit[0] in SMALL
+    f.write_text(SMALL.replace(edit[0], edit[1], 1))
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err
+    import re
+
+    assert re.search(message, err), err
+    assert not (tmp_path / "o").exists()

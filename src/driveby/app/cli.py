@@ -24,6 +24,8 @@ EXAMPLES = """examples:
   driveby example-scenario > case.toml      # a scenario file to start from
   driveby simulate case.toml --out runs/c1  # one simulation: NetCDF, plots, summary
   driveby identify rec.csv --bridge-length 30 --speed 2 --expected 3.83,15.3,34.5
+  driveby example-campaign > campaign.toml  # a campaign file to start from
+  driveby campaign campaign.toml --out c1   # P(detect) of a damage, passes needed
 """
 
 
@@ -94,6 +96,15 @@ def _parser() -> argparse.ArgumentParser:
     si.add_argument("--out", type=_dir, required=True, help="output directory")
     si.add_argument("--force", action="store_true", help="replace an existing directory")
     si.add_argument("--quiet", action="store_true", help="print nothing on success")
+    ca = sub.add_parser("campaign", help="a campaign design's detection of damage (P(detect), "
+                        "minimum detectable damage)", epilog=EXAMPLES,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ca.add_argument("campaign", type=Path, help="campaign file (TOML; driveby example-campaign)")
+    ca.add_argument("--out", type=_dir, required=True, help="output directory")
+    ca.add_argument("--force", action="store_true", help="replace an existing directory")
+    ca.add_argument("--quiet", action="store_true", help="print nothing on success")
+    sub.add_parser("example-campaign", help="print a commented campaign file", epilog=EXAMPLES,
+                   formatter_class=argparse.RawDescriptionHelpFormatter)
     ide = sub.add_parser("identify", help="identify bridge frequencies in a record (CSV/NetCDF)",
                          epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     ide.add_argument("record", type=Path, help="CSV (time, acceleration[, position] or "
@@ -189,6 +200,13 @@ def _main(argv: list[str] | None) -> int:
             from .identify import run_identify
 
             return run_identify(args)
+        if args.command == "campaign":
+            return _campaign(args)
+        if args.command == "example-campaign":
+            from .campaign import EXAMPLE as CAMPAIGN
+
+            print(CAMPAIGN, end="")
+            return 0
         if args.command == "example-sweep":
             from .sweep import EXAMPLE
 
@@ -274,6 +292,23 @@ def _simulate(args) -> int:
         peaks = ", ".join(f"{a:.3g}" for a in summary["max_abs_vehicle_acceleration_m_per_s2"])
         print(f"{summary['n_steps']} steps of {summary['dt_s']:.3g} s; max |vehicle "
               f"acceleration| {peaks} m/s²")
+        print(f"wrote {args.out}/")
+    return 0
+
+
+def _campaign(args) -> int:
+    from .campaign import load_campaign, run_campaign_file
+    from .outputs import output_dir
+
+    spec = load_campaign(args.campaign)  # validate before touching the output
+    with output_dir(args.out, force=args.force, command="campaign",
+                    inputs=spec.inputs) as tmp:
+        summary = run_campaign_file(spec, tmp)
+    if not args.quiet:
+        mdd = ", ".join(f"{n}: " + ("> tried" if m is None else f"{m:g}") for n, m in
+                        zip(summary["passes"], summary["minimum_detectable_damage"],
+                            strict=True))
+        print(f"minimum detectable damage (passes: severity) {mdd}")
         print(f"wrote {args.out}/")
     return 0
 

@@ -198,6 +198,11 @@ class DetectionCurve:
         severity tried reaches the target).
     target : float
         The P(detect) the minimum is defined by.
+    statistics : ndarray
+        (n_p, 1 + n_s, repeats) the detector's statistic of every pair: index 0 the healthy
+        test, then each severity (NaN where it could not be formed).
+    thresholds : ndarray
+        (n_p, 1 + n_s, repeats) the alarm thresholds they were compared with.
     """
 
     severities: np.ndarray
@@ -206,6 +211,8 @@ class DetectionCurve:
     false_alarms: tuple
     minimum: np.ndarray
     target: float
+    statistics: np.ndarray
+    thresholds: np.ndarray
 
     @property
     def probability(self) -> np.ndarray:
@@ -270,7 +277,9 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
                              missing)
 
     rows, fas, minimum = [], [], []
-    for n in counts:
+    stats = np.full((len(counts), sev.size + 1, reps), np.nan)
+    limits = np.full_like(stats, np.nan)
+    for k, n in enumerate(counts):
         nb = n if baseline_passes is None else positive_int("baseline_passes", baseline_passes)
         tests = [replace(campaign, n_passes=n)] + [replace(campaign, bridge=b, n_passes=n)
                                                    for b in hurt]
@@ -286,6 +295,7 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
             for j in range(len(tests)):
                 d = detect(found[r * per], found[r * per + 1 + j], mode=mode,
                            false_alarm=false_alarm)
+                stats[k, j, r], limits[k, j, r] = d.statistic, d.threshold
                 if d.reason:
                     tallies[j, 2] += 1
                 else:
@@ -296,4 +306,4 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
         rows.append(row)
         minimum.append(minimum_detectable_damage(sev.tolist(), row, target=target))
     return DetectionCurve(sev, np.array(counts), tuple(rows), tuple(fas), np.array(minimum),
-                          float(target))
+                          float(target), stats, limits)

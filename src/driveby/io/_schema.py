@@ -30,7 +30,7 @@ from ..model._bridge import DEFAULT_ELEMENTS
 from ..model.presets import PAPER_BRIDGE, PAPER_SPEED
 from ..validation import InputError
 
-__all__ = ["SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "bridge_from_table", "check_table",
+__all__ = ["CAMPAIGN_SCHEMA", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "bridge_from_table", "check_table",
            "construct", "read_csv_columns", "road_from_table", "run_options_from_tables",
            "sensor_from_table", "set_field", "speed_from_table", "typed", "vehicle_from_table",
            "wrap"]
@@ -48,6 +48,15 @@ SCHEMA: dict[str, dict[str, type | tuple]] = {
     "sensor": {"sampling_rate": float, "noise_rms": float, "cutoff": float,
                "filter_order": int, "seed": int},
     "output": {"netcdf": bool, "csv": bool, "plots": bool},
+}
+#: The tables a campaign file adds to a scenario's (`driveby campaign`; docs/campaigns.md).
+CAMPAIGN_SCHEMA: dict[str, dict[str, type | tuple]] = {
+    "campaign": {"passes": list, "repeats": int, "speed_mean": float, "speed_sd": float,
+                 "speed_step": float, "false_alarm": float, "target": float, "seed": int,
+                 "baseline_passes": int},
+    "temperature": {"coefficient": float, "mean": float, "sd": float, "reference": float,
+                    "step": float},
+    "damage": {"location": float, "length": float, "severities": list},
 }
 #: The keys of each vehicle type (a truck: ``preset`` or ``TRUCK_PARTS``).
 VEHICLE_SCHEMA: dict[str, dict[str, type | tuple]] = {

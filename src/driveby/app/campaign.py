@@ -1,0 +1,282 @@
+"""``driveby campaign``: a campaign design's detection of damage, from a file.
+
+The file is a scenario's tables (``[bridge]``, one ``[[vehicles]]`` entry, ``[road]``,
+``[motion]``, ``[solver]``, ``[sensor]``) and three more (``io._schema.CAMPAIGN_SCHEMA``):
+``[campaign]`` (pass counts, repeats, the speed distribution, false-alarm rate, target,
+seed), ``[temperature]`` (optional: the stiffness law and the season) and ``[damage]`` (the
+zone and the severities tried). The output directory gets ``summary.json``, ``curve.csv``
+(P(detect) per pass count and severity, with Wilson intervals) and ``report.html``
+(P(detect) against severity, the minimum detectable damage against passes, the healthy and
+damaged statistics beside their threshold).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..io._schema import (
+    CAMPAIGN_SCHEMA,
+    SCHEMA,
+    bridge_from_table,
+    check_table,
+    road_from_table,
+    run_options_from_tables,
+    typed,
+    vehicle_from_table,
+    wrap,
+)
+from ..validation import InputError
+
+__all__ = ["EXAMPLE", "CampaignFile", "load_campaign", "run_campaign_file"]
+
+#: A commented campaign file (`driveby example-campaign`).
+EXAMPLE = """\
+# A drive-by campaign: how small a stiffness loss can N passes of one car see?
+# (driveby campaign FILE --out DIR; docs/campaigns.md)
+[bridge]                 # the paper's 30 m bridge by default (any scenario [bridge])
+damping_ratio = 0.0
+
+[[vehicles]]             # the instrumented vehicle (one; any scenario vehicle)
+type = "sprung_mass"
+mass = 1000.0
+stiffness = 170e3
+
+[road]                   # the one road every pass drives over
+type = "smooth"
+
+[motion]
+start = "on-bridge"
+
+[sensor]                 # needed: the passes differ by their noise
+sampling_rate = 200.0
+noise_rms = 0.01
+
+[campaign]
+passes = [3, 10, 30]     # passes per campaign (baseline and test alike)
+repeats = 50             # campaign pairs per cell
+speed_mean = 5.0         # m/s; each pass's speed ~ N(speed_mean, speed_sd)
+speed_sd = 0.5
+speed_step = 0.25        # m/s: the speeds are logged at this resolution (shared runs)
+false_alarm = 0.05
+target = 0.9             # P(detect) that defines the minimum detectable damage
+seed = 1
+
+[temperature]            # optional: E(T) = E_ref (1 + coefficient (T - reference))
+coefficient = -0.003     # 1/deg C
+mean = 15.0              # the season, deg C
+sd = 8.0
+step = 2.0               # deg C: logged at this resolution
+
+[damage]                 # EI lost over [location - length/2, location + length/2]
+location = 15.0
+length = 3.0
+severities = [0.02, 0.05, 0.1, 0.2]
+"""
+
+
+@dataclass(frozen=True)
+class CampaignFile:
+    """A checked campaign file: the healthy campaign, the damage and the curve's settings."""
+
+    campaign: Any
+    location: float
+    length: float
+    severities: tuple[float, ...]
+    passes: tuple[int, ...]
+    repeats: int
+    false_alarm: float
+    target: float
+    seed: int
+    baseline_passes: int | None
+    inputs: tuple[Path, ...]
+
+
+def load_campaign(path) -> CampaignFile:
+    """Read and validate a campaign file (`EXAMPLE`); every error names its table and key."""
+    from ..campaign import Campaign, Distribution, Temperature
+    from ..io._files import read_toml
+    from ..model._damage import StiffnessLoss, damaged
+    from ..model._sensor import Sensor
+
+    p = Path(path)
+    data = read_toml(p, "campaign file")
+    known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
+    for key in data:
+        if key not in known or key == "output":
+            raise InputError(f"unknown section [{key}]; accepted: "
+                             f"{sorted(k for k in known if k != 'output')}.")
+
+    def table(name):
+        schema = CAMPAIGN_SCHEMA.get(name, SCHEMA.get(name))
+        return check_table(name, data.get(name, {}), schema)
+
+    bridge = bridge_from_table(table("bridge"))
+    raw = data.get("vehicles", [])
+    if not isinstance(raw, list) or len(raw) != 1:
+        raise InputError("[[vehicles]] must be one table: the campaign's vehicle.")
+    vehicle = vehicle_from_table("[vehicles][0]", raw[0])
+    road, inputs = road_from_table(table("road"), p.parent)
+    motion, solver = table("motion"), table("solver")
+    if "speed" in motion or "acceleration" in motion:
+        raise InputError("[motion] speed/acceleration: a campaign draws its speeds "
+                         "([campaign] speed_mean, speed_sd).")
+    options = run_options_from_tables(motion, solver)
+    options = {k: v for k, v in options.items() if v not in (None, False)}
+    s = table("sensor")
+    if "sampling_rate" not in s:
+        raise InputError("[sensor] sampling_rate: a campaign needs its instrument (the passes "
+                         "differ by its noise).")
+    sensor = wrap("[sensor]", lambda: Sensor(s["sampling_rate"], s.get("noise_rms", 0.0),
+                                             s.get("cutoff"), s.get("filter_order", 4)))
+    c = table("campaign")
+    for key in ("passes", "speed_mean"):
+        if key not in c:
+            raise InputError(f"[campaign] {key}: missing.")
+    passes = tuple(typed("[campaign] passes entry", n, int) for n in c["passes"])
+    if not passes or min(passes) < 1:
+        raise InputError(f"[campaign] passes must be pass counts >= 1, got {list(passes)}.")
+    speed = wrap("[campaign] speed", lambda: Distribution.normal(
+        c["speed_mean"], c.get("speed_sd", 0.0), "[campaign] speed") if c.get("speed_sd", 0.0)
+        else Distribution.fixed(c["speed_mean"], "[campaign] speed"))
+    law = None
+    if "temperature" in data:
+        tt = table("temperature")
+        if "coefficient" not in tt or "mean" not in tt:
+            raise InputError("[temperature] needs coefficient and mean.")
+        law = wrap("[temperature]", lambda: Temperature(
+            tt["coefficient"], Distribution.normal(tt["mean"], tt.get("sd", 0.0),
+                                                   "[temperature] season"),
+            tt.get("reference", tt["mean"])))
+    d = table("damage")
+    for key in ("location", "length", "severities"):
+        if key not in d:
+            raise InputError(f"[damage] {key}: missing.")
+    severities = tuple(typed("[damage] severities entry", x, float) for x in d["severities"])
+    for sev in severities:  # each one refused now, with the zone, if bad
+        zone = wrap("[damage]", lambda sev=sev: StiffnessLoss(d["location"], d["length"], sev))
+        wrap("[damage]", lambda z=zone: damaged(bridge, z))
+    if not severities or any(b <= a for a, b in zip(severities, severities[1:], strict=False)):
+        raise InputError(f"[damage] severities must increase, got {list(severities)}.")
+    campaign = wrap("[campaign]", lambda: Campaign(
+        bridge, vehicle, road, 1, speed, sensor=sensor, temperature=law, options=options,
+        speed_step=c.get("speed_step"),
+        temperature_step=table("temperature").get("step") if law else None))
+    fa = c.get("false_alarm", 0.05)
+    if not 0.0 < fa < 0.5:
+        raise InputError(f"[campaign] false_alarm must lie in (0, 0.5), got {fa!r}.")
+    target = c.get("target", 0.9)
+    if not 0.0 < target < 1.0:
+        raise InputError(f"[campaign] target must lie in (0, 1), got {target!r}.")
+    repeats = c.get("repeats", 50)
+    if repeats < 1:
+        raise InputError(f"[campaign] repeats must be >= 1, got {repeats!r}.")
+    return CampaignFile(campaign, d["location"], d["length"], severities, passes, repeats, fa,
+                        target, c.get("seed", 1), c.get("baseline_passes"),
+                        (p, *inputs))
+
+
+def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
+    """Run the file's detection curve and write its outputs into ``out_dir``."""
+    import json
+
+    from ..campaign import detection_curve
+    from ..io._files import write_csv, write_text
+    from ..model._damage import StiffnessLoss, damaged
+
+    bridge = spec.campaign.bridge
+    curve = detection_curve(
+        spec.campaign, lambda s: damaged(bridge, StiffnessLoss(spec.location, spec.length, s)),
+        spec.severities, spec.passes, spec.repeats, false_alarm=spec.false_alarm,
+        target=spec.target, seed=spec.seed, baseline_passes=spec.baseline_passes)
+    rows = []
+    for i, n in enumerate(curve.passes):
+        fa = curve.false_alarms[i]
+        rows.append([int(n), 0.0, fa.rate, fa.low, fa.high, fa.alarms, fa.trials,
+                     fa.unavailable])
+        for j, s in enumerate(curve.severities):
+            r = curve.rates[i][j]
+            rows.append([int(n), float(s), r.rate, r.low, r.high, r.alarms, r.trials,
+                         r.unavailable])
+    write_csv(out_dir / "curve.csv", ["passes", "severity", "p_alarm", "low", "high",
+                                      "alarms", "trials", "unavailable"], rows)
+    summary = {"passes": curve.passes.tolist(), "severities": curve.severities.tolist(),
+               "p_detect": curve.probability.tolist(),
+               "false_alarms": [r.rate for r in curve.false_alarms],
+               "minimum_detectable_damage": [None if m != m else float(m)
+                                             for m in curve.minimum],
+               "target": curve.target, "false_alarm": spec.false_alarm,
+               "repeats": spec.repeats, "zone_m": [spec.location - spec.length / 2,
+                                                   spec.location + spec.length / 2]}
+    write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+    write_text(out_dir / "report.html", _report(spec, curve))
+    return summary
+
+
+def _report(spec: CampaignFile, curve) -> str:
+    import html
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .html_page import figure, page, table
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+    for i, n in enumerate(curve.passes):
+        rates = curve.rates[i]
+        p = [r.rate for r in rates]
+        line, = a.plot(curve.severities, p, "o-", ms=3, label=f"{n} passes")
+        a.fill_between(curve.severities, [r.low for r in rates], [r.high for r in rates],
+                       alpha=0.15, lw=0, color=line.get_color())
+    a.axhline(curve.target, color="k", lw=0.8, ls="--", label=f"target {curve.target:g}")
+    a.set_xlabel("severity (fraction of EI lost in the zone)")
+    a.set_ylabel("P(detect)")
+    a.set_ylim(0, 1.02)
+    a.grid(alpha=0.3)
+    a.legend(fontsize=7)
+    mdd = np.where(np.isnan(curve.minimum), np.nan, curve.minimum)
+    b.plot(curve.passes, mdd, "o-")
+    b.set_xscale("log")
+    b.set_xlabel("passes per campaign")
+    b.set_ylabel(f"minimum detectable severity (P >= {curve.target:g})")
+    b.grid(alpha=0.3)
+    curves = figure(fig, "P(detect) and the minimum detectable damage")
+    fig2, axes = plt.subplots(1, len(curve.passes), figsize=(3.2 * len(curve.passes), 2.8),
+                              constrained_layout=True, squeeze=False)
+    for i, n in enumerate(curve.passes):
+        ax = axes[0, i]
+        healthy = curve.statistics[i, 0]
+        worst = curve.statistics[i, -1]
+        bins = np.linspace(np.nanmin(np.r_[healthy, worst, -4]),
+                           np.nanmax(np.r_[healthy, worst, 4]), 30) \
+            if np.isfinite(np.r_[healthy, worst]).any() else 10
+        ax.hist(healthy[np.isfinite(healthy)], bins=bins, alpha=0.6, label="healthy")
+        ax.hist(worst[np.isfinite(worst)], bins=bins, alpha=0.6,
+                label=f"severity {curve.severities[-1]:g}")
+        th = np.nanmedian(curve.thresholds[i, 0])
+        if np.isfinite(th):
+            ax.axvline(th, color="k", lw=0.8, ls="--", label="threshold")
+        ax.set_title(f"{n} passes", fontsize=8)
+        ax.set_xlabel("statistic t")
+        ax.legend(fontsize=6)
+    stats = figure(fig2, "the detector's statistic, healthy and damaged")
+    head = ["passes", "false alarms", *[f"{s:g}" for s in curve.severities],
+            "minimum detectable"]
+    rows = [[str(n), f"{curve.false_alarms[i].rate:.3f}",
+             *[f"{r.rate:.2f} [{r.low:.2f}, {r.high:.2f}]" for r in curve.rates[i]],
+             "> tried" if np.isnan(curve.minimum[i]) else f"{curve.minimum[i]:g}"]
+            for i, n in enumerate(curve.passes)]
+    c = spec.campaign
+    text = [f"<h1>driveby campaign</h1><p>{html.escape(str(spec.inputs[0]))}: "
+            f"{spec.repeats} campaign pairs per cell; a zone of {spec.length:g} m at "
+            f"{spec.location:g} m losing the severity's fraction of its EI; speeds "
+            f"{html.escape(c.speed.kind)} ({c.speed.a:g}, {c.speed.b:g}) m/s"
+            + (", the seasons' temperature compensated" if c.temperature else "")
+            + f"; alarms at a stated {spec.false_alarm:g} false-alarm rate "
+            "(docs/campaigns.md: the detector).</p>",
+            table(head, rows), curves, stats]
+    return page("driveby campaign", text)
