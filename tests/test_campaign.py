@@ -307,3 +307,26 @@ def test_bad_campaign_files_are_one_line_errors(tmp_path, capsys, edit, message)
 
     assert re.search(message, err), err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_campaign_by_pairs_sees_the_bridge_where_single_passes_see_the_road():
+    # ISO class A (standard), 10 m approach, N(10, 1) m/s: each single pass's "mode 1" is
+    # the road's peak in the search window (3.02-3.56 Hz measured, the bridge at 3.83: the
+    # same road every pass, so the same wrong peak), while the residual of two connected
+    # cars 3 m apart (the declared "pair" method) finds the bridge (3.68-4.02 Hz): the
+    # median within 5 % of the bare frequency, the single passes' more than 10 % off
+    bridge = db.presets.paper_bridge()
+    road = db.RoadProfile.iso8608("A", seed=1, convention="iso", reading="standard")
+    base = Campaign(bridge, db.presets.case1_vehicle(), road, 8,
+                    Distribution.normal(10.0, 1.0, "speed"),
+                    sensor=db.Sensor(200.0, noise_rms=0.01),
+                    options={"start": "approach", "approach_length": 10.0}, speed_step=0.25)
+    f0 = bridge.frequencies(1)[0]
+    single = run_campaign(base, seed=3).frequencies[:, 0]
+    pair = run_campaign(replace(base, method="pair", spacing=3.0), seed=3).frequencies[:, 0]
+    assert abs(np.nanmedian(single) / f0 - 1) > 0.10
+    assert abs(np.nanmedian(pair) / f0 - 1) < 0.05 and np.isfinite(pair).sum() >= 6
+    with pytest.raises(db.InputError, match="`method` must be one of"):
+        replace(base, method="svd")
+    with pytest.raises(db.InputError, match="`spacing` must be > 0"):
+        replace(base, method="pair")

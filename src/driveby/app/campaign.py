@@ -61,6 +61,8 @@ speed_sd = 0.5
 speed_step = 0.25        # m/s: the speeds are logged at this resolution (shared runs)
 false_alarm = 0.05
 target = 0.9             # P(detect) that defines the minimum detectable damage
+method = "single"        # "single" (body), "contact" (contact point) or "pair" (the
+spacing = 3.0            #   residual of two such vehicles this far apart, m)
 seed = 1
 
 [temperature]            # optional: E(T) = E_ref (1 + coefficient (T - reference))
@@ -162,7 +164,8 @@ def load_campaign(path) -> CampaignFile:
     campaign = wrap("[campaign]", lambda: Campaign(
         bridge, vehicle, road, 1, speed, sensor=sensor, temperature=law, options=options,
         speed_step=c.get("speed_step"),
-        temperature_step=table("temperature").get("step") if law else None))
+        temperature_step=table("temperature").get("step") if law else None,
+        method=c.get("method", "single"), spacing=c.get("spacing", 0.0)))
     fa = c.get("false_alarm", 0.05)
     if not 0.0 < fa < 0.5:
         raise InputError(f"[campaign] false_alarm must lie in (0, 0.5), got {fa!r}.")

@@ -2,16 +2,16 @@
 the smallest damage a campaign design detects.
 
 The statistic (one mode, one-sided: damage lowers stiffness and so the frequency): the
-healthy baseline campaign's identified frequencies are regressed on temperature,
-f = a + b (T - T_b) (b = 0 without a temperature law), and the test campaign's
-residuals r = f - (a + b (T - T_b)) are averaged. Under "no change", with the passes'
-scatter s (pooled over both campaigns: the same instrument and road),
+healthy baseline campaign's identified frequencies are regressed on the passes'
+covariates x (temperature, speed; centred on the baseline's means), f = a + x beta, and
+the test campaign's residuals r = f - (a + x beta) are averaged. Under "no change", with
+the passes' scatter s (pooled over both campaigns: the same instrument and road),
 
-    t = mean(r) / (s sqrt(1 / N_b + (T_t - T_b)^2 / S_TT + 1 / N_t))
+    t = mean(r) / (s sqrt(1 / N_b + xbar_t^T (X_b^T X_b)^-1 xbar_t + 1 / N_t))
 
-is Student's t with N_b + N_t - 3 degrees of freedom (N_b + N_t - 2 without the
-temperature term): the prediction error of a new group's mean, exact for normal scatter.
-The alarm is t below that distribution's ``false_alarm`` quantile.
+is Student's t with N_b + N_t - 2 - q degrees of freedom (q covariates): the prediction
+error of a new group's mean, exact for normal scatter. The alarm is t below that
+distribution's ``false_alarm`` quantile.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class Detection:
 
 
 def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
-           false_alarm: float = 0.05, temperature: bool | None = None) -> Detection:
+           false_alarm: float = 0.05, covariates: Sequence[str] | None = None) -> Detection:
     """Compare a test campaign with a healthy baseline (module docstring).
 
     Parameters
@@ -64,8 +64,11 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
         The bridge mode (1-based).
     false_alarm : float
         The probability of an alarm when nothing changed, in (0, 0.5).
-    temperature : bool, optional
-        Compensate temperature (regress on it); default: where the passes have one.
+    covariates : sequence of {"temperature", "speed"}, optional
+        What the baseline's frequencies are regressed on: the passes' temperature (the
+        environment) and speed (the identified frequency moves with it: the coupled
+        system's band is crossed differently, and the identification's bias with it).
+        Default: each that the baseline's passes vary in (and the test's have).
 
     Returns
     -------
@@ -80,37 +83,42 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
     if m >= baseline.frequencies.shape[1] or m >= test.frequencies.shape[1]:
         raise InputError(f"`mode` {mode}: the campaigns identified "
                          f"{min(baseline.frequencies.shape[1], test.frequencies.shape[1])} modes.")
-    fb, tb = baseline.frequencies[:, m], baseline.temperature
-    ft, tt = test.frequencies[:, m], test.temperature
-    okb, okt = np.isfinite(fb), np.isfinite(ft)
-    use_t = bool(np.all(np.isfinite(tb)) and np.all(np.isfinite(tt))) if temperature is None \
-        else bool(temperature)
-    fb, tb, ft, tt = fb[okb], tb[okb], ft[okt], tt[okt]
-    n_b, n_t = fb.size, ft.size
-    params = 2 if use_t else 1
-    dof = n_b + n_t - params - 1
+    okb, okt = np.isfinite(baseline.frequencies[:, m]), np.isfinite(test.frequencies[:, m])
+    fb, ft = baseline.frequencies[okb, m], test.frequencies[okt, m]
+    values = {"temperature": (baseline.temperature[okb], test.temperature[okt]),
+              "speed": (baseline.speed[okb], test.speed[okt])}
+    if covariates is None:
+        names = [k for k, (xb, xt) in values.items() if xb.size > 1 and np.all(np.isfinite(xb))
+                 and np.all(np.isfinite(xt)) and np.ptp(xb) > 0]
+    else:
+        names = list(covariates)
+        for k in names:
+            if k not in values:
+                raise InputError(f"`covariates` entry {k!r}: accepted: {sorted(values)}.")
+    n_b, n_t, q = fb.size, ft.size, len(names)
+    dof = n_b + n_t - 2 - q
     threshold = float(student.ppf(p, max(dof, 1)))
-    if n_t < 1 or n_b < params + 1 or dof < 1:
+    if n_t < 1 or n_b < q + 2 or dof < 1:
         return Detection(np.nan, threshold, False, np.nan,
                          f"mode {mode} identified in {n_b} baseline and {n_t} test passes: "
-                         f"too few for the statistic (at least {params + 1} and 1)")
-    t_b = tb.mean() if use_t else 0.0
-    if use_t:
-        stt = float(np.sum((tb - t_b) ** 2))
-        if stt <= 0:
-            return Detection(np.nan, threshold, False, np.nan,
-                             f"mode {mode}: the baseline's passes that identified it share one "
-                             "temperature: no slope to compensate by")
-        slope = float(np.sum((tb - t_b) * (fb - fb.mean())) / stt)
-    else:
-        stt, slope = np.inf, 0.0
+                         f"too few for the statistic (at least {q + 2} and 1)")
+    centre = np.array([values[k][0].mean() for k in names])
+    xb = np.column_stack([values[k][0] for k in names]) - centre if q else np.zeros((n_b, 0))
+    xt = np.column_stack([values[k][1] for k in names]) - centre if q else np.zeros((n_t, 0))
     a = fb.mean()
-    rb = fb - (a + slope * (tb - t_b)) if use_t else fb - a
-    rt = ft - (a + slope * (tt - t_b)) if use_t else ft - a
+    gram = xb.T @ xb
+    if q and np.linalg.matrix_rank(gram) < q:
+        return Detection(np.nan, threshold, False, np.nan,
+                         f"mode {mode}: the baseline's passes do not vary in {names}: no slope "
+                         "to compensate by")
+    beta = np.linalg.solve(gram, xb.T @ (fb - a)) if q else np.zeros(0)
+    rb = fb - a - xb @ beta
+    rt = ft - a - xt @ beta
     shift = float(rt.mean())
     ss = float(np.sum(rb**2) + np.sum((rt - shift) ** 2))
     s = np.sqrt(ss / dof)
-    lever = (float(tt.mean()) - t_b) ** 2 / stt if use_t else 0.0
+    d = xt.mean(axis=0)
+    lever = float(d @ np.linalg.solve(gram, d)) if q else 0.0
     se = s * np.sqrt(1.0 / n_b + lever + 1.0 / n_t)
     if not se > 0:
         return Detection(np.nan, threshold, False, shift, f"mode {mode}: the passes' "

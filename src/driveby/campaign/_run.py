@@ -118,7 +118,7 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
         for i in range(p.n):
             key = (id(c.bridge), id(p.vehicles[i]), id(c.road), id(c.sensor),
                    repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
-                   c.n_modes)
+                   c.n_modes, c.method, float(c.spacing))
             groups.setdefault(key, []).append((j, i))
     for key, members in groups.items():  # one run each, its passes' noise apart
         first = plans[members[0][0]]
@@ -126,17 +126,17 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
         speed, factor = key[5], key[6]
         if key not in cache:
             cache[key] = _run(c, vehicle, speed, factor, c.n_modes, cache)
-        t, a, fb = cache[key][:3]
+        t, a, x, fb = cache[key][:4]
         fv = float(vehicle.frequencies()[0])
+        method = _method(c.method)
         step = records_per_stack(t.size)
         for lo in range(0, len(members), step):
             part = members[lo:lo + step]
-            if c.sensor is not None:
-                records = np.stack([a + c.sensor.noise(t.size, np.random.default_rng(
-                    plans[j].noise_seeds[i])) for j, i in part])
-            else:
-                records = np.repeat(a[None, :], len(part), axis=0)
-            found = identify_batch(t, records, speed, c.bridge.length, fb, fv)
+            made = [_record(method, c, vehicle, t, a, x, plans[j].noise_seeds[i])
+                    for j, i in part]
+            t_rec = made[0][0]
+            found = identify_batch(t_rec, np.stack([r for _, r in made]), speed,
+                                   c.bridge.length, fb, fv)
             for (j, i), idn in zip(part, found, strict=True):
                 results[j][0][i] = np.where(idn.identified, idn.frequencies, np.nan)
                 results[j][1][i] = fb
@@ -186,22 +186,51 @@ def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
     return values if step is None else np.round(values / step) * step
 
 
+def _method(name: str):
+    from ..analysis._methods import methods
+
+    return next(m for m in methods() if m.name == name)
+
+
+def _record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tuple:
+    """A pass's record of ``method`` (time, acceleration on the bridge): the run's sampled
+    histories ``a`` (one row per vehicle, positions ``x``) with the pass's sensor noise,
+    drawn vehicle by vehicle from ``noise_seed``."""
+    from ..analysis._methods import Measurement
+
+    rng = np.random.default_rng(noise_seed)
+    noisy = [row + campaign.sensor.noise(t.size, rng) if campaign.sensor is not None
+             else row for row in a]
+    tracks = [(t, row, xs) for row, xs in zip(noisy, x, strict=True)]
+    single = tracks[0] if len(tracks) == 1 else ()  # what the method does not use: empty
+    pair = (tracks[0], tracks[1]) if len(tracks) == 2 else ()
+    try:
+        return method.record(Measurement(single, pair, vehicle, campaign.bridge.length))
+    except InputError as exc:
+        raise InputError(f"campaign method {method.name!r}: {exc}") from None
+
+
 def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
          cache: dict) -> tuple:
-    """One pass's run: (time, record through the sensor without its noise, the bridge's
-    frequencies at ``factor``) on the bridge, and the objects the cache's key names (kept
-    alive, so that their ids stay theirs)."""
+    """One pass's run: (time, the vehicles' records through the sensor without its noise
+    (one row per vehicle: the pair's two for the "pair" method), their front-contact
+    positions, the bridge's frequencies at ``factor``), and the objects the cache's key
+    names (kept alive, so that their ids stay theirs)."""
     from ..solver import simulate
 
     bridge = _at(campaign.bridge, factor, cache)
+    vehicles, offsets = ([vehicle, vehicle], [0.0, campaign.spacing]) \
+        if campaign.method == "pair" else (vehicle, None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
-        res = simulate(bridge, vehicle, speed, road=campaign.road, **campaign.options)
-    on = res.on_bridge(0)
-    t, a = res.time[on], res.vehicle_acceleration[0][on]
+        res = simulate(bridge, vehicles, speed, offsets=offsets, road=campaign.road,
+                       **campaign.options)
+    t, a, x = res.time, np.asarray(res.vehicle_acceleration), np.asarray(res.front_contact_x)
     if campaign.sensor is not None:
-        t, a = campaign.sensor.sample(t, a)
-    return (t, a, bridge.frequencies(n_modes), campaign.bridge, vehicle, campaign.road,
+        t2, a = campaign.sensor.sample(t, a)
+        x = np.stack([np.interp(t2, t, row) for row in x])
+        t = t2
+    return (t, a, x, bridge.frequencies(n_modes), campaign.bridge, vehicle, campaign.road,
             campaign.sensor)
 
 

@@ -181,6 +181,12 @@ class Campaign:
         The resolution (m/s, deg C) the passes' speeds and temperatures are logged at:
         each drawn value is rounded to a multiple of it, and passes with equal rounded
         values share one run (their noise apart). Default: exact, every pass its own run.
+    method : str
+        The identification method whose record each pass gives (`driveby.analysis.methods`:
+        ``"single"`` the body, ``"contact"`` the contact point, ``"pair"`` the residual of
+        two connected vehicles of the pass's model ``spacing`` apart).
+    spacing : float
+        The pair's spacing (m), for ``method="pair"``.
     """
 
     bridge: Any
@@ -194,6 +200,8 @@ class Campaign:
     options: dict = field(default_factory=dict)
     speed_step: float | None = None
     temperature_step: float | None = None
+    method: str = "single"
+    spacing: float = 0.0
 
     def __post_init__(self) -> None:
         positive_int("n_passes", self.n_passes)
@@ -208,3 +216,8 @@ class Campaign:
         for name in ("speed_step", "temperature_step"):
             if getattr(self, name) is not None:
                 positive(name, getattr(self, name))
+        from ..analysis._methods import methods
+
+        choice("method", self.method, [m.name for m in methods()])
+        if self.method == "pair":
+            positive("spacing", self.spacing)
