@@ -1,10 +1,12 @@
 """Running a campaign: each pass simulated over the campaign's road, recorded, identified.
 
-A pass is one `simulate` of the vehicle over the bridge (its stiffness at the pass's
-temperature) at the pass's speed, through the sensor (its noise from the pass's own seed),
-then `identify` of the record on the bridge near the bridge's frequencies at the pass's
-temperature. Passes whose conditions coincide (a fixed speed, no temperature law) share
-one run and one sensor filtering, their noise drawn apart, and are identified together
+A pass is one `simulate` of its vehicle (or of two, for the "pair" method) over the
+bridge (its stiffness at the pass's temperature) at the pass's speed, through the sensor
+(its noise from the pass's own seed), the method's record made from it (the body, the
+contact point or the pair residual, on the bridge: `driveby.analysis.methods`), then
+`identify` near the bridge's frequencies at the pass's temperature. Passes whose
+conditions coincide (the same logged speed and temperature, vehicle, method) share one
+run and one sensor filtering, their noise drawn apart, and are identified together
 (`identify_batch`).
 """
 
