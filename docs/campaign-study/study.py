@@ -7,14 +7,15 @@ one road every pass drives over, from a 10 m approach), speeds N(v0, 0.1 v0) log
 0.25 m/s, v0 = 10 m/s, a 200 Hz sensor with 0.01 m/s^2 rms noise, with and without a
 temperature law (E falling 0.3 % per deg C, seasons N(15, 8) deg C logged at 2 deg C). The
 damage: a 10 %-of-span zone at midspan losing a fraction of its EI. Each pass's record:
-the vehicle's body ("single") or the residual of two such vehicles 3 m apart ("pair").
+the vehicle's body ("single") or the residual of two such vehicles 3 m apart, gap
+between them ("pair").
 For each case, `detection_curve` over REPEATS campaign pairs: P(detect) at 5 % false
 alarms for each severity and pass count, and the minimum detectable damage (P >= 0.9).
 Prints markdown:
 
-    python docs/campaign-study/study.py [REPEATS] [BRIDGE]
+    python docs/campaign-study/study.py [REPEATS] [BRIDGE] [VEHICLE]
 
-(BRIDGE: 0 or 1, one of the two bridges only: two processes share the work.)
+(BRIDGE, VEHICLE: 0 or 1, one of the two only: processes share the work.)
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ SEVERITIES = [0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5]
 PASSES = [3, 10, 30, 100]
 
 
-def main(repeats: int = 50, only: int | None = None) -> None:
+def main(repeats: int = 50, only: int | None = None, vehicle_only: int | None = None) -> None:
     warnings.simplefilter("ignore")
     bridges = {"paper 30 m": db.presets.paper_bridge(), "VBI-2D 25 m": db.presets.v01_bridge(20)}
     vehicles = {"Case 1 sprung mass": db.presets.case1_vehicle(),
@@ -44,7 +45,9 @@ def main(repeats: int = 50, only: int | None = None) -> None:
         if only is not None and k != only:
             continue
         zone = StiffnessLoss(bridge.length / 2, 0.1 * bridge.length, 0.5)
-        for vname, vehicle in vehicles.items():
+        for m, (vname, vehicle) in enumerate(vehicles.items()):
+            if vehicle_only is not None and m != vehicle_only:
+                continue
             for cls in ("A", "B", "C"):
                 road = db.RoadProfile.iso8608(cls, seed=1, convention="iso", reading="standard")
                 for method, temp in ((m, tl) for m in ("single", "pair") for tl in (None, law)):
@@ -52,7 +55,7 @@ def main(repeats: int = 50, only: int | None = None) -> None:
                                  sensor=db.Sensor(200.0, noise_rms=0.01), temperature=temp,
                                  options={"start": "approach", "approach_length": 10.0},
                                  speed_step=0.25, temperature_step=2.0, method=method,
-                                 spacing=3.0)
+                                 spacing=vehicle.length + 3.0)
                     t0 = time.perf_counter()
                     curve = detection_curve(
                         c, lambda s, b=bridge, z=zone: damaged(b, StiffnessLoss(
@@ -66,4 +69,5 @@ def main(repeats: int = 50, only: int | None = None) -> None:
 
 if __name__ == "__main__":
     main(int(sys.argv[1]) if len(sys.argv) > 1 else 50,
-         int(sys.argv[2]) if len(sys.argv) > 2 else None)
+         int(sys.argv[2]) if len(sys.argv) > 2 else None,
+         int(sys.argv[3]) if len(sys.argv) > 3 else None)

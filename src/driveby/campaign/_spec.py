@@ -221,3 +221,8 @@ class Campaign:
         choice("method", self.method, [m.name for m in methods()])
         if self.method == "pair":
             positive("spacing", self.spacing)
+            fleet = self.vehicle.vehicles if isinstance(self.vehicle, Fleet) else (self.vehicle,)
+            longest = max(float(getattr(v, "length", 0.0)) for v in fleet)
+            if self.spacing <= longest:
+                raise InputError(f"`spacing` {self.spacing:g} m must exceed the longest "
+                                 f"vehicle's length {longest:g} m (the pair would overlap).")
