@@ -330,6 +330,6 @@ def test_a_campaign_by_pairs_sees_the_bridge_where_single_passes_see_the_road():
         replace(base, method="svd")
     with pytest.raises(db.InputError, match="`spacing` must be > 0"):
         replace(base, method="pair")
-    with pytest.raises(db.InputError, match="must exceed the longest vehicle's length 5.85 m"):
+    with pytest.raises(db.InputError, match=r"must exceed the longest vehicle's length 5\.85 m"):
         replace(base, vehicle=db.Truck.preset("example-rigid-3axle-26t"), method="pair",
                 spacing=3.0)

@@ -364,13 +364,13 @@ def test_the_searches_helpers_against_their_direct_forms():
     # sections paired by conjugates against scipy's "sos" (same response to round-off)
     from scipy.signal import butter, sosfreqz
 
-    from driveby.analysis._modal_state import _basis, _lowpass_sos
+    from driveby.analysis._carrier import lowpass_sos, sines
 
     x = np.linspace(0.0, L, 997)
     ks = np.array([1, 2, 3, 5, 8, 13])
-    assert np.allclose(_basis(x, L, ks), np.sin(np.outer(x, ks) * np.pi / L), atol=1e-12)
+    assert np.allclose(sines(x, L, ks), np.sin(np.outer(x, ks) * np.pi / L), atol=1e-12)
     for wn in (0.002, 0.05, 0.5):
-        _, ours = sosfreqz(_lowpass_sos(8, wn), 2048)
+        _, ours = sosfreqz(lowpass_sos(8, wn), 2048)
         _, theirs = sosfreqz(butter(8, wn, output="sos"), 2048)
         assert np.max(np.abs(ours - theirs)) < 1e-9
 

@@ -44,11 +44,21 @@ predicts it).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from ..validation import InputError, finite_array, positive, positive_int, uniform_step
+from ._carrier import (
+    band_fits,
+    band_profile,
+    bandpass,
+    carrier_frequency,
+    fit,
+    for_modes,
+    grid_minimum,
+    search_band,
+    sines,
+)
 
 __all__ = ["DampingEstimate", "ModeShapes", "damping_ratios", "mac", "mode_shapes"]
 
@@ -213,253 +223,6 @@ def _frequencies(frequencies) -> np.ndarray:
     return f
 
 
-def _basis(x, length, ks):
-    """The (n, K) sines sin(k pi x / L) at the positions x for the integers k of ``ks``,
-    by the recurrence sin((k + 1) u) = 2 cos u sin(k u) - sin((k - 1) u) (stable: |2 cos u|
-    <= 2; a multiply-add a value, where np.sin costs ~20 times as much)."""
-    ks = np.asarray(ks, dtype=int)
-    u = np.pi * np.asarray(x, dtype=float) / length
-    top = int(ks.max())
-    out = np.empty((u.size, top + 1))
-    out[:, 0] = 0.0
-    out[:, 1] = np.sin(u)
-    two_c = 2.0 * np.cos(u)
-    for k in range(1, top):
-        np.subtract(two_c * out[:, k], out[:, k - 1], out=out[:, k + 1])
-    return out[:, ks]
-
-
-def _fit(t, a, basis, f, sigma=0.0, drift=None):
-    """Least squares of a on B_k(x(t)) e^(-sigma t) (cos, sin)(2 pi f t), ``basis`` the
-    (nt, K) B_k along the record: the complex coefficients z_k (A(x) = sum z_k B_k(x):
-    a ~ Re(A e^(-sigma t) e^(-i w t))) and the residual sum of squares (normal equations:
-    2K unknowns, K a handful)."""
-    phase = 2 * np.pi * f * t if drift is None else 2 * np.pi * f * t + drift
-    b = basis * np.exp(-sigma * (t - t.min()))[:, None] if sigma else basis
-    design = np.hstack([b * np.cos(phase)[:, None], b * np.sin(phase)[:, None]])
-    gram = design.T @ design
-    rhs = design.T @ a
-    coef = np.linalg.solve(gram, rhs)
-    rss = float(a @ a - rhs @ coef)
-    n = basis.shape[1]
-    return coef[:n] + 1j * coef[n:], max(rss, 0.0)
-
-
-def _unpack(k: int) -> np.ndarray:
-    """The (k, k) index of each entry of a symmetric matrix in its upper triangle's values
-    (``np.triu_indices(k)`` order): ``upper[..., _unpack(k)]`` is the full matrix."""
-    iu = np.triu_indices(k)
-    out = np.empty((k, k), dtype=int)
-    out[iu] = np.arange(iu[0].size)
-    out[(iu[1], iu[0])] = out[iu]
-    return out
-
-
-def _bandpass(t, a, f, half_width):
-    from scipy.signal import butter, sosfiltfilt
-
-    fs = 1.0 / (t[1] - t[0])
-    lo, hi = max(f - half_width, 1e-3), min(f + half_width, 0.45 * fs)
-    sos = butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
-    return sosfiltfilt(sos, a)
-
-
-def _standing(z, length, ks) -> np.ndarray:
-    """s1^2 - s2^2 of [Re A(x), Im A(x)] along the bridge (s1, s2 its singular values), for
-    each row of amplitudes ``z`` (n, K): the in-phase energy of a standing shape (s2 = 0 for
-    one phase; a carrier at the wrong frequency drifts in phase). With P = sum Re^2,
-    Q = sum Im^2 and R = sum Re Im, s1^2 - s2^2 = sqrt((P - Q)^2 + 4 R^2)."""
-    amp = np.atleast_2d(z) @ _basis(np.linspace(0.0, length, 65), length, ks).T
-    p = np.sum(amp.real ** 2, axis=1)
-    q = np.sum(amp.imag ** 2, axis=1)
-    r = np.sum(amp.real * amp.imag, axis=1)
-    return np.sqrt((p - q) ** 2 + 4 * r * r)
-
-
-def _lowpass_sos(order: int, wn: float) -> np.ndarray:
-    """The digital Butterworth low-pass of even ``order`` and cutoff ``wn`` (a fraction of
-    the Nyquist frequency) in second-order sections: scipy's poles and gain (``butter``'s
-    "zpk", 0.1 ms), paired here by conjugates, every zero at z = -1 (``output="sos"`` spends
-    ten times as long pairing general zeros and poles)."""
-    from scipy.signal import butter
-
-    _, poles, gain = butter(order, wn, output="zpk")
-    upper = poles[poles.imag > 0]  # one of each conjugate pair
-    sos = np.zeros((upper.size, 6))
-    sos[:, :3] = (1.0, 2.0, 1.0)  # (1 + z^-1)^2
-    sos[:, 3] = 1.0
-    sos[:, 4] = -2.0 * upper.real
-    sos[:, 5] = np.abs(upper) ** 2
-    sos[0, :3] *= gain
-    return sos
-
-
-def _padding(wn: float) -> int:
-    """Samples of padding each side for a zero-phase Butterworth low-pass of cutoff ``wn``
-    (cycles a sample): four periods of the cutoff, by which its transient has died out;
-    scipy's default (27 samples for 8th order) is a fraction of one period at a low cutoff.
-    The padding is the record's mirror image ("even"): scipy's default odd extension
-    2 x[0] - x(-t) carries the constant 2 x[0] into the pad, which a low-pass keeps; on a
-    heterodyned noisy record that one sample's broadband noise makes an edge transient of
-    ~40 times the in-band noise power (measured) and widens the damping intervals ~3.6
-    times."""
-    return int(np.ceil(4.0 / wn))
-
-
-def _segments(t) -> list[np.ndarray]:
-    """The indices of each uniform run of samples in ``t`` (one per sensor of a stacked
-    record)."""
-    dt = t[1] - t[0]
-    breaks = np.flatnonzero(~np.isclose(np.diff(t), dt, rtol=1e-6, atol=0.0)) + 1
-    return np.split(np.arange(t.size), breaks)
-
-
-def _lowpassed(t, a, x, drifts, f_top):
-    """The record low-passed (8th-order Butterworth, forward and backward: no phase shift)
-    and kept every q-th sample, q the largest with 8 samples a period of ``f_top`` (Hz: the
-    highest carrier and its sidebands), each sensor's run on its own: what the fits use
-    (they cost O(samples); a 2 kHz record of modes below 40 Hz needs ~320 Hz). Unchanged
-    where q < 2. ``drifts`` as `_drifts` gives them, kept at the same samples."""
-    dt = t[1] - t[0]
-    q = int(np.floor(1.0 / (8.0 * f_top * dt)))
-    runs = _segments(t)
-    if q < 2 or min(r.size for r in runs) < 64 * q:
-        return t, a, x, drifts
-    from scipy.signal import sosfiltfilt
-
-    sos = _lowpass_sos(8, 0.8 / q)  # 0.8 of the reduced Nyquist frequency
-    keep = [r[::q] for r in runs]
-    pad = _padding(0.4 / (q * dt))
-    a_low = np.concatenate([sosfiltfilt(sos, a[r], padtype="even",
-                                        padlen=min(pad, r.size - 1))[::q] for r in runs])
-    k = np.concatenate(keep)
-    return t[k], a_low, x[k], [(None if d is None else d[k], m) for d, m in drifts]
-
-
-def _for_modes(t, a, x, drifts, f_in, k_top, duration):
-    """`_lowpassed` for the modes of ``f_in`` (Hz; or the carriers' means of ``drifts``):
-    above the highest carrier's search span and its sidebands (k_top sines), 10 % more."""
-    top = max(f if m is None else m for f, (_, m) in zip(f_in, drifts, strict=True))
-    return _lowpassed(t, a, x, drifts,
-                      1.1 * top + _span(top, duration) + 2.0 * (k_top + 1) / duration)
-
-
-class _Band(NamedTuple):
-    """A record brought to baseband about f0 for the searches (`_baseband`)."""
-
-    t: np.ndarray  # (nb,) sample times (s)
-    y: np.ndarray  # (nb,) complex baseband record (m/s^2)
-    x: np.ndarray  # (nb,) positions (m)
-    f0: float  # the heterodyne's frequency (Hz)
-    independent: float  # the fraction of the samples that are independent (the filter)
-
-
-def _baseband(t, a, x, drift, f0, half) -> _Band:
-    """The record about f0 (Hz) for the searches: y = a e^(i phi0), phi0 = 2 pi f0 t + drift,
-    low-passed (8th-order Butterworth, forward and backward: no phase shift) at 1.5 ``half``
-    (Hz: the searched span and the carrier's sidebands) and kept every q-th sample, q the
-    largest with the filter's cutoff below 0.8 of the reduced Nyquist frequency. The
-    component A(x) e^(-i w t) / 2 + conj is then A(x) e^(-i (w - w0) t) / 2, the image at
-    w + w0 filtered out: the searches' least squares on it cost O(samples) per trial, and
-    a 2 kHz record of a 4 Hz mode keeps ~4 samples a second. Each uniform run of samples
-    (one sensor's) is filtered on its own."""
-    from scipy.signal import sosfiltfilt
-
-    dt = t[1] - t[0]
-    cut = 1.5 * half
-    q = max(int(np.floor(1.0 / (8.0 * cut * dt))), 1)  # 8 cut a second: 4 times the band
-    wn = min(2.0 * cut * dt, 0.9)  # the cutoff, as a fraction of the record's Nyquist
-    sos = _lowpass_sos(8, wn)
-    phase = 2 * np.pi * f0 * t + (0.0 if drift is None else drift)
-    y = a * np.exp(1j * phase)
-    ts, ys, xs = [], [], []
-    for seg in _segments(t):
-        ys_seg = y[seg]
-        if seg.size > 3 * (2 * sos.shape[0] + 1):
-            ys_seg = sosfiltfilt(sos, ys_seg, padtype="even",
-                                 padlen=min(_padding(cut * dt), seg.size - 1))
-        keep = slice(0, None, q)
-        ts.append(t[seg][keep])
-        ys.append(ys_seg[keep])
-        xs.append(x[seg][keep])
-    return _Band(np.concatenate(ts), np.concatenate(ys), np.concatenate(xs), float(f0),
-                 min(1.0, 2.0 * cut * dt * q))
-
-
-def _band_fits(band: _Band, basis, grid, sigma=0.0):
-    """The amplitudes z (n_f, K) of A(x) = sum z_k B_k(x) at every frequency of ``grid``
-    (Hz), on the baseband record: least squares of y on B_k e^(-sigma tau) e^(-i dw t) / 2
-    (dw = 2 pi (f - f0), tau = t - t0), whose Gram matrix (1/4) sum B_i B_j e^(-2 sigma tau)
-    is real and the same at every frequency; and the residual sums of squares (n_f,)."""
-    w = np.exp(-sigma * (band.t - band.t.min())) if sigma else np.ones(band.t.size)
-    b = basis * w[:, None]
-    gram = 0.25 * (b.T @ b)
-    carriers = np.exp(2j * np.pi * np.outer(np.asarray(grid) - band.f0, band.t))  # (n_f, nb)
-    rhs = 0.5 * (carriers * band.y) @ b  # (n_f, K)
-    z = np.linalg.solve(gram, rhs.T).T
-    rss = float(np.vdot(band.y, band.y).real) - np.einsum("ij,ij->i", rhs.conj(), z).real
-    return z, np.maximum(rss, 0.0)
-
-
-def _band_profile(band: _Band, basis, f, sigmas):
-    """The residual sums of squares of `_band_fits` at one frequency f (Hz) and every decay
-    rate of ``sigmas`` (1/s), all at once: the Gram matrices are one product of the squared
-    decays with the products of the basis' columns, the right-hand sides another."""
-    k = basis.shape[1]
-    iu = np.triu_indices(k)
-    pairs = basis[:, iu[0]] * basis[:, iu[1]]  # (nb, K (K + 1) / 2)
-    yb = (band.y * np.exp(2j * np.pi * (f - band.f0) * band.t))[:, None] * basis  # (nb, K)
-    decay = np.exp(-np.outer(sigmas, band.t - band.t.min()))  # (n_s, nb)
-    grams = 0.25 * ((decay * decay) @ pairs)[:, _unpack(k)]  # (n_s, K, K)
-    rhs = 0.5 * (decay @ yb)  # (n_s, K)
-    z = np.linalg.solve(grams, rhs[..., None])[..., 0]
-    rss = float(np.vdot(band.y, band.y).real) - np.einsum("ij,ij->i", rhs.conj(), z).real
-    return np.maximum(rss, 0.0)
-
-
-def _carrier(band: _Band, length, ks, duration) -> float:
-    """The carrier frequency near the band's f0 (Hz): the one whose fitted amplitude is most
-    a standing shape (the largest in-phase energy s1^2 - s2^2, `_standing`; the residual
-    alone barely moves where other components dominate the record), searched over
-    +-max(5 %, 3/T) on a grid of 0.5/T (the score's main lobe is ~2/T wide: four points in
-    it), then on a grid of 0.1/T over +-1/T about the best point (within the span), then a
-    parabola through the best three."""
-    f0 = band.f0
-    span = _span(f0, duration)
-    basis = _basis(band.x, length, ks)
-    coarse = np.arange(f0 - span, f0 + span + 1e-12, 0.5 / duration)
-    best = coarse[int(np.argmax(_standing(_band_fits(band, basis, coarse)[0], length, ks)))]
-    lo, hi = max(best - 1.0 / duration, f0 - span), min(best + 1.0 / duration, f0 + span)
-    fine = np.arange(lo, hi + 1e-12, 0.1 / duration)
-    score = _standing(_band_fits(band, basis, fine)[0], length, ks)
-    return _grid_minimum(fine, -score)[0]
-
-
-def _span(f0, duration) -> float:
-    """The carrier's search span about f0 (Hz): +-5 %, at least 3/T."""
-    return max(0.05 * f0, 3.0 / duration)
-
-
-def _search_band(t, a, x, drift, f0, k_max, duration) -> _Band:
-    """The baseband record for the searches about f0 (Hz): its band holds the searched
-    span, the refinement's 1/T and the carrier's sidebands up to the basis' k_max / (2 T)
-    (sin(k pi x / L) along a crossing of T seconds), with half as much again."""
-    return _baseband(t, a, x, drift, f0,
-                     _span(f0, duration) + (1.0 + 0.75 * (k_max + 1)) / duration)
-
-
-def _grid_minimum(grid, y) -> tuple[float, int]:
-    """The minimum of y on a uniform grid, refined by a parabola through the best three
-    points (the grid point at an end or where y is not convex there), and its index."""
-    i = int(np.argmin(y))
-    if 0 < i < grid.size - 1:
-        y0, y1, y2 = y[i - 1], y[i], y[i + 1]
-        den = y0 - 2 * y1 + y2
-        if den > 0:
-            return float(grid[i] + 0.5 * (y0 - y2) / den * (grid[1] - grid[0])), i
-    return float(grid[i]), i
-
-
 def _stfdd(t, a, x, length, f_c, carrier_row, ks, grid, cycles):
     """The `"stfdd"` shape at ``grid`` (module docstring) from (n_sensors, nt) records ``a``
     at positions ``x`` (m), the carrier f_c (Hz; ``carrier_row``, (nt,) Hz or None, its
@@ -486,7 +249,7 @@ def _stfdd(t, a, x, length, f_c, carrier_row, ks, grid, cycles):
             continue
         u = c / np.sqrt(energy)  # the first singular vector of c c^H
         u = (u * np.exp(-1j * np.angle(u[np.argmax(np.abs(u))]))).real
-        b = _basis(xs[on].mean(axis=1), length, ks)  # (n_on, K): at the segment's centre
+        b = sines(xs[on].mean(axis=1), length, ks)  # (n_on, K): at the segment's centre
         w = np.sqrt(energy)
         for i in range(u.size):
             for j in range(i + 1, u.size):
@@ -497,7 +260,7 @@ def _stfdd(t, a, x, length, f_c, carrier_row, ks, grid, cycles):
     m = np.array(rows)
     _, s, vt = np.linalg.svd(m / np.max(np.abs(m)), full_matrices=False)
     quality = 1.0 - s[-1] / s[-2] if s.size > 1 and s[-2] > 0 else 0.0
-    return _basis(grid, length, ks) @ vt[-1], float(quality)
+    return sines(grid, length, ks) @ vt[-1], float(quality)
 
 
 def _signed(shape):
@@ -632,7 +395,7 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
     # there, 0.96 on the record as given)
     full = (t, a, x, drifts)
     # the rest on the record low-passed above the highest carrier and its sidebands
-    t, a, x, drifts = _for_modes(t, a, x, drifts, f_in, k_top, duration)
+    t, a, x, drifts = for_modes(t, a, x, drifts, f_in, k_top, duration)
     shapes, envelopes, phases, found, quality = [], [], [], [], []
     for n, f0 in enumerate(f_in, start=1):
         k_max = positive_int("n_basis", n_basis) if n_basis is not None else n + 3
@@ -645,8 +408,8 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
         if known is not None:
             f_c = float(known[n - 1])
         else:
-            band = _search_band(t, a, x, drift, centre, k_max, duration)
-            f_c = _carrier(band, length, ks, duration)
+            band = search_band(t, a, x, drift, centre, k_max, duration)
+            f_c = carrier_frequency(band, length, ks, duration)
         sigma = float(xi[n - 1]) * 2 * np.pi * f_c  # the free vibration's decay rate (1/s)
         if method == "stfdd":  # ratios at one instant: no amplitude, no decay, no phase
             row = None if carrier is None else np.asarray(carrier, dtype=float)[n - 1]
@@ -662,14 +425,14 @@ def mode_shapes(time, acceleration, speed, bridge_length, frequencies, *, positi
             quality.append(max(0.0, min(1.0, q)))
             continue
         if method == "demodulation":  # the least squares itself: no band-pass transients
-            z, _ = _fit(t, a, _basis(x, length, ks), f_c, sigma=sigma, drift=drift)
-            amp = _basis(grid, length, ks) @ z
+            z, _ = fit(t, a, sines(x, length, ks), f_c, sigma=sigma, drift=drift)
+            amp = sines(grid, length, ks) @ z
         else:
             from scipy.signal import hilbert
 
             tf, af, xf, df = full
             drift_f = df[n - 1][0]
-            passed = _bandpass(tf, af, f_c, half)
+            passed = bandpass(tf, af, f_c, half)
             phase = 2 * np.pi * f_c * tf + (0.0 if drift_f is None else drift_f)
             zt = np.conj(hilbert(passed) * np.exp(-1j * phase))  # the complex envelope
             zt = zt * np.exp(sigma * (tf - tf.min()))  # the decay undone
@@ -736,7 +499,7 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
     floor = positive("noise_floor", noise_floor)
     duration = t.max() - t.min()
     # the searches on the record low-passed above the highest carrier and its sidebands
-    t, a, x, drifts = _for_modes(t, a, x, drifts, f_in, f_in.size + 3, duration)
+    t, a, x, drifts = for_modes(t, a, x, drifts, f_in, f_in.size + 3, duration)
     out = np.full(f_in.size, np.nan)
     low, high = out.copy(), out.copy()
     found = np.zeros(f_in.size)
@@ -747,12 +510,12 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         full = np.arange(1, n + 4, dtype=float)
         drift, mean = drifts[i]
         centre = f0 if mean is None else mean
-        # the searches on the baseband record (`_baseband`)
-        band = _search_band(t, a, x, drift, centre, full.size, duration)
-        f_c = _carrier(band, length, full, duration)
+        # the searches on the baseband record (`baseband`)
+        band = search_band(t, a, x, drift, centre, full.size, duration)
+        f_c = carrier_frequency(band, length, full, duration)
         found[i] = f_c
         # the mode's parity about midspan, from its shape: symmetric (odd k) or not
-        z = _band_fits(band, _basis(band.x, length, full), [f_c])[0][0]
+        z = band_fits(band, sines(band.x, length, full), [f_c])[0][0]
         odd = float(np.sum(np.abs(z[0::2]) ** 2)) >= float(np.sum(np.abs(z[1::2]) ** 2))
         ks = np.arange(1 if odd else 2, 4 * m + 1, 2, dtype=float)[:m]
         w = 2 * np.pi * f_c
@@ -760,8 +523,8 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         # amplitude falls to 1e-6 over the record
         top = np.log(1e6) / duration
         sig = np.linspace(-0.1 * top, top, 331)
-        rss = _band_profile(band, _basis(band.x, length, ks), f_c, sig)
-        best, j = _grid_minimum(sig, rss)
+        rss = band_profile(band, sines(band.x, length, ks), f_c, sig)
+        best, j = grid_minimum(sig, rss)
         if np.exp(-best * duration) < floor:
             reasons.append(f"mode {n}: the free vibration decays below {floor:g} of its "
                            f"initial amplitude before the vehicle leaves (sigma = {best:.3g} "
