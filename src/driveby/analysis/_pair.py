@@ -249,7 +249,6 @@ def subtract_pair(result, rear: int = 0, front: int = 1, *, response: str = "bod
     >>> pair.acceleration.shape == pair.time.shape
     True
     """
-    from ._contact_point import contact_point_acceleration
 
     for i in (rear, front):
         result._check_vehicle(i)
@@ -263,14 +262,8 @@ def subtract_pair(result, rear: int = 0, front: int = 1, *, response: str = "bod
                       "cancel.", PairWarning, stacklevel=2)
     if response not in ("body", "contact"):
         raise InputError(f"`response` must be 'body' or 'contact', got {response!r}.")
-    records = []
-    for i in (rear, front):
-        acc = result.vehicle_acceleration[i]
-        if response == "contact":
-            veh = result.vehicles[i]
-            axle = result.vehicle(i).acceleration[-1] if veh.n_dof > 1 else None
-            acc = contact_point_acceleration(result.time, acc, veh, axle_acceleration=axle)
-        records.append((result.time, result.front_contact_x[i], acc))
+    records = [(result.time, result.front_contact_x[i], _response(result, i, response))
+               for i in (rear, front)]
     window = (0.0, result.bridge.length) if on_bridge else None
     pair = subtract_records(*records[0], *records[1], window=window)
     if not result.rigid_bridge:
@@ -336,18 +329,10 @@ def connected_residuals(result, *, response: str = "contact", n_modes: int = 3,
     n = len(result.vehicles)
     if n < 3:
         raise InputError(f"connected residuals need three or more vehicles, got {n}.")
-    from ._contact_point import contact_point_acceleration
 
     if response not in ("body", "contact"):
         raise InputError(f"`response` must be 'body' or 'contact', got {response!r}.")
-    records = []
-    for i in range(n):
-        acc = result.vehicle_acceleration[i]
-        if response == "contact":
-            veh = result.vehicles[i]
-            axle = result.vehicle(i).acceleration[-1] if veh.n_dof > 1 else None
-            acc = contact_point_acceleration(result.time, acc, veh, axle_acceleration=axle)
-        records.append(acc)
+    records = [_response(result, i, response) for i in range(n)]
     out = residual_sensors(result.time, np.array(result.front_contact_x), np.array(records),
                            result.bridge.length, spacing_tolerance=spacing_tolerance)
     if not result.rigid_bridge:
@@ -415,6 +400,19 @@ def residual_sensors(time, positions, accelerations, bridge_length, *,
         raise InputError(f"the residuals of {n} vehicles {gaps[0]:.3g} m apart are on the "
                          f"bridge together at {int(keep.sum())} instants (at least 16).")
     return ConnectedResiduals(t[keep], pos[:, keep], acc[:, keep], float(np.mean(gaps)))
+
+
+def _response(result, i: int, response: str) -> np.ndarray:
+    """Vehicle i's body acceleration of a run, or its contact-point response recovered
+    from it (``response`` "contact"; the axle's record where the vehicle has one)."""
+    from ._contact_point import contact_point_acceleration
+
+    acc = result.vehicle_acceleration[i]
+    if response == "contact":
+        veh = result.vehicles[i]
+        axle = result.vehicle(i).acceleration[-1] if veh.n_dof > 1 else None
+        acc = contact_point_acceleration(result.time, acc, veh, axle_acceleration=axle)
+    return acc
 
 
 def _warn_near_nulls(result, spacing: float, n_modes: int, what: str) -> None:

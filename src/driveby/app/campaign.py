@@ -125,7 +125,6 @@ def load_campaign(path) -> CampaignFile:
         raise InputError("[motion] speed/acceleration: a campaign draws its speeds "
                          "([campaign] speed_mean, speed_sd).")
     options = run_options_from_tables(motion, solver)
-    options = {k: v for k, v in options.items() if v not in (None, False)}
     s = table("sensor")
     if "sampling_rate" not in s:
         raise InputError("[sensor] sampling_rate: a campaign needs its instrument (the passes "
