@@ -10,7 +10,7 @@ from ._detect import (
     minimum_detectable_damage,
 )
 from ._run import CampaignResult, run_campaign, run_campaigns
-from ._spec import Campaign, Distribution, Fleet, Temperature
+from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic
 
 __all__ = [
     "Campaign",
@@ -21,6 +21,7 @@ __all__ = [
     "Distribution",
     "Fleet",
     "Temperature",
+    "Traffic",
     "detect",
     "detection_curve",
     "detection_rate",

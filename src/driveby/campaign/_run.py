@@ -7,7 +7,8 @@ contact point or the pair residual, on the bridge: `driveby.analysis.methods`), 
 `identify` near the bridge's frequencies at the pass's temperature. Passes whose
 conditions coincide (the same logged speed and temperature, vehicle, method) share one
 run and one sensor filtering, their noise drawn apart, and are identified together
-(`identify_batch`).
+(`identify_batch`). With background traffic (`Traffic`, drawn per pass) every pass is
+its own run.
 """
 
 from __future__ import annotations
@@ -120,14 +121,16 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
         for i in range(p.n):
             key = (id(c.bridge), id(p.vehicles[i]), id(c.road), id(c.sensor),
                    repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
-                   c.n_modes, c.method, float(c.spacing))
+                   c.n_modes, c.method, float(c.spacing),
+                   id(p.traffic[i]) if p.traffic[i] else None)
             groups.setdefault(key, []).append((j, i))
     for key, members in groups.items():  # one run each, its passes' noise apart
         first = plans[members[0][0]]
         c, vehicle = first.campaign, first.vehicles[members[0][1]]
         speed, factor = key[5], key[6]
         if key not in cache:
-            cache[key] = _run(c, vehicle, speed, factor, c.n_modes, cache)
+            traffic = first.traffic[members[0][1]]
+            cache[key] = (*_run(c, vehicle, speed, factor, c.n_modes, cache, traffic), traffic)
         t, a, x, fb = cache[key][:4]
         fv = float(vehicle.frequencies()[0])
         method = _method(c.method)
@@ -158,6 +161,7 @@ class _Plan:
     noise_seeds: np.ndarray
     vehicle_index: np.ndarray
     vehicles: tuple
+    traffic: tuple
 
     @property
     def n(self) -> int:
@@ -165,8 +169,8 @@ class _Plan:
 
 
 def _plan(campaign: Campaign, rng: np.random.Generator) -> _Plan:
-    """Draw a campaign's passes (in this order: speeds, temperatures, noise seeds, then
-    the fleet's vehicles)."""
+    """Draw a campaign's passes (in this order: speeds, temperatures, noise seeds, the
+    fleet's vehicles, then each pass's traffic)."""
     n = campaign.n_passes
     speeds = _logged(campaign.speed.draw(rng, n), campaign.speed_step)
     if np.any(speeds <= 0):
@@ -179,8 +183,18 @@ def _plan(campaign: Campaign, rng: np.random.Generator) -> _Plan:
     seeds = rng.integers(0, 2**63 - 1, n)
     fleet = campaign.vehicle if isinstance(campaign.vehicle, Fleet) else Fleet((campaign.vehicle,))
     index = fleet.draw(rng, n)
-    return _Plan(campaign, speeds, temps, factors, seeds, index,
-                 tuple(fleet.vehicles[j] for j in index))
+    vehicles = tuple(fleet.vehicles[j] for j in index)
+    traffic: tuple = ((),) * n
+    if campaign.traffic is not None:
+        extra = campaign.options.get("approach_length", 0.0) + campaign.options.get(
+            "exit_length", 0.0) + campaign.spacing
+        traffic = tuple(
+            campaign.traffic.draw(np.random.default_rng(s), (campaign.bridge.length + extra
+                                                             + v.length) / speed,
+                                  campaign.bridge.length)
+            for s, v, speed in zip(rng.integers(0, 2**63 - 1, n), vehicles, speeds,
+                                   strict=True))
+    return _Plan(campaign, speeds, temps, factors, seeds, index, vehicles, traffic)
 
 
 def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
@@ -213,7 +227,7 @@ def _record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tuple:
 
 
 def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
-         cache: dict) -> tuple:
+         cache: dict, traffic: tuple = ()) -> tuple:
     """One pass's run: (time, the vehicles' records through the sensor without its noise
     (one row per vehicle: the pair's two for the "pair" method), their front-contact
     positions, the bridge's frequencies at ``factor``), and the objects the cache's key
@@ -226,8 +240,10 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
         res = simulate(bridge, vehicles, speed, offsets=offsets, road=campaign.road,
-                       **campaign.options)
-    t, a, x = res.time, np.asarray(res.vehicle_acceleration), np.asarray(res.front_contact_x)
+                       traffic=traffic, **campaign.options)
+    n = res.n_convoy  # the instrumented vehicles' rows (the traffic's follow)
+    t = res.time
+    a, x = np.asarray(res.vehicle_acceleration)[:n], np.asarray(res.front_contact_x)[:n]
     if campaign.sensor is not None:
         t2, a = campaign.sensor.sample(t, a)
         x = np.stack([np.interp(t2, t, row) for row in x])

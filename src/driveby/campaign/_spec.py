@@ -14,7 +14,7 @@ import numpy as np
 
 from ..validation import InputError, choice, non_negative, positive, positive_int, real
 
-__all__ = ["Campaign", "Distribution", "Fleet", "Temperature"]
+__all__ = ["Campaign", "Distribution", "Fleet", "Temperature", "Traffic"]
 
 #: The distributions a pass's conditions are drawn from.
 KINDS = ("fixed", "normal", "uniform")
@@ -152,6 +152,111 @@ class Fleet:
         return rng.choice(len(self.vehicles), size=n, p=p)
 
 
+@dataclass(frozen=True, eq=False)
+class Traffic:
+    """Background traffic: other vehicles crossing during a pass, drawn per pass.
+
+    Each direction is a stream of ``flow / 2`` vehicles an hour (``opposite`` shares it
+    otherwise) arriving at its end of the bridge during the pass: headways are a minimum
+    (``spacing`` at the stream's mean speed) plus an exponential delay, the shifted
+    exponential of traffic engineering's free-flowing streams, which keeps the flow and
+    no two vehicles of a lane closer than ``spacing`` on arrival. Each vehicle is a sprung
+    mass (its mass and body frequency drawn, its damping ratio stated) at its own constant
+    speed. The bridge is clear of traffic and at rest at t = 0 (the run's start
+    convention); vehicles arriving after the run's end are not drawn. Vehicles of one
+    lane do not interact: a faster one may pass a slower one on the bridge.
+
+    Parameters
+    ----------
+    flow : float
+        Vehicles an hour, both directions together (>= 0).
+    mass : Distribution
+        Each vehicle's mass (kg; > 0 once drawn).
+    speed : Distribution
+        Each vehicle's speed (m/s; > 0 once drawn).
+    frequency : Distribution
+        Each vehicle's body frequency (Hz; > 0 once drawn); default 2 Hz (heavy vehicles'
+        body bounce is 1.5-3 Hz).
+    damping_ratio : float
+        The suspension's damping ratio (default 0.1).
+    opposite : float
+        The share of the flow in the opposite direction (0-1; default 0.5).
+    spacing : float
+        The least distance between two arrivals in one lane (m; default 10).
+    lane_road, opposite_road : RoadProfile, optional
+        The roads of the same-direction lane and of the opposite one; None: the
+        campaign's road (the instrumented vehicle's profile).
+    """
+
+    flow: float
+    mass: Distribution
+    speed: Distribution
+    frequency: Distribution = field(default_factory=lambda: Distribution.fixed(2.0, "frequency"))
+    damping_ratio: float = 0.1
+    opposite: float = 0.5
+    spacing: float = 10.0
+    lane_road: Any = None
+    opposite_road: Any = None
+
+    def __post_init__(self) -> None:
+        non_negative("traffic flow", self.flow)
+        for name in ("mass", "speed", "frequency"):
+            if not isinstance(getattr(self, name), Distribution):
+                raise InputError(f"traffic `{name}` must be a Distribution, got "
+                                 f"{type(getattr(self, name)).__name__}.")
+        non_negative("traffic damping_ratio", self.damping_ratio)
+        if not 0.0 <= real("traffic opposite", self.opposite) <= 1.0:
+            raise InputError(f"traffic `opposite` must be a share in [0, 1], got "
+                             f"{self.opposite!r}.")
+        positive("traffic spacing", self.spacing)
+        mean_speed = self._mean(self.speed)
+        if mean_speed <= 0:
+            raise InputError(f"traffic `speed` must have a positive mean, got {mean_speed:g} "
+                             "m/s.")
+        for share in (1.0 - self.opposite, self.opposite):
+            density = self.flow * share / 3600.0 / mean_speed  # vehicles per metre of lane
+            if density * self.spacing >= 1.0:
+                raise InputError(
+                    f"traffic `flow` {self.flow:g} vehicles/h is denser than the bridge can "
+                    f"hold: {density * 1000:.3g} vehicles/km in a lane at the mean speed "
+                    f"{mean_speed:g} m/s, where a `spacing` of {self.spacing:g} m holds at "
+                    f"most {1000 / self.spacing:.3g}.")
+
+    @staticmethod
+    def _mean(d: Distribution) -> float:
+        return float(d.a) if d.kind in ("fixed", "normal") else 0.5 * (d.a + d.b)
+
+    def draw(self, rng: np.random.Generator, duration: float, bridge_length: float) -> tuple:
+        """The vehicles arriving within ``duration`` (s) of t = 0, both directions (a tuple
+        of `driveby.model.TrafficVehicle`, the same-direction stream first)."""
+        from ..model import SprungMass, TrafficVehicle
+
+        out = []
+        mean_speed = self._mean(self.speed)
+        for direction, share, road in ((1, 1.0 - self.opposite, self.lane_road),
+                                       (-1, self.opposite, self.opposite_road)):
+            rate = self.flow * share / 3600.0  # vehicles/s
+            if rate <= 0:
+                continue
+            least = self.spacing / mean_speed
+            mean_delay = 1.0 / rate - least  # > 0: checked against the lane's capacity
+            t = 0.0
+            while True:
+                t += least + rng.exponential(mean_delay)
+                if t >= duration:
+                    break
+                m, v, f = (float(d.draw(rng, 1)[0]) for d in (self.mass, self.speed,
+                                                               self.frequency))
+                for value, name in ((m, "mass"), (v, "speed"), (f, "frequency")):
+                    if value <= 0:
+                        raise InputError(f"traffic `{name}` drew {value:.3g}: it must be > 0 "
+                                         "(narrow the distribution).")
+                k = m * (2 * np.pi * f) ** 2
+                c = 2 * self.damping_ratio * np.sqrt(k * m)
+                out.append(TrafficVehicle(SprungMass(m, k, c), t, v, direction, road))
+        return tuple(out)
+
+
 @dataclass(frozen=True)
 class Campaign:
     """Passes of one vehicle over one bridge and one road (the road does not change
@@ -187,6 +292,8 @@ class Campaign:
         two connected vehicles of the pass's model ``spacing`` apart).
     spacing : float
         The pair's spacing (m), for ``method="pair"``.
+    traffic : Traffic, optional
+        Background traffic, drawn per pass (then every pass is its own run).
     """
 
     bridge: Any
@@ -202,6 +309,7 @@ class Campaign:
     temperature_step: float | None = None
     method: str = "single"
     spacing: float = 0.0
+    traffic: Traffic | None = None
 
     def __post_init__(self) -> None:
         positive_int("n_passes", self.n_passes)
@@ -219,6 +327,9 @@ class Campaign:
         from ..analysis._methods import methods
 
         choice("method", self.method, [m.name for m in methods()])
+        if self.traffic is not None and not isinstance(self.traffic, Traffic):
+            raise InputError(f"`traffic` must be a Traffic or None, got "
+                             f"{type(self.traffic).__name__}.")
         if self.method == "pair":
             positive("spacing", self.spacing)
             fleet = self.vehicle.vehicles if isinstance(self.vehicle, Fleet) else (self.vehicle,)

@@ -17,12 +17,14 @@ from ._newmark import AVERAGE_ACCELERATION, Newmark
 from ._road import ISO_CLASSES, RoadProfile
 from ._run import RunOptions, Start
 from ._sensor import Sensor
+from ._traffic import TrafficVehicle
 from ._trucks import Axle, AxleGroup, Body, Hinge, Truck
 from ._vehicles import GRAVITY, Contacts, HalfCar, QuarterCar, SprungMass, Vehicle, convoy
 
 __all__ = ["AVERAGE_ACCELERATION", "GRAVITY", "ISO_CLASSES", "Axle", "AxleGroup", "Body", "Bridge",
            "ConstantAcceleration", "ConstantSpeed", "Contacts", "HalfCar", "Harmonics", "Hinge",
            "ModalResult", "Newmark", "QuarterCar", "RoadProfile", "RunOptions", "Sensor",
-           "SpeedHistory", "SpeedProfile", "SprungMass", "Start", "StiffnessLoss", "Truck",
+           "SpeedHistory", "SpeedProfile", "SprungMass", "Start", "StiffnessLoss", "TrafficVehicle",
+           "Truck",
            "Vehicle", "convoy", "damaged", "first_order_shift", "presets",
            "strain_energy_share", "vehicle_on_bridge"]

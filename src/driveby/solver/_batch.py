@@ -18,7 +18,8 @@ import numpy as np
 
 from ..model._kinematics import SpeedProfile
 from ..model._newmark import AVERAGE_ACCELERATION, Newmark
-from ..model._road import RoadProfile, derivatives_of_many
+from ..model._road import RoadProfile
+from ..model._traffic import TrafficVehicle
 from ..model._vehicles import GRAVITY, Vehicle, convoy
 from ..validation import InputError, positive_int
 from ._response import BatchResult
@@ -49,6 +50,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                    newmark: Newmark = AVERAGE_ACCELERATION, n_modes: int = 3,
                    keep: Sequence[str] = ("vehicle_acceleration",),
                    reduce: Callable[[BatchResult], Any] | None = None,
+                   traffic: TrafficVehicle | Sequence[TrafficVehicle] | None = None,
                    chunk_size: int = 128, threads: int | None = None,
                    memory_limit: float = DEFAULT_MEMORY_LIMIT,
                    time_limit: float = DEFAULT_TIME_LIMIT) -> BatchResult:
@@ -62,6 +64,9 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
         The realizations (at least one).
     start, approach_length, exit_length, dt, rigid_bridge, gravity, newmark, n_modes
         As for [simulate][driveby.simulate] (one [RunOptions][driveby.RunOptions]).
+    traffic
+        As for [simulate][driveby.simulate]: the same traffic on every road (its vehicles
+        on their lane roads, or on each realization's road where they have none).
     keep : sequence of {"vehicle_acceleration", "vehicle_displacement"}
         Arrays kept for all realizations ((n_roads, n_vehicles, nt) each); keep nothing and
         pass ``reduce`` to stream.
@@ -117,7 +122,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
     n_vehicles = len(convoy(vehicles))
     with single_threaded_blas():
         system = assemble(bridge, vehicles, speed, offsets, roads, options,
-                          kept=len(keep) * n_vehicles)
+                          kept=len(keep) * n_vehicles, traffic=traffic)
     if len(roads) == 1:  # one road: the single-road kernel (faster than a column of one)
         return _one_road(system, roads[0], keep, reduce)
     nt, nc = system.time.size, system.contact_vehicle.size
@@ -143,7 +148,7 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
     def evaluate(part: list[RoadProfile]) -> list:
         # the roads' local grids stacked (one chirp-z call per wavenumber grid), freed again
         # with each call: memory stays bounded
-        return derivatives_of_many(part, system.contact_x, orders)
+        return system.roads_under(part, orders)
 
     try:
         for lo in range(0, len(roads), chunk):

@@ -35,9 +35,9 @@ def _contact_outputs(m, nb, u, ud, udd, s, rr, rp, rpp, out_uc, out_vc, out_ac, 
     """Contact displacement, velocity, acceleration and force at step m."""
     nc = s.kc.size
     nv = s.att.shape[1]
-    v = s.vel[m]
-    a = s.acc[m]
     for j in range(nc):
+        v = s.vel[j, m]
+        a = s.acc[j, m]
         w = 0.0
         wd = 0.0
         wdd = 0.0
@@ -124,7 +124,6 @@ def integrate(s, rr, rp, rpp, u, ud, udd,
         _contact_outputs(0, nb, u, ud, udd, s, rr, rp, rpp, out_uc, out_vc, out_ac, out_f)
     for n in range(first, min(last, nt) - 1):
         m = n + 1
-        vs = s.vel[m]
         coupling(s, m, kappa, on, phi, ymat, pj, py, smat, piv)
         for i in range(ntot):
             hm[i] = a0 * u[i] + a2 * ud[i] + a3 * udd[i]
@@ -149,7 +148,7 @@ def integrate(s, rr, rp, rpp, u, ud, udd,
                     d = s.edofs[e, q]
                     if d >= 0:
                         delta -= s.nw[j, m, q] * hc[d]
-            road = road_load(s.kc[j], s.cc[j], vs, rr[j, m], rp[j, m])
+            road = road_load(s.kc[j], s.cc[j], s.vel[j, m], rr[j, m], rp[j, m])
             for k in range(nv):
                 rv[k] += s.att[j, k] * (road + s.cc[j] * delta)
             if on[j]:

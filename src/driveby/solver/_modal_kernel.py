@@ -55,7 +55,6 @@ def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
     P Y = P_j Phi diag(1/d) Phi^T N_l and S."""
     nc = kappa.size
     nb = inv_d.size
-    vs = s.vel[m]
     for j in range(nc):
         e = s.elem[j, m]
         on[j] = e >= 0
@@ -66,7 +65,7 @@ def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
             w1 = s.nw[j, m, 1] if d1 >= 0 else 0.0
             w2 = s.nw[j, m, 2] if d2 >= 0 else 0.0
             w3 = s.nw[j, m, 3] if d3 >= 0 else 0.0
-            cv = s.cc[j] * vs
+            cv = s.cc[j] * s.vel[j, m]
             p0 = kappa[j] * w0 + cv * s.ns[j, m, 0] if d0 >= 0 else 0.0
             p1 = kappa[j] * w1 + cv * s.ns[j, m, 1] if d1 >= 0 else 0.0
             p2 = kappa[j] * w2 + cv * s.ns[j, m, 2] if d2 >= 0 else 0.0

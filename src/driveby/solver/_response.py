@@ -191,6 +191,12 @@ class SimulationResult(Crossing):
     bridge_dofs : BridgeDofs or None
         The bridge's DOF histories (``store_bridge=True``); also as
         ``bridge_dof_displacement``, ``bridge_dof_velocity``, ``bridge_dof_acceleration``.
+    vehicles : tuple of Vehicle
+        The convoy (rear first), then the traffic's vehicles: every per-vehicle array has
+        one row per vehicle in this order, every contact array one per contact.
+    traffic : tuple of TrafficVehicle
+        The vehicles crossing with the convoy (``simulate(traffic=...)``); the convoy is
+        ``vehicles[:n_convoy]``.
     """
 
     bridge: Bridge
@@ -210,6 +216,12 @@ class SimulationResult(Crossing):
     gravity: float = GRAVITY
     approach_length: float = 0.0
     exit_length: float = 0.0
+    traffic: tuple = field(default=(), repr=False)
+
+    @property
+    def n_convoy(self) -> int:
+        """Vehicles of the convoy (the first rows; the rest are the traffic's)."""
+        return len(self.vehicles) - len(self.traffic)
 
     # ------------------------------------------------------------------ vehicles
     def vehicle(self, i: int) -> VehicleResponse:

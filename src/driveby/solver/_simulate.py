@@ -20,6 +20,7 @@ import numpy as np
 from ..model._kinematics import SpeedProfile
 from ..model._newmark import AVERAGE_ACCELERATION, Newmark
 from ..model._road import RoadProfile
+from ..model._traffic import TrafficVehicle
 from ..model._vehicles import GRAVITY, Vehicle
 from ..validation import InputError
 from ._response import BridgeDofs, SimulationResult, VehicleResponse
@@ -60,6 +61,7 @@ def simulate(
     newmark: Newmark = AVERAGE_ACCELERATION,
     n_modes: int = 3,
     store_bridge: bool = True,
+    traffic: TrafficVehicle | Sequence[TrafficVehicle] | None = None,
     memory_limit: float = DEFAULT_MEMORY_LIMIT,
     time_limit: float = DEFAULT_TIME_LIMIT,
     progress: Callable[[float], None] | None = None,
@@ -100,6 +102,11 @@ def simulate(
     store_bridge : bool
         Keep the bridge's nodal displacement and acceleration histories (needed by
         [SimulationResult.bridge_displacement][driveby.SimulationResult.bridge_displacement]).
+    traffic : TrafficVehicle or sequence of TrafficVehicle, optional
+        Other vehicles crossing during the run, each at its own constant speed, in either
+        direction, on its lane's road (`driveby.model.TrafficVehicle`; drawn at random by
+        `driveby.campaign.Traffic`). They are integrated with the convoy (they load the
+        bridge and ride it) and follow it in ``SimulationResult.vehicles``.
     memory_limit : float
         Bytes the run may allocate (default 4 GB). A run estimated to need more is refused
         before anything is allocated, with what to change.
@@ -136,7 +143,7 @@ def simulate(
                          time_limit=time_limit)
     with single_threaded_blas():
         system = assemble(bridge, vehicles, speed, offsets, [road], options,
-                          store_bridge=store_bridge)
+                          store_bridge=store_bridge, traffic=traffic)
         return run(system, road, store_bridge=store_bridge, progress=progress)
 
 
@@ -173,7 +180,7 @@ def run(system: VBISystem, road: RoadProfile, *, store_bridge: bool = True,
     check_memory(system.memory_estimate(store_bridge=store_bridge or modes is not None),
                  system.options)
     s = system.matrices
-    rr, rp, rpp = road.derivatives(system.contact_x, (0, 1, 2))
+    rr, rp, rpp = system.road_under(road, (0, 1, 2))
     u, ud, udd = system.initial_state(rr[:, 0], rp[:, 0])
     if modes is not None:
         return _run_modal(system, road, modes, (rr, rp, rpp), (u, ud, udd), store_bridge,
@@ -233,7 +240,7 @@ def _result(system: VBISystem, road: RoadProfile, vehicle, contact, rr,
         contact_acceleration=out_ac, road_elevation=rr, vehicle_states=per_vehicle,
         bridge_dofs=bridge,
         gravity=opts.gravity, approach_length=opts.approach_length,
-        exit_length=opts.exit_length,
+        exit_length=opts.exit_length, traffic=system.traffic,
     )
 
 
@@ -263,16 +270,16 @@ def _modal_pass(system: VBISystem, modes, road_under, state, outputs,
 
 def _replay_modal(inputs: tuple, road: RoadProfile, nt: int) -> np.ndarray:
     """The modal displacements (nt, n_bridge_dof) of a modal run, by running it again
-    from its inputs (bridge, vehicles, speed, offsets, options with the run's dt): the
-    same assembly, modes and kernel on the same numbers, so the same histories."""
-    bridge, vehicles, speed, offsets, options = inputs
+    from its inputs (bridge, convoy, speed, offsets, options with the run's dt, traffic):
+    the same assembly, modes and kernel on the same numbers, so the same histories."""
+    bridge, vehicles, speed, offsets, options, traffic = inputs
     with warnings.catch_warnings(), single_threaded_blas():
         warnings.simplefilter("ignore", TimeStepWarning)  # warned once, at the run
-        system = assemble(bridge, vehicles, speed, offsets, [road], options)
+        system = assemble(bridge, vehicles, speed, offsets, [road], options, traffic=traffic)
         modes = modal_basis(system)
         if modes is None or system.time.size != nt:  # an invariant, not an input
             raise RuntimeError("the replayed run does not match the original run")
-        road_under = road.derivatives(system.contact_x, (0, 1, 2))
+        road_under = system.road_under(road, (0, 1, 2))
         state = system.initial_state(road_under[0][:, 0], road_under[1][:, 0])
         nb, nc = system.n_bridge_dof, system.contact_vehicle.size
         out = np.empty((nt, nb))
@@ -310,8 +317,8 @@ def _run_modal(system: VBISystem, road: RoadProfile, modes, road_under, state,
     bridge = None
     if store_bridge and nb > 0:
         damped = any(c != 0.0 for c in system.bridge.rayleigh_coefficients)
-        inputs = (system.bridge, system.vehicles, system.speed, system.offsets,
-                  replace(system.options, dt=system.dt))
+        inputs = (system.bridge, system.vehicles[:system.n_convoy], system.speed,
+                  system.offsets, replace(system.options, dt=system.dt), system.traffic)
         bridge = BridgeDofs(modes=modes[0], modal=functools.partial(_replay_modal, inputs,
                                                                      road, nt),
                             start=(ud_start, udd_start), coef=s.coef, damped=damped)

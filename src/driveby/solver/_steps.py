@@ -217,7 +217,6 @@ def coupling(s, m, kappa, on, phi, ymat, pj, py, smat, piv):
     S = I + P Y (I - D) in ``smat`` and ``piv``.
     """
     nc = kappa.size
-    vs = s.vel[m]
     for j in range(nc):
         e = s.elem[j, m]
         on[j] = e >= 0
@@ -226,7 +225,7 @@ def coupling(s, m, kappa, on, phi, ymat, pj, py, smat, piv):
         if on[j]:
             for q in range(4):
                 if s.edofs[e, q] >= 0:
-                    pj[j, q] = kappa[j] * s.nw[j, m, q] + s.cc[j] * vs * s.ns[j, m, q]
+                    pj[j, q] = kappa[j] * s.nw[j, m, q] + s.cc[j] * s.vel[j, m] * s.ns[j, m, q]
             contact_column(s.chol, s.edofs, e, s.nw[j, m], phi, ymat[j])
     for j in range(nc):
         for l in range(nc):
@@ -259,7 +258,7 @@ def coupling_matrix(s, on, py, smat, piv):
 @njit(cache=True, inline="always")
 def dimensions(s):
     """(nt, n_bridge_dof, n_contacts, n_vehicle_dof) of a ``StepMatrices``."""
-    return s.vel.size, s.chol.shape[1], s.kc.size, s.mv.shape[0]
+    return s.vel.shape[1], s.chol.shape[1], s.kc.size, s.mv.shape[0]
 
 
 @njit(cache=True, inline="always")
@@ -381,7 +380,7 @@ def contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road):
     """Contact j at step m: the vehicles' part of its dashpot term (delta, the bridge's
     part is subtracted by the kernel) and the road's spring and dashpot load (road)."""
     nv = s.att.shape[1]
-    vs = s.vel[m]
+    vs = s.vel[j, m]
     for r in range(delta.size):
         acc = 0.0
         for k in range(nv):

@@ -39,8 +39,9 @@ import numpy as np
 
 from ..model._bridge import Bridge
 from ..model._kinematics import SpeedProfile, as_speed_profile
-from ..model._road import RoadProfile
+from ..model._road import RoadProfile, derivatives_of_many
 from ..model._run import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start
+from ..model._traffic import TrafficVehicle, as_traffic
 from ..model._vehicles import Vehicle, convoy
 from ..validation import (
     InputError,
@@ -62,7 +63,7 @@ def memory_estimate(nt: int, n_contacts: int, n_vehicle_dof: int, n_bridge_dof: 
     batch."""
     f = 8.0 * nt
     return {
-        "system": f * (n_contacts * 14 + 4),
+        "system": f * (n_contacts * 16 + 1),
         "road": f * n_contacts * 3 * min(n_roads, 128),
         "histories": f * (n_contacts * 4 + n_vehicle_dof * 3
                           + (3 * n_bridge_dof if store_bridge else 0)),  # u, u'' (u' if damped)
@@ -115,8 +116,9 @@ class StepMatrices(NamedTuple):
     -1 off the bridge) and the Hermite shape functions' values, slopes and curvatures
     there (n_contacts, nt, 4). Vehicles (all of the convoy, block-diagonal): M, C, A_vv^-1,
     the attachment matrix (n_contacts, n_vehicle_dof), Z = A_vv^-1 a^T, D = kappa a Z,
-    contact stiffness, damping and static loads (n_contacts,). Speed and acceleration
-    at every step (nt,).
+    contact stiffness, damping and static loads (n_contacts,). Each contact's velocity
+    dx/dt and acceleration at every step (n_contacts, nt): the convoy's shared speed
+    history, a traffic vehicle's own constant velocity (negative going -x).
     """
 
     coef: np.ndarray
@@ -149,7 +151,7 @@ class VBISystem:
     ----------
     bridge : Bridge
     vehicles : tuple of Vehicle
-        The convoy, rear first.
+        The convoy, rear first, then the traffic's vehicles in the order of ``traffic``.
     speed : SpeedProfile
     offsets : ndarray
         (n_vehicles,) front-contact offset of each vehicle ahead of the rear one (m).
@@ -171,6 +173,8 @@ class VBISystem:
         Convoy's internal stiffness matrix K_v (for the approach start's equilibrium).
     matrices : StepMatrices
         The arrays of the compiled step loop.
+    traffic : tuple of TrafficVehicle
+        The vehicles crossing with the convoy, not recorded (`driveby.model.TrafficVehicle`).
     """
 
     bridge: Bridge
@@ -187,6 +191,44 @@ class VBISystem:
     n_bridge_dof: int
     vehicle_stiffness: np.ndarray = field(repr=False)
     matrices: StepMatrices = field(repr=False)
+    traffic: tuple[TrafficVehicle, ...] = field(default=(), repr=False)
+
+    @property
+    def n_convoy(self) -> int:
+        """Vehicles of the convoy (the rest of ``vehicles`` are the traffic's)."""
+        return len(self.vehicles) - len(self.traffic)
+
+    def road_under(self, road: RoadProfile, orders) -> list[np.ndarray]:
+        """The road's derivatives of ``orders`` under every contact at every step (each
+        (n_contacts, nt)): ``road`` under the convoy and the traffic without a lane road of
+        its own, each other traffic vehicle's lane road under its contacts."""
+        if all(t.road is None for t in self.traffic):
+            return road.derivatives(self.contact_x, orders)
+        return self.roads_under([road], orders)[0]
+
+    def roads_under(self, roads: Sequence[RoadProfile], orders) -> list[list[np.ndarray]]:
+        """`road_under` for several roads of the convoy's lane (one chirp-z evaluation per
+        wavenumber grid: `driveby.model._road.derivatives_of_many`); the traffic's lane
+        roads are evaluated once and shared."""
+        lanes = [(k, t.road) for k, t in enumerate(self.traffic) if t.road is not None]
+        if not lanes:
+            return derivatives_of_many(roads, self.contact_x, orders)
+        own = np.ones(self.contact_vehicle.size, dtype=bool)
+        fill = []
+        for k, lane in lanes:
+            rows = self.contact_vehicle == self.n_convoy + k
+            own &= ~rows
+            fill.append((rows, lane.derivatives(self.contact_x[rows], orders)))
+        out = []
+        for values in derivatives_of_many(roads, self.contact_x[own], orders):
+            full = [np.empty(self.contact_x.shape) for _ in values]
+            for d, v in zip(full, values, strict=True):
+                d[own] = v
+            for rows, lane_values in fill:
+                for d, v in zip(full, lane_values, strict=True):
+                    d[rows] = v
+            out.append(full)
+        return out
 
     @property
     def n_vehicle_dof(self) -> int:
@@ -239,7 +281,7 @@ class VBISystem:
 
         # the kernels' contact law, evaluated by NumPy (its Python function: no compilation)
         force = tyre_force.py_func(s.wc, s.kc, s.cc, q @ s.att.T - r,
-                                   qd @ s.att.T - s.vel[0] * rp)
+                                   qd @ s.att.T - s.vel[:, 0] * rp)
         udd = np.zeros((n, nb + nv))
         rhs = -qd @ s.cv.T - q @ self.vehicle_stiffness.T - (force + s.wc) @ s.att
         udd[:, nb:] = np.linalg.solve(s.mv, rhs.T).T
@@ -291,7 +333,8 @@ def to_band(a, p: int) -> np.ndarray:
 def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
              speed: float | SpeedProfile, offsets: Sequence[float] | None = None,
              roads: Sequence[RoadProfile] = (), options: RunOptions | None = None,
-             *, store_bridge: bool = False, kept: int = 0) -> VBISystem:
+             *, store_bridge: bool = False, kept: int = 0,
+             traffic: TrafficVehicle | Sequence[TrafficVehicle] | None = None) -> VBISystem:
     """Validate a run's inputs and assemble its [VBISystem][driveby.solver.VBISystem].
 
     Parameters
@@ -314,6 +357,9 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
     store_bridge, kept
         What the run will keep (bridge histories; (n_roads, n_vehicles, nt) arrays of a
         batch), for the memory check made before anything is allocated.
+    traffic : TrafficVehicle or sequence of TrafficVehicle, optional
+        Other vehicles crossing during the run, each at its own speed and direction
+        (`driveby.model.TrafficVehicle`): integrated with the convoy, not recorded.
 
     Returns
     -------
@@ -340,6 +386,8 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
     if not isinstance(bridge, Bridge):
         raise InputError(f"`bridge` must be a driveby.Bridge, got {type(bridge).__name__}.")
     fleet = convoy(vehicles)
+    others = as_traffic(traffic)
+    everyone = fleet + tuple(t.vehicle for t in others)
     profile = as_speed_profile(speed)
     roads = list(roads) or [RoadProfile.smooth()]
     for road in roads:
@@ -371,8 +419,10 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
         x0 = off - off[-1] - opts.approach_length
         travel = length + opts.exit_length + fleet[0].length - x0[0]
     t_end = profile.time_to_travel(travel)
-    roughest = max(roads, key=lambda r: r.max_spatial_frequency)
-    rule = time_step_rule(bridge, fleet, profile.max_speed(t_end), roughest,
+    roughest = max(roads + [t.road for t in others if t.road is not None],
+                   key=lambda r: r.max_spatial_frequency)
+    fastest = max([profile.max_speed(t_end)] + [t.speed for t in others])
+    rule = time_step_rule(bridge, everyone, fastest, roughest,
                           n_modes=opts.n_modes, rigid_bridge=opts.rigid_bridge)
     if opts.dt is None:
         # the rule's step, shortened so that a whole number of steps spans the run
@@ -387,9 +437,9 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
                 TimeStepWarning, stacklevel=3,
             )
     nt = int(np.ceil(t_end / step - 1e-9)) + 1
-    n_contacts = sum(v.n_contacts for v in fleet)
+    n_contacts = sum(v.n_contacts for v in everyone)
     n_bridge = 0 if opts.rigid_bridge else int(bridge.flexural_dofs.size)
-    n_vdof = sum(v.n_dof for v in fleet)
+    n_vdof = sum(v.n_dof for v in everyone)
     check_memory(memory_estimate(nt, n_contacts, n_vdof, n_bridge, store_bridge=store_bridge,
                                  n_roads=len(roads), kept=kept), opts)
     check_time(time_estimate(nt, n_contacts, n_vdof, n_bridge, n_roads=len(roads)), opts)
@@ -397,16 +447,24 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
     travelled = profile.distance(time)
 
     # ---- contacts: every vehicle's contacts, concatenated
-    owner = np.concatenate([np.full(v.n_contacts, i) for i, v in enumerate(fleet)])
+    owner = np.concatenate([np.full(v.n_contacts, i) for i, v in enumerate(everyone)])
+    n_convoy_contacts = sum(v.n_contacts for v in fleet)
     behind = np.concatenate([v.contact_offsets for v in fleet])
-    xc = (x0[owner] - behind)[:, None] + travelled[None, :]
-    lo, hi = float(xc.min()), float(xc.max())
-    for road in roads:
-        if not road.covers(lo, hi):
-            raise InputError(
-                f"`road` must cover the contacts' path [{lo:.4g}, {hi:.4g}] m; its extent is "
-                f"[{road.extent[0]:.4g}, {road.extent[1]:.4g}] m."
-            )
+    xc = np.concatenate([(x0[owner[:n_convoy_contacts]] - behind)[:, None] + travelled[None, :]]
+                        + [t.contact_x(time, length) for t in others])
+    same_lane = np.concatenate([np.ones(n_convoy_contacts, dtype=bool)]
+                               + [np.full(t.vehicle.n_contacts, t.road is None) for t in others])
+    paths = [(roads, xc[same_lane], "`road`")] + [
+        ([t.road], t.contact_x(time, length), f"`traffic[{k}].road`")
+        for k, t in enumerate(others) if t.road is not None]
+    for lane_roads, x_lane, name in paths:
+        lo, hi = float(x_lane.min()), float(x_lane.max())
+        for road in lane_roads:
+            if not road.covers(lo, hi):
+                raise InputError(
+                    f"{name} must cover the contacts' path [{lo:.4g}, {hi:.4g}] m; its extent "
+                    f"is [{road.extent[0]:.4g}, {road.extent[1]:.4g}] m."
+                )
 
     # ---- bridge
     coef = opts.newmark.constants(step)
@@ -427,31 +485,38 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
         mband, cband = to_band(mb, p), to_band(cb, p)
 
     # ---- vehicles: block-diagonal internal matrices, contact arrays
-    start_dof = np.cumsum([0] + [v.n_dof for v in fleet])
+    start_dof = np.cumsum([0] + [v.n_dof for v in everyone])
     nv = int(start_dof[-1])
     mv, cv, kv = (np.zeros((nv, nv)) for _ in range(3))
     att = np.zeros((owner.size, nv))
     row = 0
-    for i, v in enumerate(fleet):
+    for i, v in enumerate(everyone):
         sl = slice(start_dof[i], start_dof[i + 1])
         mv[sl, sl], cv[sl, sl], kv[sl, sl] = v.internal_matrices()
         att[row:row + v.n_contacts, sl] = v.contact_attachment
         row += v.n_contacts
-    kc = np.concatenate([v.contact_stiffness for v in fleet])
-    cc = np.concatenate([v.contact_damping for v in fleet])
-    wc = np.concatenate([v.static_contact_loads(opts.gravity) for v in fleet])
+    kc = np.concatenate([v.contact_stiffness for v in everyone])
+    cc = np.concatenate([v.contact_damping for v in everyone])
+    wc = np.concatenate([v.static_contact_loads(opts.gravity) for v in everyone])
+    # each contact's dx/dt and d2x/dt2: the convoy's history, a traffic vehicle's constant
+    vel = np.empty(xc.shape)
+    acc = np.zeros(xc.shape)
+    vel[:n_convoy_contacts] = profile.speed(time)
+    acc[:n_convoy_contacts] = profile.acceleration(time)
+    for k, t in enumerate(others):
+        vel[owner == len(fleet) + k] = t.velocity
     kappa = kc + coef[1] * cc
     avv_inv = np.linalg.inv(kv + coef[0] * mv + coef[1] * cv + (att.T * kappa) @ att)
     z = avv_inv @ att.T
     matrices = StepMatrices(
         coef=coef, chol=chol, mband=mband, cband=cband, edofs=edofs, elem=elem, nw=nw, ns=ns,
         nss=nss, mv=mv, cv=cv, avv_inv=avv_inv, att=att, z=z, dmat=kappa[:, None] * (att @ z),
-        kc=kc, cc=cc, wc=wc, vel=profile.speed(time), acc=profile.acceleration(time))
+        kc=kc, cc=cc, wc=wc, vel=vel, acc=acc)
     return VBISystem(
-        bridge=bridge, vehicles=fleet, speed=profile, offsets=off, options=opts,
+        bridge=bridge, vehicles=everyone, speed=profile, offsets=off, options=opts,
         time_step_rule=rule, dt=float(step), time=time, contact_vehicle=owner,
         contact_x=xc, vehicle_dof_start=start_dof, n_bridge_dof=nb,
-        vehicle_stiffness=kv, matrices=matrices)
+        vehicle_stiffness=kv, matrices=matrices, traffic=others)
 
 
 #: Largest bridge (DOFs) integrated in modal coordinates: the dense modes cost
