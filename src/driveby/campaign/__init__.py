@@ -10,7 +10,7 @@ from ._detect import (
     minimum_detectable_damage,
 )
 from ._run import CampaignResult, run_campaign, run_campaigns
-from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic
+from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic, Wander
 
 __all__ = [
     "Campaign",
@@ -22,6 +22,7 @@ __all__ = [
     "Fleet",
     "Temperature",
     "Traffic",
+    "Wander",
     "detect",
     "detection_curve",
     "detection_rate",

@@ -46,6 +46,8 @@ class CampaignResult:
     vehicle : ndarray
         (n_passes,) the index of each pass's vehicle in the campaign's `Fleet` (0 for one
         vehicle).
+    offset : ndarray
+        (n_passes,) each pass's wheel path's lateral offset (m; 0 without a `Wander`).
     """
 
     speed: np.ndarray
@@ -53,6 +55,7 @@ class CampaignResult:
     frequencies: np.ndarray
     expected: np.ndarray
     vehicle: np.ndarray
+    offset: np.ndarray | None = None
 
     @property
     def n_passes(self) -> int:
@@ -112,14 +115,14 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     from ..analysis._identification import identify_batch, records_per_stack
 
     cache = {} if runs is None else runs
-    plans = [_plan(c, as_generator(s)) for c, s in jobs]
+    plans = [_plan(c, as_generator(s), cache) for c, s in jobs]
     results = [(np.full((p.n, p.campaign.n_modes), np.nan),
                 np.empty((p.n, p.campaign.n_modes))) for p in plans]
     groups: dict[tuple, list[tuple[int, int]]] = {}
     for j, p in enumerate(plans):
         c = p.campaign
         for i in range(p.n):
-            key = (id(c.bridge), id(p.vehicles[i]), id(c.road), id(c.sensor),
+            key = (id(c.bridge), id(p.vehicles[i]), id(p.roads[i]), id(c.sensor),
                    repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
                    c.n_modes, c.method, float(c.spacing),
                    id(p.traffic[i]) if p.traffic[i] else None)
@@ -129,8 +132,9 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
         c, vehicle = first.campaign, first.vehicles[members[0][1]]
         speed, factor = key[5], key[6]
         if key not in cache:
-            traffic = first.traffic[members[0][1]]
-            cache[key] = (*_run(c, vehicle, speed, factor, c.n_modes, cache, traffic), traffic)
+            i0 = members[0][1]
+            cache[key] = (*_run(c, vehicle, speed, factor, c.n_modes, cache, first.traffic[i0],
+                                first.roads[i0]), first.traffic[i0])
         t, a, x, fb = cache[key][:4]
         fv = float(vehicle.frequencies()[0])
         method = _method(c.method)
@@ -145,7 +149,7 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
             for (j, i), idn in zip(part, found, strict=True):
                 results[j][0][i] = np.where(idn.identified, idn.frequencies, np.nan)
                 results[j][1][i] = fb
-    return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index)
+    return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index, p.offsets)
             for p, (f, e) in zip(plans, results, strict=True)]
 
 
@@ -162,15 +166,18 @@ class _Plan:
     vehicle_index: np.ndarray
     vehicles: tuple
     traffic: tuple
+    roads: tuple
+    offsets: np.ndarray
 
     @property
     def n(self) -> int:
         return int(self.speeds.size)
 
 
-def _plan(campaign: Campaign, rng: np.random.Generator) -> _Plan:
+def _plan(campaign: Campaign, rng: np.random.Generator, cache: dict) -> _Plan:
     """Draw a campaign's passes (in this order: speeds, temperatures, noise seeds, the
-    fleet's vehicles, then each pass's traffic)."""
+    fleet's vehicles, each pass's traffic, then the wheel paths' offsets); the wheel
+    paths' roads are made once per (road, wander) in ``cache``."""
     n = campaign.n_passes
     speeds = _logged(campaign.speed.draw(rng, n), campaign.speed_step)
     if np.any(speeds <= 0):
@@ -194,7 +201,29 @@ def _plan(campaign: Campaign, rng: np.random.Generator) -> _Plan:
                                   campaign.bridge.length)
             for s, v, speed in zip(rng.integers(0, 2**63 - 1, n), vehicles, speeds,
                                    strict=True))
-    return _Plan(campaign, speeds, temps, factors, seeds, index, vehicles, traffic)
+    offsets = np.zeros(n)
+    roads: tuple = (campaign.road,) * n
+    if campaign.wander is not None:
+        offsets = campaign.wander.draw(rng, n)
+        lines = _paths(campaign.road, campaign.wander, cache)
+        roads = tuple(lines[round(float(y) / campaign.wander.step)] for y in offsets)
+    return _Plan(campaign, speeds, temps, factors, seeds, index, vehicles, traffic, roads,
+                 offsets)
+
+
+def _paths(road, wander, cache: dict) -> dict:
+    """The wheel paths of ``wander``'s grid beside ``road``, by grid index (one set per
+    (road, wander) in ``cache``, kept with its sources so that the ids stay theirs)."""
+    from ..model._wander import wheel_paths
+
+    key = ("paths", id(road), id(wander))
+    if key not in cache:
+        grid = wander.grid
+        lines = wheel_paths(road, grid, wander.seed, waviness=wander.waviness)
+        cache[key] = ({round(float(y) / wander.step): r for y, r in zip(grid, lines,
+                                                                         strict=True)},
+                      road, wander)
+    return cache[key][0]
 
 
 def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
@@ -227,7 +256,7 @@ def _record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tuple:
 
 
 def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
-         cache: dict, traffic: tuple = ()) -> tuple:
+         cache: dict, traffic: tuple = (), road=None) -> tuple:
     """One pass's run: (time, the vehicles' records through the sensor without its noise
     (one row per vehicle: the pair's two for the "pair" method), their front-contact
     positions, the bridge's frequencies at ``factor``), and the objects the cache's key
@@ -239,8 +268,9 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
         if campaign.method == "pair" else (vehicle, None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
-        res = simulate(bridge, vehicles, speed, offsets=offsets, road=campaign.road,
-                       traffic=traffic, **campaign.options)
+        res = simulate(bridge, vehicles, speed, offsets=offsets,
+                       road=campaign.road if road is None else road, traffic=traffic,
+                       **campaign.options)
     n = res.n_convoy  # the instrumented vehicles' rows (the traffic's follow)
     t = res.time
     a, x = np.asarray(res.vehicle_acceleration)[:n], np.asarray(res.front_contact_x)[:n]
@@ -248,7 +278,7 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
         t2, a = campaign.sensor.sample(t, a)
         x = np.stack([np.interp(t2, t, row) for row in x])
         t = t2
-    return (t, a, x, bridge.frequencies(n_modes), campaign.bridge, vehicle, campaign.road,
+    return (t, a, x, bridge.frequencies(n_modes), campaign.bridge, vehicle, road,
             campaign.sensor)
 
 

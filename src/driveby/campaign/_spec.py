@@ -14,7 +14,7 @@ import numpy as np
 
 from ..validation import InputError, choice, non_negative, positive, positive_int, real
 
-__all__ = ["Campaign", "Distribution", "Fleet", "Temperature", "Traffic"]
+__all__ = ["Campaign", "Distribution", "Fleet", "Temperature", "Traffic", "Wander"]
 
 #: The distributions a pass's conditions are drawn from.
 KINDS = ("fixed", "normal", "uniform")
@@ -150,6 +150,57 @@ class Fleet:
             return np.zeros(n, dtype=int)
         p = None if self.weights is None else np.asarray(self.weights) / sum(self.weights)
         return rng.choice(len(self.vehicles), size=n, p=p)
+
+
+@dataclass(frozen=True, eq=False)
+class Wander:
+    """Each pass's wheel path across the lane: its lateral offset from the campaign road's
+    line drawn from ``offset`` and logged at ``step``, the road under it the line at that
+    offset on one isotropic surface (`driveby.model.wheel_paths`, seeded by ``seed``: the
+    surface is the bridge's, the same for every campaign that shares this object's seed).
+
+    Parameters
+    ----------
+    offset : Distribution
+        The lateral offset (m; a normal of standard deviation 0.1-0.3 m is typical).
+    step : float
+        The lateral grid (m): offsets are rounded to it and clipped to 4 scales (passes at
+        one grid line share the line's profile).
+    seed : int
+        The surface beside the campaign road's line.
+    waviness : float
+        The road spectrum's exponent w (2 for ISO 8608's default).
+    """
+
+    offset: Distribution
+    step: float = 0.05
+    seed: int = 0
+    waviness: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.offset, Distribution):
+            raise InputError(f"wander `offset` must be a Distribution, got "
+                             f"{type(self.offset).__name__}.")
+        positive("wander step", self.step)
+        positive("wander waviness", self.waviness)
+        if not isinstance(self.seed, int | np.integer) or self.seed < 0:
+            raise InputError(f"wander `seed` must be an integer >= 0, got {self.seed!r}.")
+
+    @property
+    def grid(self) -> np.ndarray:
+        """The lateral lines (m) passes may drive on: multiples of ``step`` within four
+        scales of the distribution's centre (its ends for a uniform)."""
+        d = self.offset
+        if d.kind == "uniform":
+            lo, hi = d.a, d.b
+        else:
+            lo, hi = d.a - 4 * d.b, d.a + 4 * d.b
+        return np.arange(np.floor(lo / self.step), np.ceil(hi / self.step) + 1) * self.step
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` offsets on the grid (m)."""
+        g = self.grid
+        return np.clip(np.round(self.offset.draw(rng, n) / self.step) * self.step, g[0], g[-1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -294,6 +345,8 @@ class Campaign:
         The pair's spacing (m), for ``method="pair"``.
     traffic : Traffic, optional
         Background traffic, drawn per pass (then every pass is its own run).
+    wander : Wander, optional
+        Each pass's wheel path across the lane; default the road's line every pass.
     """
 
     bridge: Any
@@ -310,6 +363,7 @@ class Campaign:
     method: str = "single"
     spacing: float = 0.0
     traffic: Traffic | None = None
+    wander: Wander | None = None
 
     def __post_init__(self) -> None:
         positive_int("n_passes", self.n_passes)
@@ -327,6 +381,9 @@ class Campaign:
         from ..analysis._methods import methods
 
         choice("method", self.method, [m.name for m in methods()])
+        if self.wander is not None and not isinstance(self.wander, Wander):
+            raise InputError(f"`wander` must be a Wander or None, got "
+                             f"{type(self.wander).__name__}.")
         if self.traffic is not None and not isinstance(self.traffic, Traffic):
             raise InputError(f"`traffic` must be a Traffic or None, got "
                              f"{type(self.traffic).__name__}.")

@@ -20,11 +20,12 @@ from ._sensor import Sensor
 from ._traffic import TrafficVehicle
 from ._trucks import Axle, AxleGroup, Body, Hinge, Truck
 from ._vehicles import GRAVITY, Contacts, HalfCar, QuarterCar, SprungMass, Vehicle, convoy
+from ._wander import isotropic_coherence, wheel_paths
 
 __all__ = ["AVERAGE_ACCELERATION", "GRAVITY", "ISO_CLASSES", "Axle", "AxleGroup", "Body", "Bridge",
            "ConstantAcceleration", "ConstantSpeed", "Contacts", "HalfCar", "Harmonics", "Hinge",
            "ModalResult", "Newmark", "QuarterCar", "RoadProfile", "RunOptions", "Sensor",
            "SpeedHistory", "SpeedProfile", "SprungMass", "Start", "StiffnessLoss", "TrafficVehicle",
            "Truck",
-           "Vehicle", "convoy", "damaged", "first_order_shift", "presets",
-           "strain_energy_share", "vehicle_on_bridge"]
+           "Vehicle", "convoy", "damaged", "first_order_shift", "isotropic_coherence", "presets",
+           "strain_energy_share", "vehicle_on_bridge", "wheel_paths"]
