@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import quad
 
 import driveby as db
-from driveby.campaign import Campaign, Distribution, Wander, run_campaign
+from driveby.campaign import Campaign, Distribution, Wander, averaged_spectrum, run_campaign
 from driveby.model import isotropic_coherence, wheel_paths
 from driveby.validation import InputError
 
@@ -82,3 +82,44 @@ def test_a_campaigns_passes_drive_their_own_lines(paper_bridge, case1_vehicle):
     still = run_campaign(campaign(Wander(Distribution.fixed(0.0, "offset"))), seed=5)
     plain = run_campaign(campaign(None), seed=5)
     np.testing.assert_array_equal(still.frequencies, plain.frequencies)
+
+
+def test_averaging_by_frequency_lowers_the_noise_as_one_over_root_n(paper_bridge, case1_vehicle):
+    # smooth deck, one speed: every pass the same crossing, its sensor noise apart. In
+    # 70-90 Hz (between modes 4 and 5, the car's response negligible) the averaged power is
+    # noise: the mean of N chi-squared(2) periodograms, whose spread / mean is 1/sqrt(N).
+    # Bins 2/T apart (Hann: nearly independent), 30 of them: the spread is estimated to
+    # ~15 %; bound 35 % (measured within 5 % for N = 4 and 64 on this seed)
+    for n in (4, 64):
+        c = Campaign(paper_bridge, case1_vehicle, db.RoadProfile.smooth(), n,
+                     Distribution.fixed(10.0, "speed"), sensor=db.Sensor(200.0, noise_rms=0.01))
+        s = averaged_spectrum(c, seed=1)
+        sel = (s.frequency > 70) & (s.frequency < 90)
+        p = s.power[sel][::16]
+        assert p.size >= 25
+        assert abs(np.std(p) / np.mean(p) * np.sqrt(n) - 1) < 0.35
+
+
+def test_averaging_by_frequency_keeps_the_bridge_where_by_position_loses_it(paper_bridge,
+                                                                            case1_vehicle):
+    # pairs of cars 3 m apart over ISO A at speeds N(10, 2) m/s: averaged by frequency the
+    # bridge's peak stays at the coupled frequency (within 1.5 %, the record's resolution
+    # 1/T = 0.33 Hz read to an eighth); the pooled per-pass estimates drift with the
+    # spread of speeds (the pair's spacing factor) and synchronous averaging by position
+    # drifts the bridge's phase apart (measured: no peak in the window)
+    road = db.RoadProfile.iso8608("A", seed=1)
+    options = {"start": "approach", "approach_length": 10.0}
+    c = Campaign(paper_bridge, case1_vehicle, road, 50, Distribution.normal(10.0, 2.0, "speed"),
+                 sensor=db.Sensor(200.0, noise_rms=0.01), options=options, speed_step=0.25,
+                 method="pair", spacing=3.0)
+    runs: dict = {}
+    by_f = averaged_spectrum(c, seed=1, runs=runs)
+    by_x = averaged_spectrum(c, seed=1, by="position", runs=runs)
+    smooth = Campaign(paper_bridge, case1_vehicle, db.RoadProfile.smooth(), 10,
+                      Distribution.fixed(10.0, "speed"), sensor=db.Sensor(200.0, noise_rms=0.01),
+                      options=options, method="pair", spacing=3.0)
+    coupled = averaged_spectrum(smooth, seed=1).peaks[0]
+    assert by_f.peaks[0] == pytest.approx(coupled, rel=0.015)
+    assert not abs(by_x.peaks[0] / coupled - 1) < 0.015  # NaN or elsewhere
+    pooled = run_campaign(c, seed=1, runs=runs).pooled[0]
+    assert abs(pooled / coupled - 1) > abs(by_f.peaks[0] / coupled - 1)

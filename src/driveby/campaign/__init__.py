@@ -1,5 +1,6 @@
 """Campaigns: many passes over one bridge, and whether it changed."""
 
+from ._average import AveragedSpectrum, averaged_spectrum
 from ._detect import (
     Detection,
     DetectionCurve,
@@ -13,6 +14,7 @@ from ._run import CampaignResult, run_campaign, run_campaigns
 from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic, Wander
 
 __all__ = [
+    "AveragedSpectrum",
     "Campaign",
     "CampaignResult",
     "Detection",
@@ -23,6 +25,7 @@ __all__ = [
     "Temperature",
     "Traffic",
     "Wander",
+    "averaged_spectrum",
     "detect",
     "detection_curve",
     "detection_rate",

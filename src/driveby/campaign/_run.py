@@ -120,22 +120,13 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
                 np.empty((p.n, p.campaign.n_modes))) for p in plans]
     groups: dict[tuple, list[tuple[int, int]]] = {}
     for j, p in enumerate(plans):
-        c = p.campaign
         for i in range(p.n):
-            key = (id(c.bridge), id(p.vehicles[i]), id(p.roads[i]), id(c.sensor),
-                   repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
-                   c.n_modes, c.method, float(c.spacing),
-                   id(p.traffic[i]) if p.traffic[i] else None)
-            groups.setdefault(key, []).append((j, i))
+            groups.setdefault(_key(p, i), []).append((j, i))
     for key, members in groups.items():  # one run each, its passes' noise apart
         first = plans[members[0][0]]
         c, vehicle = first.campaign, first.vehicles[members[0][1]]
-        speed, factor = key[5], key[6]
-        if key not in cache:
-            i0 = members[0][1]
-            cache[key] = (*_run(c, vehicle, speed, factor, c.n_modes, cache, first.traffic[i0],
-                                first.roads[i0]), first.traffic[i0])
-        t, a, x, fb = cache[key][:4]
+        speed = key[5]
+        t, a, x, fb = pass_run(first, members[0][1], cache)
         fv = float(vehicle.frequencies()[0])
         method = _method(c.method)
         step = records_per_stack(t.size)
@@ -151,6 +142,24 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
                 results[j][1][i] = fb
     return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index, p.offsets)
             for p, (f, e) in zip(plans, results, strict=True)]
+
+
+def _key(p: _Plan, i: int) -> tuple:
+    """What pass ``i`` of ``p``'s run is made of: passes with one key share a run."""
+    c = p.campaign
+    return (id(c.bridge), id(p.vehicles[i]), id(p.roads[i]), id(c.sensor),
+            repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
+            c.n_modes, c.method, float(c.spacing), id(p.traffic[i]) if p.traffic[i] else None)
+
+
+def pass_run(p: _Plan, i: int, cache: dict) -> tuple:
+    """Pass ``i``'s run (time, records without noise, front-contact positions, the
+    bridge's frequencies at its temperature), from ``cache`` or made into it."""
+    key = _key(p, i)
+    if key not in cache:
+        cache[key] = (*_run(p.campaign, p.vehicles[i], float(p.speeds[i]), float(p.factors[i]),
+                            p.campaign.n_modes, cache, p.traffic[i], p.roads[i]), p.traffic[i])
+    return cache[key][:4]
 
 
 @dataclass(frozen=True, eq=False)
