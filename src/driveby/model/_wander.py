@@ -13,9 +13,9 @@ the coherence of two parallel lines a distance b apart, at wavenumber k (rad/m):
 
 (K_nu the modified Bessel function of the second kind; for w = 2, gamma = z K_1(z)).
 It is 1 at b = 0 and falls with k b: long waves are shared across the lane, short ones are
-not. Field records show the isotropic coherence is on the low side at long wavelengths
-(J. Kropac and P. Mucka, Int. J. Vehicle Design and Mech. Syst. Signal Process. fits of
-parallel-track coherence); it is the one model the longitudinal spectrum alone decides.
+not. Fits to measured parallel-track records ("Model of coherence function of road
+unevenness in parallel tracks for vehicle simulation", 3492 records) find other models
+closer; the isotropic one is the one the longitudinal spectrum alone decides.
 
 `wheel_paths` gives the lines at stated lateral offsets from a harmonic profile (the
 reference line, offset 0), drawn jointly and conditioned on it: per harmonic, the complex
