@@ -283,6 +283,15 @@ def test_the_campaign_command_writes_its_curve_and_report(tmp_path, capsys):
     from driveby.app.campaign import load_campaign
 
     assert load_campaign(example).passes == (3, 10, 30)  # the example parses
+    # its commented [traffic] and [wander] tables, uncommented, give the campaign them
+    text = example.read_text()
+    lines = text.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("# [traffic]"))
+    opened = lines[:start] + [ln[2:] if ln.startswith("# ") else ln for ln in lines[start:]]
+    example.write_text("\n".join(opened) + "\n")
+    spec = load_campaign(example).campaign
+    assert spec.traffic.flow == 600.0 and spec.traffic.mass.b == 20000.0
+    assert spec.wander.offset.b == 0.2 and spec.wander.step == 0.05
 
 
 @pytest.mark.parametrize("edit, message", [
@@ -293,6 +302,10 @@ def test_the_campaign_command_writes_its_curve_and_report(tmp_path, capsys):
     (("[damage]", "[motion]\nspeed = 3.0\n[damage]"), "a campaign draws its speeds"),
     (("sampling_rate = 200.0\n", ""), "a campaign needs its instrument"),
     (("[damage]", "[output]\ncsv = true\n[damage]"), r"unknown section \[output\]"),
+    (("[damage]", "[traffic]\nflow = 90000.0\nmass_min = 1e3\nmass_max = 2e3\n"
+                  "speed_mean = 10.0\n[damage]"), r"\[traffic\].*denser than the bridge can hold"),
+    (("[damage]", "[traffic]\nflow = 100.0\n[damage]"), r"\[traffic\] mass_min: missing"),
+    (("[damage]", "[wander]\nsd = 0.2\nstep = -0.1\n[damage]"), r"\[wander\].*wander step"),
 ])
 def test_bad_campaign_files_are_one_line_errors(tmp_path, capsys, edit, message):
     from driveby.app import cli

@@ -3,11 +3,12 @@
 The file is a scenario's tables (``[bridge]``, one ``[[vehicles]]`` entry, ``[road]``,
 ``[motion]``, ``[solver]``, ``[sensor]``) and three more (``io._schema.CAMPAIGN_SCHEMA``):
 ``[campaign]`` (pass counts, repeats, the speed distribution, false-alarm rate, target,
-seed), ``[temperature]`` (optional: the stiffness law and the season) and ``[damage]`` (the
-zone and the severities tried). The output directory gets ``summary.json``, ``curve.csv``
-(P(detect) per pass count and severity, with Wilson intervals) and ``report.html``
-(P(detect) against severity, the minimum detectable damage against passes, the healthy and
-damaged statistics beside their threshold).
+seed), ``[temperature]`` (optional: the stiffness law and the season), ``[damage]`` (the
+zone and the severities tried), and optionally ``[traffic]`` (background traffic drawn per
+pass) and ``[wander]`` (each pass's wheel path across the lane). The output directory
+gets ``summary.json``, ``curve.csv`` (P(detect) per pass count and severity, with Wilson
+intervals) and ``report.html`` (P(detect) against severity, the minimum detectable damage
+against passes, the healthy and damaged statistics beside their threshold).
 """
 
 from __future__ import annotations
@@ -75,6 +76,20 @@ step = 2.0               # deg C: logged at this resolution
 location = 15.0
 length = 3.0
 severities = [0.02, 0.05, 0.1, 0.2]
+
+# [traffic]              # optional: other vehicles on the bridge, drawn per pass
+# flow = 600.0           # vehicles an hour, both directions
+# mass_min = 1500.0      # kg: each a sprung mass of uniform mass in [mass_min, mass_max]
+# mass_max = 20000.0
+# speed_mean = 15.0      # m/s: N(speed_mean, speed_sd)
+# speed_sd = 2.0
+# frequency = 2.0        # Hz: their body frequency
+# opposite = 0.5         # the share going the other way
+
+# [wander]               # optional: each pass's wheel path across the lane
+# sd = 0.2               # m: offset ~ N(0, sd), on the isotropic surface beside the road
+# step = 0.05            # m: the lateral grid
+# seed = 0               # the surface beside the road's line
 """
 
 
@@ -97,7 +112,7 @@ class CampaignFile:
 
 def load_campaign(path) -> CampaignFile:
     """Read and validate a campaign file (`EXAMPLE`); every error names its table and key."""
-    from ..campaign import Campaign, Distribution, Temperature
+    from ..campaign import Campaign, Distribution, Temperature, Traffic, Wander
     from ..io._files import read_toml
     from ..model._damage import StiffnessLoss, damaged
     from ..model._sensor import Sensor
@@ -160,11 +175,30 @@ def load_campaign(path) -> CampaignFile:
         wrap("[damage]", lambda z=zone: damaged(bridge, z))
     if not severities or any(b <= a for a, b in zip(severities, severities[1:], strict=False)):
         raise InputError(f"[damage] severities must increase, got {list(severities)}.")
+    traffic = wander = None
+    if "traffic" in data:
+        tr = table("traffic")
+        for key in ("flow", "mass_min", "mass_max", "speed_mean"):
+            if key not in tr:
+                raise InputError(f"[traffic] {key}: missing.")
+        traffic = wrap("[traffic]", lambda: Traffic(
+            tr["flow"], Distribution.uniform(tr["mass_min"], tr["mass_max"], "[traffic] mass"),
+            Distribution.normal(tr["speed_mean"], tr.get("speed_sd", 0.0), "[traffic] speed"),
+            Distribution.fixed(tr.get("frequency", 2.0), "[traffic] frequency"),
+            tr.get("damping_ratio", 0.1), tr.get("opposite", 0.5), tr.get("spacing", 10.0)))
+    if "wander" in data:
+        wa = table("wander")
+        if "sd" not in wa:
+            raise InputError("[wander] sd: missing.")
+        wander = wrap("[wander]", lambda: Wander(
+            Distribution.normal(0.0, wa["sd"], "[wander] offset"), wa.get("step", 0.05),
+            wa.get("seed", 0)))
     campaign = wrap("[campaign]", lambda: Campaign(
         bridge, vehicle, road, 1, speed, sensor=sensor, temperature=law, options=options,
         speed_step=c.get("speed_step"),
         temperature_step=table("temperature").get("step") if law else None,
-        method=c.get("method", "single"), spacing=c.get("spacing", 0.0)))
+        method=c.get("method", "single"), spacing=c.get("spacing", 0.0), traffic=traffic,
+        wander=wander))
     fa = c.get("false_alarm", 0.05)
     if not 0.0 < fa < 0.5:
         raise InputError(f"[campaign] false_alarm must lie in (0, 0.5), got {fa!r}.")

@@ -268,8 +268,9 @@ class Traffic:
             density = self.flow * share / 3600.0 / mean_speed  # vehicles per metre of lane
             if density * self.spacing >= 1.0:
                 raise InputError(
-                    f"traffic `flow` {self.flow:g} vehicles/h is denser than the bridge can "
-                    f"hold: {density * 1000:.3g} vehicles/km in a lane at the mean speed "
+                    f"traffic `flow` {self.flow:g} vehicles/h is "
+                    "denser than the bridge can hold: "
+                    f"{density * 1000:.3g} vehicles/km in a lane at the mean speed "
                     f"{mean_speed:g} m/s, where a `spacing` of {self.spacing:g} m holds at "
                     f"most {1000 / self.spacing:.3g}.")
 

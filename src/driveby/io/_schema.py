@@ -57,6 +57,10 @@ CAMPAIGN_SCHEMA: dict[str, dict[str, type | tuple]] = {
     "temperature": {"coefficient": float, "mean": float, "sd": float, "reference": float,
                     "step": float},
     "damage": {"location": float, "length": float, "severities": list},
+    "traffic": {"flow": float, "mass_min": float, "mass_max": float, "speed_mean": float,
+                "speed_sd": float, "frequency": float, "damping_ratio": float,
+                "opposite": float, "spacing": float},
+    "wander": {"sd": float, "step": float, "seed": int},
 }
 #: The keys of each vehicle type (a truck: ``preset`` or ``TRUCK_PARTS``).
 VEHICLE_SCHEMA: dict[str, dict[str, type | tuple]] = {
