@@ -11,12 +11,14 @@ from ._detect import (
     minimum_detectable_damage,
 )
 from ._run import CampaignResult, run_campaign, run_campaigns
+from ._shapes import CampaignShapes, campaign_shapes, detect_shape, locate_change
 from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic, Wander
 
 __all__ = [
     "AveragedSpectrum",
     "Campaign",
     "CampaignResult",
+    "CampaignShapes",
     "Detection",
     "DetectionCurve",
     "DetectionRate",
@@ -26,9 +28,12 @@ __all__ = [
     "Traffic",
     "Wander",
     "averaged_spectrum",
+    "campaign_shapes",
     "detect",
+    "detect_shape",
     "detection_curve",
     "detection_rate",
+    "locate_change",
     "minimum_detectable_damage",
     "run_campaign",
     "run_campaigns",

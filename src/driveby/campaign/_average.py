@@ -84,17 +84,17 @@ def averaged_spectrum(campaign: Campaign, seed=None, *, by: str = "frequency",
     AveragedSpectrum
     """
     from ..analysis._spectra import stacked_spectra
-    from ._run import _method, _plan, _record, pass_run
+    from ._run import declared_method, pass_record, pass_run, plan_passes
 
     choice("by", by, ("frequency", "position"))
     positive("window", window)
     cache = {} if runs is None else runs
-    plan = _plan(campaign, as_generator(seed), cache)
-    method = _method(campaign.method)
+    plan = plan_passes(campaign, as_generator(seed), cache)
+    method = declared_method(campaign.method)
     records, positions, expected = [], [], []
     for i in range(plan.n):
         t, a, x, fb = pass_run(plan, i, cache)
-        t_rec, rec = _record(method, campaign, plan.vehicles[i], t, a, x, plan.noise_seeds[i])
+        t_rec, rec = pass_record(method, campaign, plan.vehicles[i], t, a, x, plan.noise_seeds[i])
         records.append((t_rec, rec))
         positions.append(np.interp(t_rec, t, x[0]))
         expected.append(fb)

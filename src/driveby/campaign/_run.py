@@ -115,7 +115,7 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     from ..analysis._identification import identify_batch, records_per_stack
 
     cache = {} if runs is None else runs
-    plans = [_plan(c, as_generator(s), cache) for c, s in jobs]
+    plans = [plan_passes(c, as_generator(s), cache) for c, s in jobs]
     results = [(np.full((p.n, p.campaign.n_modes), np.nan),
                 np.empty((p.n, p.campaign.n_modes))) for p in plans]
     groups: dict[tuple, list[tuple[int, int]]] = {}
@@ -128,11 +128,11 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
         speed = key[5]
         t, a, x, fb = pass_run(first, members[0][1], cache)
         fv = float(vehicle.frequencies()[0])
-        method = _method(c.method)
+        method = declared_method(c.method)
         step = records_per_stack(t.size)
         for lo in range(0, len(members), step):
             part = members[lo:lo + step]
-            made = [_record(method, c, vehicle, t, a, x, plans[j].noise_seeds[i])
+            made = [pass_record(method, c, vehicle, t, a, x, plans[j].noise_seeds[i])
                     for j, i in part]
             t_rec = made[0][0]
             found = identify_batch(t_rec, np.stack([r for _, r in made]), speed,
@@ -152,13 +152,15 @@ def _key(p: _Plan, i: int) -> tuple:
             c.n_modes, c.method, float(c.spacing), id(p.traffic[i]) if p.traffic[i] else None)
 
 
-def pass_run(p: _Plan, i: int, cache: dict) -> tuple:
+def pass_run(p: _Plan, i: int, cache: dict, n_connected: int | None = None) -> tuple:
     """Pass ``i``'s run (time, records without noise, front-contact positions, the
-    bridge's frequencies at its temperature), from ``cache`` or made into it."""
-    key = _key(p, i)
+    bridge's frequencies at its temperature), from ``cache`` or made into it;
+    ``n_connected`` as for `_run`."""
+    key = (*_key(p, i), n_connected)
     if key not in cache:
         cache[key] = (*_run(p.campaign, p.vehicles[i], float(p.speeds[i]), float(p.factors[i]),
-                            p.campaign.n_modes, cache, p.traffic[i], p.roads[i]), p.traffic[i])
+                            p.campaign.n_modes, cache, p.traffic[i], p.roads[i], n_connected),
+                      p.traffic[i])
     return cache[key][:4]
 
 
@@ -183,7 +185,7 @@ class _Plan:
         return int(self.speeds.size)
 
 
-def _plan(campaign: Campaign, rng: np.random.Generator, cache: dict) -> _Plan:
+def plan_passes(campaign: Campaign, rng: np.random.Generator, cache: dict) -> _Plan:
     """Draw a campaign's passes (in this order: speeds, temperatures, noise seeds, the
     fleet's vehicles, each pass's traffic, then the wheel paths' offsets); the wheel
     paths' roads are made once per (road, wander) in ``cache``."""
@@ -240,13 +242,13 @@ def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
     return values if step is None else np.round(values / step) * step
 
 
-def _method(name: str):
+def declared_method(name: str):
     from ..analysis._methods import methods
 
     return next(m for m in methods() if m.name == name)
 
 
-def _record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tuple:
+def pass_record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tuple:
     """A pass's record of ``method`` (time, acceleration on the bridge): the run's sampled
     histories ``a`` (one row per vehicle, positions ``x``) with the pass's sensor noise,
     drawn vehicle by vehicle from ``noise_seed``."""
@@ -265,16 +267,18 @@ def _record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tuple:
 
 
 def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
-         cache: dict, traffic: tuple = (), road=None) -> tuple:
+         cache: dict, traffic: tuple = (), road=None, n_connected: int | None = None) -> tuple:
     """One pass's run: (time, the vehicles' records through the sensor without its noise
     (one row per vehicle: the pair's two for the "pair" method), their front-contact
     positions, the bridge's frequencies at ``factor``), and the objects the cache's key
-    names (kept alive, so that their ids stay theirs)."""
+    names (kept alive, so that their ids stay theirs). ``n_connected``: that many of the
+    vehicle ``spacing`` apart instead (the shapes' three connected vehicles)."""
     from ..solver import simulate
 
     bridge = _at(campaign.bridge, factor, cache)
-    vehicles, offsets = ([vehicle, vehicle], [0.0, campaign.spacing]) \
-        if campaign.method == "pair" else (vehicle, None)
+    n = n_connected or (2 if campaign.method == "pair" else 1)
+    vehicles, offsets = ([vehicle] * n, [k * campaign.spacing for k in range(n)]) \
+        if n > 1 else (vehicle, None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
         res = simulate(bridge, vehicles, speed, offsets=offsets,
