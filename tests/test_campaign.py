@@ -294,6 +294,40 @@ def test_the_campaign_command_writes_its_curve_and_report(tmp_path, capsys):
     assert spec.wander.offset.b == 0.2 and spec.wander.step == 0.05
 
 
+def test_a_campaign_grid_runs_each_point_and_names_a_bad_one(tmp_path, capsys):
+    # [grid] over the speed and the severities' zone: four points, each its own curve
+    # (the same as the file with those values alone: point (5, 15) is SMALL itself)
+    import json
+
+    from driveby.app import cli
+
+    f = tmp_path / "g.toml"
+    f.write_text(SMALL.replace("[damage]", "[grid]\n\"campaign.speed_mean\" = [5.0, 8.0]\n"
+                               "\"damage.location\" = [15.0, 8.0]\n[damage]"))
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    out = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert out["grid"] == ["campaign.speed_mean", "damage.location"]
+    assert [p["point"] for p in out["points"]] == [
+        {"campaign.speed_mean": a, "damage.location": b} for a in (5.0, 8.0) for b in (15.0, 8.0)]
+    f2 = tmp_path / "c.toml"
+    f2.write_text(SMALL)
+    assert cli.main(["campaign", str(f2), "--out", str(tmp_path / "o2"), "--quiet"]) == 0
+    alone = json.loads((tmp_path / "o2" / "summary.json").read_text())
+    assert out["points"][0]["p_detect"] == alone["p_detect"]
+    csv = (tmp_path / "o" / "curve.csv").read_text().splitlines()
+    assert csv[0].startswith("campaign.speed_mean,damage.location,passes,severity")
+    assert len(csv) == 1 + 4 * 3  # per point: the healthy row and two severities
+    # a point that is bad is named with its values; a key that is not one is refused
+    f.write_text(SMALL.replace("[damage]", "[grid]\n\"damage.location\" = [15.0, 29.5]\n"
+                               "[damage]"))
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o3")]) == 2
+    err = capsys.readouterr().err
+    assert "[grid] point damage.location = 29.5" in err and "outside" in err
+    f.write_text(SMALL.replace("[damage]", "[grid]\nspeed = [1.0]\n[damage]"))
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o4")]) == 2
+    assert "a key is \"table.key\"" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("edit, message", [
     (("severities = [0.005, 0.3]", "severities = [0.005, 1.5]"), r"`severity` must lie in \(0, 1\)"),
     (("location = 15.0", "location = 29.5"), "reaches outside the 30 m bridge"),

@@ -13,6 +13,7 @@ against passes, the healthy and damaged statistics beside their threshold).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -108,17 +109,71 @@ class CampaignFile:
     seed: int
     baseline_passes: int | None
     inputs: tuple[Path, ...]
+    #: The ``[grid]``'s points: (the point's values by "table.key", its file checked).
+    points: tuple = ()
+
+
+#: Most points a ``[grid]`` may make (each runs a whole detection curve).
+MAX_GRID_POINTS = 64
 
 
 def load_campaign(path) -> CampaignFile:
-    """Read and validate a campaign file (`EXAMPLE`); every error names its table and key."""
-    from ..campaign import Campaign, Distribution, Temperature, Traffic, Wander
+    """Read and validate a campaign file (`EXAMPLE`); every error names its table and key.
+
+    A ``[grid]`` table of ``"table.key" = [values]`` entries (any key of the file's tables,
+    ``vehicles.key`` for the vehicle) makes the product of its lists: each point is the
+    file with those values set, checked as a file of its own (its errors name the point).
+    """
+    import copy
+    import itertools
+
     from ..io._files import read_toml
-    from ..model._damage import StiffnessLoss, damaged
-    from ..model._sensor import Sensor
 
     p = Path(path)
     data = read_toml(p, "campaign file")
+    grid = data.pop("grid", None)
+    base = _from_data(data, p)
+    if grid is None:
+        return base
+    if not isinstance(grid, dict) or not grid:
+        raise InputError("[grid] must be a table of \"table.key\" = [values] entries.")
+    known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
+    for key, values in grid.items():
+        table, _, name = key.partition(".")
+        if not name or table not in known or table == "output":
+            raise InputError(f"[grid] {key!r}: a key is \"table.key\" with a table among "
+                             f"{sorted(k for k in known if k != 'output')}.")
+        if not isinstance(values, list) or not values:
+            raise InputError(f"[grid] {key}: must be a non-empty list of values.")
+    keys = list(grid)
+    combos = list(itertools.product(*(grid[k] for k in keys)))
+    if len(combos) > MAX_GRID_POINTS:
+        raise InputError(f"[grid] makes {len(combos)} points, more than {MAX_GRID_POINTS} (each "
+                         "runs a whole detection curve): split the study into several files.")
+    points = []
+    for combo in combos:
+        point = copy.deepcopy(data)
+        for key, value in zip(keys, combo, strict=True):
+            table, _, name = key.partition(".")
+            if table == "vehicles":
+                point.setdefault("vehicles", [{}])[0][name] = value
+            else:
+                point.setdefault(table, {})[name] = value
+        values = dict(zip(keys, combo, strict=True))
+        try:
+            points.append((values, _from_data(point, p)))
+        except InputError as exc:
+            shown = ", ".join(f"{k} = {v!r}" for k, v in values.items())
+            raise InputError(f"[grid] point {shown}: {exc}") from None
+    return dataclasses.replace(base, points=tuple(points))
+
+
+def _from_data(data: dict, p: Path) -> CampaignFile:
+    """A campaign file's tables (without ``[grid]``) checked into a `CampaignFile`."""
+    from ..campaign import Campaign, Distribution, Temperature, Traffic, Wander
+    from ..model._damage import StiffnessLoss, damaged
+    from ..model._sensor import Sensor
+
     known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
     for key in data:
         if key not in known or key == "output":
@@ -214,18 +269,45 @@ def load_campaign(path) -> CampaignFile:
 
 
 def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
-    """Run the file's detection curve and write its outputs into ``out_dir``."""
+    """Run the file's detection curve (one per ``[grid]`` point) and write its outputs
+    into ``out_dir``: ``curve.csv`` (the grid's keys as leading columns), ``summary.json``
+    (with a grid: the points' values and summaries, under ``"points"``), ``report.html``."""
     import json
 
-    from ..campaign import detection_curve
     from ..io._files import write_csv, write_text
+    from .html_page import page
+
+    points = spec.points or (({}, spec),)
+    keys = list(points[0][0])
+    rows, summaries, sections = [], [], []
+    for values, one in points:
+        curve = _curve(one)
+        for r in _curve_rows(curve):
+            rows.append([*values.values(), *r])
+        summary = _summary(one, curve)
+        summaries.append({"point": values, **summary} if keys else summary)
+        heading = ", ".join(f"{k} = {v!r}" for k, v in values.items())
+        sections += _report(one, curve, heading)
+    write_csv(out_dir / "curve.csv", [*keys, "passes", "severity", "p_alarm", "low", "high",
+                                      "alarms", "trials", "unavailable"], rows)
+    out = summaries[0] if not keys else {"grid": keys, "points": summaries}
+    write_text(out_dir / "summary.json", json.dumps(out, indent=2, default=str))
+    write_text(out_dir / "report.html", page("driveby campaign", sections))
+    return out
+
+
+def _curve(spec: CampaignFile):
+    from ..campaign import detection_curve
     from ..model._damage import StiffnessLoss, damaged
 
     bridge = spec.campaign.bridge
-    curve = detection_curve(
+    return detection_curve(
         spec.campaign, lambda s: damaged(bridge, StiffnessLoss(spec.location, spec.length, s)),
         spec.severities, spec.passes, spec.repeats, false_alarm=spec.false_alarm,
         target=spec.target, seed=spec.seed, baseline_passes=spec.baseline_passes)
+
+
+def _curve_rows(curve) -> list:
     rows = []
     for i, n in enumerate(curve.passes):
         fa = curve.false_alarms[i]
@@ -235,22 +317,21 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
             r = curve.rates[i][j]
             rows.append([int(n), float(s), r.rate, r.low, r.high, r.alarms, r.trials,
                          r.unavailable])
-    write_csv(out_dir / "curve.csv", ["passes", "severity", "p_alarm", "low", "high",
-                                      "alarms", "trials", "unavailable"], rows)
-    summary = {"passes": curve.passes.tolist(), "severities": curve.severities.tolist(),
-               "p_detect": curve.probability.tolist(),
-               "false_alarms": [r.rate for r in curve.false_alarms],
-               "minimum_detectable_damage": [None if m != m else float(m)
-                                             for m in curve.minimum],
-               "target": curve.target, "false_alarm": spec.false_alarm,
-               "repeats": spec.repeats, "zone_m": [spec.location - spec.length / 2,
-                                                   spec.location + spec.length / 2]}
-    write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
-    write_text(out_dir / "report.html", _report(spec, curve))
-    return summary
+    return rows
 
 
-def _report(spec: CampaignFile, curve) -> str:
+def _summary(spec: CampaignFile, curve) -> dict:
+    return {"passes": curve.passes.tolist(), "severities": curve.severities.tolist(),
+            "p_detect": curve.probability.tolist(),
+            "false_alarms": [r.rate for r in curve.false_alarms],
+            "minimum_detectable_damage": [None if m != m else float(m)
+                                          for m in curve.minimum],
+            "target": curve.target, "false_alarm": spec.false_alarm,
+            "repeats": spec.repeats, "zone_m": [spec.location - spec.length / 2,
+                                                spec.location + spec.length / 2]}
+
+
+def _report(spec: CampaignFile, curve, heading: str = "") -> list:
     import html
 
     import matplotlib
@@ -259,7 +340,7 @@ def _report(spec: CampaignFile, curve) -> str:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from .html_page import figure, page, table
+    from .html_page import figure, table
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
     for i, n in enumerate(curve.passes):
@@ -307,12 +388,14 @@ def _report(spec: CampaignFile, curve) -> str:
              "> tried" if np.isnan(curve.minimum[i]) else f"{curve.minimum[i]:g}"]
             for i, n in enumerate(curve.passes)]
     c = spec.campaign
-    text = [f"<h1>driveby campaign</h1><p>{html.escape(str(spec.inputs[0]))}: "
+    title = "driveby campaign" + (f": {html.escape(heading)}" if heading else "")
+    return [f"<h1>{title}</h1><p>{html.escape(str(spec.inputs[0]))}: "
             f"{spec.repeats} campaign pairs per cell; a zone of {spec.length:g} m at "
             f"{spec.location:g} m losing the severity's fraction of its EI; speeds "
             f"{html.escape(c.speed.kind)} ({c.speed.a:g}, {c.speed.b:g}) m/s"
             + (", the seasons' temperature compensated" if c.temperature else "")
+            + (f"; traffic {c.traffic.flow:g} vehicles/h" if c.traffic else "")
+            + (f"; wheel paths N(0, {c.wander.offset.b:g}) m" if c.wander else "")
             + f"; alarms at a stated {spec.false_alarm:g} false-alarm rate "
             "(docs/campaigns.md: the detector).</p>",
             table(head, rows), curves, stats]
-    return page("driveby campaign", text)

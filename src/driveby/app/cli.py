@@ -305,10 +305,12 @@ def _campaign(args) -> int:
                     inputs=spec.inputs) as tmp:
         summary = run_campaign_file(spec, tmp)
     if not args.quiet:
-        mdd = ", ".join(f"{n}: " + ("> tried" if m is None else f"{m:g}") for n, m in
-                        zip(summary["passes"], summary["minimum_detectable_damage"],
-                            strict=True))
-        print(f"minimum detectable damage (passes: severity) {mdd}")
+        for one in summary.get("points", [summary]):
+            mdd = ", ".join(f"{n}: " + ("> tried" if m is None else f"{m:g}") for n, m in
+                            zip(one["passes"], one["minimum_detectable_damage"],
+                                strict=True))
+            where = "".join(f"{k} = {v!r}; " for k, v in one.get("point", {}).items())
+            print(f"{where}minimum detectable damage (passes: severity) {mdd}")
         print(f"wrote {args.out}/")
     return 0
 
