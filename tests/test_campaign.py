@@ -328,6 +328,25 @@ def test_a_campaign_grid_runs_each_point_and_names_a_bad_one(tmp_path, capsys):
     assert "a key is \"table.key\"" in capsys.readouterr().err
 
 
+def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
+    # [campaign] shapes = true: the shape detector and located zone at the largest pass
+    # count, in summary.json and the report (3 pairs of 4 passes: the machinery, not the
+    # physics, which docs/campaigns.md measures)
+    import json
+
+    from driveby.app import cli
+
+    f = tmp_path / "s.toml"
+    f.write_text(SMALL.replace("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true\n"
+                               "shape_repeats = 3\nspacing = 3.0"))
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    shapes = json.loads((tmp_path / "o" / "summary.json").read_text())["shapes"]
+    assert shapes["passes"] == 4 and shapes["repeats"] == 3
+    assert len(shapes["p_detect"]) == 2 and shapes["true_zone_m"] == [13.5, 16.5]
+    assert all(m is None or 0.0 <= m <= 30.0 for m in shapes["located_median_m"])
+    assert "located zone" in (tmp_path / "o" / "report.html").read_text()
+
+
 @pytest.mark.parametrize("edit, message", [
     (("severities = [0.005, 0.3]", "severities = [0.005, 1.5]"), r"`severity` must lie in \(0, 1\)"),
     (("location = 15.0", "location = 29.5"), "reaches outside the 30 m bridge"),
@@ -340,6 +359,7 @@ def test_a_campaign_grid_runs_each_point_and_names_a_bad_one(tmp_path, capsys):
                   "speed_mean = 10.0\n[damage]"), r"\[traffic\].*denser than the bridge can hold"),
     (("[damage]", "[traffic]\nflow = 100.0\n[damage]"), r"\[traffic\] mass_min: missing"),
     (("[damage]", "[wander]\nsd = 0.2\nstep = -0.1\n[damage]"), r"\[wander\].*wander step"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true"), "spacing must exceed"),
 ])
 def test_bad_campaign_files_are_one_line_errors(tmp_path, capsys, edit, message):
     from driveby.app import cli

@@ -66,6 +66,8 @@ target = 0.9             # P(detect) that defines the minimum detectable damage
 method = "single"        # "single" (body), "contact" (contact point) or "pair" (the
 spacing = 3.0            #   residual of two such vehicles this far apart, m)
 seed = 1
+# shapes = true          # also the shape detector and the located zone (three connected
+# shape_repeats = 10     #   vehicles `spacing` apart, at the largest pass count)
 
 [temperature]            # optional: E(T) = E_ref (1 + coefficient (T - reference))
 coefficient = -0.003     # 1/deg C
@@ -111,6 +113,8 @@ class CampaignFile:
     inputs: tuple[Path, ...]
     #: The ``[grid]``'s points: (the point's values by "table.key", its file checked).
     points: tuple = ()
+    #: Campaign pairs of the shape detector and located zone (0: not run).
+    shape_repeats: int = 0
 
 
 #: Most points a ``[grid]`` may make (each runs a whole detection curve).
@@ -263,9 +267,18 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
     repeats = c.get("repeats", 50)
     if repeats < 1:
         raise InputError(f"[campaign] repeats must be >= 1, got {repeats!r}.")
+    shape_repeats = 0
+    if c.get("shapes", False):
+        shape_repeats = c.get("shape_repeats", min(repeats, 10))
+        if shape_repeats < 1:
+            raise InputError(f"[campaign] shape_repeats must be >= 1, got {shape_repeats!r}.")
+        if c.get("spacing", 0.0) <= vehicle.length:
+            raise InputError(f"[campaign] spacing must exceed the vehicle's length "
+                             f"{vehicle.length:g} m for shapes (three connected vehicles), got "
+                             f"{c.get('spacing', 0.0)!r}.")
     return CampaignFile(campaign, d["location"], d["length"], severities, passes, repeats, fa,
                         target, c.get("seed", 1), c.get("baseline_passes"),
-                        (p, *inputs))
+                        (p, *inputs), shape_repeats=shape_repeats)
 
 
 def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
@@ -273,6 +286,8 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
     into ``out_dir``: ``curve.csv`` (the grid's keys as leading columns), ``summary.json``
     (with a grid: the points' values and summaries, under ``"points"``), ``report.html``."""
     import json
+
+    import numpy as np
 
     from ..io._files import write_csv, write_text
     from .html_page import page
@@ -285,9 +300,19 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
         for r in _curve_rows(curve):
             rows.append([*values.values(), *r])
         summary = _summary(one, curve)
-        summaries.append({"point": values, **summary} if keys else summary)
         heading = ", ".join(f"{k} = {v!r}" for k, v in values.items())
         sections += _report(one, curve, heading)
+        if one.shape_repeats:
+            shapes = _shapes(one)
+            summary["shapes"] = {
+                "passes": shapes.passes, "repeats": one.shape_repeats,
+                "false_alarm_rate": shapes.false_alarms.rate,
+                "p_detect": [r.rate for r in shapes.rates],
+                "located_median_m": [None if not np.isfinite(row).any()
+                                     else float(np.nanmedian(row)) for row in shapes.located],
+                "true_zone_m": [one.location - one.length / 2, one.location + one.length / 2]}
+            sections += _shape_report(one, shapes)
+        summaries.append({"point": values, **summary} if keys else summary)
     write_csv(out_dir / "curve.csv", [*keys, "passes", "severity", "p_alarm", "low", "high",
                                       "alarms", "trials", "unavailable"], rows)
     out = summaries[0] if not keys else {"grid": keys, "points": summaries}
@@ -305,6 +330,56 @@ def _curve(spec: CampaignFile):
         spec.campaign, lambda s: damaged(bridge, StiffnessLoss(spec.location, spec.length, s)),
         spec.severities, spec.passes, spec.repeats, false_alarm=spec.false_alarm,
         target=spec.target, seed=spec.seed, baseline_passes=spec.baseline_passes)
+
+
+def _shapes(spec: CampaignFile):
+    from ..campaign import shape_detection
+    from ..model._damage import StiffnessLoss, damaged
+
+    bridge = spec.campaign.bridge
+    return shape_detection(
+        spec.campaign, lambda s: damaged(bridge, StiffnessLoss(spec.location, spec.length, s)),
+        spec.severities, max(spec.passes), spec.shape_repeats, false_alarm=spec.false_alarm,
+        seed=spec.seed)
+
+
+def _shape_report(spec: CampaignFile, shapes) -> list:
+    """The shape detector's section: its alarms per severity, the located zone against
+    the true one (a histogram per severity, the zone shaded)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .html_page import figure, table
+
+    length = spec.campaign.bridge.length
+    fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
+    ax.axvspan(spec.location - spec.length / 2, spec.location + spec.length / 2,
+               color="0.85", label="true zone")
+    bins = np.linspace(0.0, length, 31)
+    for s, row in zip(shapes.severities, shapes.located, strict=True):
+        ax.hist(row[np.isfinite(row)], bins=bins.tolist(), histtype="step",
+                label=f"severity {s:g}")
+    ax.set_xlabel("located zone (m): the largest change of mode 1's curvature")
+    ax.set_ylabel("campaign pairs")
+    ax.set_xlim(0.0, length)
+    ax.legend(fontsize=7)
+    head = ["severity", "shape detector P(alarm)", "located zone: median (m)",
+            "within the zone"]
+    lo, hi = spec.location - spec.length / 2, spec.location + spec.length / 2
+    rows = [["0 (healthy)", f"{shapes.false_alarms.rate:.2f}", "", ""]]
+    for s, r, row in zip(shapes.severities, shapes.rates, shapes.located, strict=True):
+        ok = row[np.isfinite(row)]
+        rows.append([f"{s:g}", f"{r.rate:.2f} [{r.low:.2f}, {r.high:.2f}]",
+                     f"{np.median(ok):.1f}" if ok.size else "",
+                     f"{np.mean((ok >= lo) & (ok <= hi)):.2f}" if ok.size else ""])
+    return [f"<h2>Mode shapes over the passes ({shapes.passes} passes, "
+            f"{spec.shape_repeats} pairs)</h2><p>Three connected vehicles {spec.campaign.spacing:g} m "
+            "apart on each pass; the shape detector and the located zone "
+            "(docs/campaigns.md: shapes over passes).</p>",
+            table(head, rows), figure(fig, "the located zone against the true one")]
 
 
 def _curve_rows(curve) -> list:

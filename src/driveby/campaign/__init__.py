@@ -11,7 +11,14 @@ from ._detect import (
     minimum_detectable_damage,
 )
 from ._run import CampaignResult, run_campaign, run_campaigns
-from ._shapes import CampaignShapes, campaign_shapes, detect_shape, locate_change
+from ._shapes import (
+    CampaignShapes,
+    ShapeDetection,
+    campaign_shapes,
+    detect_shape,
+    locate_change,
+    shape_detection,
+)
 from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic, Wander
 
 __all__ = [
@@ -24,6 +31,7 @@ __all__ = [
     "DetectionRate",
     "Distribution",
     "Fleet",
+    "ShapeDetection",
     "Temperature",
     "Traffic",
     "Wander",
@@ -37,4 +45,5 @@ __all__ = [
     "minimum_detectable_damage",
     "run_campaign",
     "run_campaigns",
+    "shape_detection",
 ]

@@ -33,7 +33,8 @@ from ..validation import InputError, as_generator, positive, positive_int
 from ._detect import Detection
 from ._spec import Campaign
 
-__all__ = ["CampaignShapes", "campaign_shapes", "detect_shape", "locate_change"]
+__all__ = ["CampaignShapes", "ShapeDetection", "campaign_shapes", "detect_shape",
+           "locate_change", "shape_detection"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,3 +194,69 @@ def locate_change(baseline: CampaignShapes, test: CampaignShapes, *, mode: int =
     inner = slice(2, -2)  # the second differences' ends are one-sided
     k = int(np.argmax(change[inner])) + 2
     return float(x[k]), change
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeDetection:
+    """The shape detector and the located zone over repeated campaign pairs.
+
+    Attributes
+    ----------
+    severities : ndarray
+        (n_s,) the damage severities tried.
+    passes : int
+        Passes per campaign.
+    false_alarms : DetectionRate
+        Healthy against healthy.
+    rates : tuple of DetectionRate
+        Per severity, the shape detector's alarms.
+    located : ndarray
+        (n_s, repeats) the located zone's position in each damaged pair (m).
+    """
+
+    severities: np.ndarray
+    passes: int
+    false_alarms: object
+    rates: tuple
+    located: np.ndarray
+
+
+def shape_detection(campaign: Campaign, damage, severities, passes: int, repeats: int, *,
+                    mode: int = 1, false_alarm: float = 0.05, seed: int = 0) -> ShapeDetection:
+    """`detect_shape` and `locate_change` over ``repeats`` campaign pairs of ``passes``
+    passes: for each repeat one healthy baseline against a healthy test and against a test
+    on ``damage(s)`` for each severity (the seeds as `detection_curve` derives them; runs
+    shared through one cache)."""
+    from dataclasses import replace
+
+    from ..analysis._statistics import wilson_interval
+    from ._detect import DetectionRate
+
+    sev = np.asarray(severities, dtype=float)
+    n = positive_int("passes", passes)
+    reps = positive_int("repeats", repeats)
+    cache: dict = {}
+    base = replace(campaign, n_passes=n)
+    tests = [base] + [replace(campaign, bridge=damage(float(s)), n_passes=n) for s in sev]
+    tallies = np.zeros((len(tests), 3), dtype=int)  # alarms, trials, unavailable
+    located = np.full((sev.size, reps), np.nan)
+    for r in range(reps):
+        b = campaign_shapes(base, np.random.default_rng([seed, n, r, 0]), runs=cache)
+        for j, c in enumerate(tests):
+            t = campaign_shapes(c, np.random.default_rng([seed, n, r, j + 1]), runs=cache)
+            d = detect_shape(b, t, mode=mode, false_alarm=false_alarm)
+            if d.reason:
+                tallies[j, 2] += 1
+            else:
+                tallies[j, 0] += int(d.alarm)
+                tallies[j, 1] += 1
+            if j and b.n_shapes and t.n_shapes:
+                located[j - 1, r] = locate_change(b, t, mode=mode)[0]
+
+    def rate(alarms, trials, missing):
+        lo, hi = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
+        return DetectionRate(alarms / trials if trials else np.nan, lo, hi, int(alarms),
+                             int(trials), int(missing))
+
+    return ShapeDetection(sev, n, rate(*tallies[0]),
+                          tuple(rate(*tallies[j + 1]) for j in range(sev.size)), located)
