@@ -21,6 +21,7 @@ import time
 import warnings
 
 import numpy as np
+from mode1 import summary
 
 import driveby as db
 from driveby.campaign import Campaign, Distribution, Traffic, run_campaign
@@ -49,15 +50,10 @@ def main(passes: int = 200) -> None:
                 t0 = time.perf_counter()
                 r = run_campaign(c, seed=1)
                 wall = time.perf_counter() - t0
-                f = r.frequencies[:, 0]
-                near = np.isfinite(f) & (np.abs(f / f1 - 1) < 0.1)
-                shift = 100 * (f[near] / f1 - 1)
-                lo, mid, hi = (np.percentile(shift, [16, 50, 84]) if shift.size
-                               else (np.nan,) * 3)
-                spread = 0.5 * (hi - lo)
+                share, mid, spread = summary(r.frequencies[:, 0], f1)
                 on_bridge = flow / 3600.0 * bridge.length / 15.0
                 print(f"| {rname} | {method} | {flow:g} | {on_bridge:.2f} | "
-                      f"{near.mean():.2f} | {mid:+.2f} | {spread:.2f} | "
+                      f"{share:.2f} | {mid:+.2f} | {spread:.2f} | "
                       f"{spread / np.sqrt(30):.2f} | {wall:.0f} |", flush=True)
 
 

@@ -18,6 +18,7 @@ import time
 import warnings
 
 import numpy as np
+from mode1 import summary
 
 import driveby as db
 from driveby.campaign import Campaign, Distribution, Wander, run_campaign
@@ -44,14 +45,9 @@ def main(passes: int = 200) -> None:
                 t0 = time.perf_counter()
                 r = run_campaign(c, seed=1)
                 wall = time.perf_counter() - t0
-                f = r.frequencies[:, 0]
-                near = np.isfinite(f) & (np.abs(f / f1 - 1) < 0.1)
-                shift = 100 * (f[near] / f1 - 1)
-                lo, mid, hi = (np.percentile(shift, [16, 50, 84]) if shift.size
-                               else (np.nan,) * 3)
+                share, mid, spread = summary(r.frequencies[:, 0], f1)
                 print(f"| {cls} | {method} | {sd:g} | {np.unique(r.offset).size} | "
-                      f"{near.mean():.2f} | {mid:+.2f} | {0.5 * (hi - lo):.2f} | {wall:.0f} |",
-                      flush=True)
+                      f"{share:.2f} | {mid:+.2f} | {spread:.2f} | {wall:.0f} |", flush=True)
 
 
 if __name__ == "__main__":

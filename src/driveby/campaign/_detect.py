@@ -25,7 +25,7 @@ from ..validation import InputError, positive, positive_int
 from ._run import CampaignResult
 
 __all__ = ["Detection", "DetectionCurve", "DetectionRate", "detect", "detection_curve",
-           "detection_rate", "minimum_detectable_damage"]
+           "detection_rate", "detector_arguments", "minimum_detectable_damage"]
 
 
 @dataclass(frozen=True)
@@ -76,13 +76,8 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
     """
     from scipy.stats import t as student
 
-    p = positive("false_alarm", false_alarm)
-    if not p < 0.5:
-        raise InputError(f"`false_alarm` must lie in (0, 0.5), got {false_alarm!r}.")
-    m = positive_int("mode", mode) - 1
-    if m >= baseline.frequencies.shape[1] or m >= test.frequencies.shape[1]:
-        raise InputError(f"`mode` {mode}: the campaigns identified "
-                         f"{min(baseline.frequencies.shape[1], test.frequencies.shape[1])} modes.")
+    p, m = detector_arguments(false_alarm, mode, min(baseline.frequencies.shape[1],
+                                                     test.frequencies.shape[1]), "identified")
     okb, okt = np.isfinite(baseline.frequencies[:, m]), np.isfinite(test.frequencies[:, m])
     fb, ft = baseline.frequencies[okb, m], test.frequencies[okt, m]
     values = {"temperature": (baseline.temperature[okb], test.temperature[okt]),
@@ -125,6 +120,19 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
                          "frequencies do not scatter (no noise): no scale to judge a shift by")
     stat = shift / se
     return Detection(float(stat), threshold, bool(stat < threshold), shift)
+
+
+def detector_arguments(false_alarm, mode, available: int, what: str) -> tuple[float, int]:
+    """A detector's ``false_alarm`` (in (0, 0.5)) and ``mode`` (1-based, among the
+    ``available`` modes the campaigns ``what``: "identified", "have") checked; returns the
+    rate and the mode's 0-based index."""
+    p = positive("false_alarm", false_alarm)
+    if not p < 0.5:
+        raise InputError(f"`false_alarm` must lie in (0, 0.5), got {false_alarm!r}.")
+    m = positive_int("mode", mode) - 1
+    if m >= available:
+        raise InputError(f"`mode` {mode}: the campaigns {what} {available} modes.")
+    return p, m
 
 
 @dataclass(frozen=True)

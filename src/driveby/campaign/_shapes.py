@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validation import InputError, as_generator, positive, positive_int
-from ._detect import Detection
+from ._detect import Detection, detector_arguments
 from ._spec import Campaign
 
 __all__ = ["CampaignShapes", "ShapeDetection", "campaign_shapes", "detect_shape",
@@ -144,13 +144,8 @@ def detect_shape(baseline: CampaignShapes, test: CampaignShapes, *, mode: int = 
     """
     from scipy.stats import t as student
 
-    p = positive("false_alarm", false_alarm)
-    if not p < 0.5:
-        raise InputError(f"`false_alarm` must lie in (0, 0.5), got {false_alarm!r}.")
-    m = positive_int("mode", mode) - 1
-    if m >= baseline.shapes.shape[1] or m >= test.shapes.shape[1]:
-        raise InputError(f"`mode` {mode}: the campaigns have "
-                         f"{min(baseline.shapes.shape[1], test.shapes.shape[1])} modes.")
+    p, m = detector_arguments(false_alarm, mode, min(baseline.shapes.shape[1],
+                                                     test.shapes.shape[1]), "have")
     b = baseline.shapes[:, m][np.all(np.isfinite(baseline.shapes[:, m]), axis=1)]
     t = test.shapes[:, m][np.all(np.isfinite(test.shapes[:, m]), axis=1)]
     n_b, n_t = len(b), len(t)
