@@ -294,6 +294,7 @@ def test_the_campaign_command_writes_its_curve_and_report(tmp_path, capsys):
     assert spec.wander.offset.b == 0.2 and spec.wander.step == 0.05
 
 
+@pytest.mark.slow
 def test_a_campaign_grid_runs_each_point_and_names_a_bad_one(tmp_path, capsys):
     # [grid] over the speed and the severities' zone: four points, each its own curve
     # (the same as the file with those values alone: point (5, 15) is SMALL itself)
@@ -304,8 +305,13 @@ def test_a_campaign_grid_runs_each_point_and_names_a_bad_one(tmp_path, capsys):
     f = tmp_path / "g.toml"
     f.write_text(SMALL.replace("[damage]", "[grid]\n\"campaign.speed_mean\" = [5.0, 8.0]\n"
                                "\"damage.location\" = [15.0, 8.0]\n[damage]"))
+    # the points as tasks of a local Dask cluster (two workers: the default here), and in
+    # this process (--workers 1): the same numbers
     assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o1"), "--quiet",
+                     "--workers", "1"]) == 0
     out = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert out == json.loads((tmp_path / "o1" / "summary.json").read_text())
     assert out["grid"] == ["campaign.speed_mean", "damage.location"]
     assert [p["point"] for p in out["points"]] == [
         {"campaign.speed_mean": a, "damage.location": b} for a in (5.0, 8.0) for b in (15.0, 8.0)]

@@ -281,10 +281,12 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
                         (p, *inputs), shape_repeats=shape_repeats)
 
 
-def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
+def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None) -> dict:
     """Run the file's detection curve (one per ``[grid]`` point) and write its outputs
     into ``out_dir``: ``curve.csv`` (the grid's keys as leading columns), ``summary.json``
-    (with a grid: the points' values and summaries, under ``"points"``), ``report.html``."""
+    (with a grid: the points' values and summaries, under ``"points"``), ``report.html``.
+    With a Dask ``client`` (`driveby.app.sweep.connect`) each point's curves run as one
+    task; the numbers are the same (every seed derives from the file's)."""
     import json
 
     import numpy as np
@@ -295,15 +297,18 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
     points = spec.points or (({}, spec),)
     keys = list(points[0][0])
     rows, summaries, sections = [], [], []
-    for values, one in points:
-        curve = _curve(one)
+    if client is not None:
+        futures = [client.submit(_point, one, pure=False) for _, one in points]
+        computed = [f.result() for f in futures]
+    else:
+        computed = [_point(one) for _, one in points]
+    for (values, one), (curve, shapes) in zip(points, computed, strict=True):
         for r in _curve_rows(curve):
             rows.append([*values.values(), *r])
         summary = _summary(one, curve)
         heading = ", ".join(f"{k} = {v!r}" for k, v in values.items())
         sections += _report(one, curve, heading)
-        if one.shape_repeats:
-            shapes = _shapes(one)
+        if shapes is not None:
             summary["shapes"] = {
                 "passes": shapes.passes, "repeats": one.shape_repeats,
                 "false_alarm_rate": shapes.false_alarms.rate,
@@ -319,6 +324,11 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path) -> dict:
     write_text(out_dir / "summary.json", json.dumps(out, indent=2, default=str))
     write_text(out_dir / "report.html", page("driveby campaign", sections))
     return out
+
+
+def _point(spec: CampaignFile) -> tuple:
+    """One point's detection curve and, if asked, its shape detection (a task)."""
+    return _curve(spec), (_shapes(spec) if spec.shape_repeats else None)
 
 
 def _curve(spec: CampaignFile):

@@ -103,6 +103,10 @@ def _parser() -> argparse.ArgumentParser:
     ca.add_argument("--out", type=_dir, required=True, help="output directory")
     ca.add_argument("--force", action="store_true", help="replace an existing directory")
     ca.add_argument("--quiet", action="store_true", help="print nothing on success")
+    ca.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler "
+                    "(a [grid]'s points run as its tasks)")
+    ca.add_argument("--workers", type=int, default=None, help="local workers for a [grid]'s "
+                    "points (default: one per point, at most the cores; 1: in this process)")
     sub.add_parser("example-campaign", help="print a commented campaign file", epilog=EXAMPLES,
                    formatter_class=argparse.RawDescriptionHelpFormatter)
     ide = sub.add_parser("identify", help="identify bridge frequencies in a record (CSV/NetCDF)",
@@ -297,13 +301,30 @@ def _simulate(args) -> int:
 
 
 def _campaign(args) -> int:
+    import contextlib
+    import os
+
+    from ..validation import InputError
     from .campaign import load_campaign, run_campaign_file
     from .outputs import output_dir
 
     spec = load_campaign(args.campaign)  # validate before touching the output
-    with output_dir(args.out, force=args.force, command="campaign",
-                    inputs=spec.inputs) as tmp:
-        summary = run_campaign_file(spec, tmp)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be >= 1, got {args.workers}.")
+    cores = max(1, os.cpu_count() or 1)
+    if args.scheduler is None and args.workers is not None and args.workers > cores:
+        raise InputError(f"--workers {args.workers} is more than the {cores} cores here.")
+    points = max(1, len(spec.points))
+    workers = args.workers or min(points, cores)
+    with contextlib.ExitStack() as stack:
+        client = None
+        if args.scheduler is not None or (points > 1 and workers > 1):
+            from .sweep import connect
+
+            client = stack.enter_context(connect(args.scheduler, workers))
+        tmp = stack.enter_context(output_dir(args.out, force=args.force, command="campaign",
+                                             inputs=spec.inputs))
+        summary = run_campaign_file(spec, tmp, client=client)
     if not args.quiet:
         for one in summary.get("points", [summary]):
             mdd = ", ".join(f"{n}: " + ("> tried" if m is None else f"{m:g}") for n, m in
