@@ -188,3 +188,17 @@ def test_bad_traffic_in_a_run_is_named(paper_bridge, case1_vehicle):
                     traffic=TrafficVehicle(HEAVY, -5.0, 10.0, road=short))
     with pytest.raises(InputError, match="`traffic` must be a TrafficVehicle"):
         db.simulate(paper_bridge, case1_vehicle, 10.0, traffic=[HEAVY])
+
+
+def test_the_traffic_load_is_its_mass_on_the_bridge_as_the_mode_feels_it():
+    # one 12 t sprung mass crossing the 30 m span at 15 m/s from t = 1 s, over 0-5 s: on
+    # the bridge for 2 s of 5 (12 t x 0.4 = 4.8 t, to the time grid's 1e-3); weighted by
+    # sin^2(pi x / L), whose mean over a crossing is 1/2: 2.4 t
+    from driveby.model._traffic import traffic_load
+
+    t = np.linspace(0.0, 5.0, 50001)
+    tv = TrafficVehicle(db.SprungMass(12000.0, 1e6), 1.0, 15.0, -1)
+    assert traffic_load(tv, t, L) == pytest.approx(4800.0, rel=1e-3)
+    assert traffic_load(tv, t, L, lambda x: np.sin(np.pi * x / L) ** 2) == pytest.approx(
+        2400.0, rel=1e-3)
+    assert traffic_load((), t, L) == 0.0

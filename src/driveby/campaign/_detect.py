@@ -64,11 +64,15 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
         The bridge mode (1-based).
     false_alarm : float
         The probability of an alarm when nothing changed, in (0, 0.5).
-    covariates : sequence of {"temperature", "speed"}, optional
+    covariates : sequence of {"temperature", "speed", "traffic"}, optional
         What the baseline's frequencies are regressed on: the passes' temperature (the
-        environment) and speed (the identified frequency moves with it: the coupled
-        system's band is crossed differently, and the identification's bias with it).
-        Default: each that the baseline's passes vary in (and the test's have).
+        environment), speed (the identified frequency moves with it: the coupled
+        system's band is crossed differently, and the identification's bias with it) and
+        traffic (its mass on the bridge during the pass as mode 1 feels it:
+        `CampaignResult.traffic`). Default: temperature and speed where the baseline's
+        passes vary in them; traffic only when asked (measured: it correlates 0.33 with
+        the identified frequency at 1000 vehicles/h and regressing on it did not raise the
+        detection rate: docs/campaigns.md).
 
     Returns
     -------
@@ -82,8 +86,11 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
     fb, ft = baseline.frequencies[okb, m], test.frequencies[okt, m]
     values = {"temperature": (baseline.temperature[okb], test.temperature[okt]),
               "speed": (baseline.speed[okb], test.speed[okt])}
+    if baseline.traffic is not None and test.traffic is not None:
+        values["traffic"] = (baseline.traffic[okb], test.traffic[okt])
     if covariates is None:
-        names = [k for k, (xb, xt) in values.items() if xb.size > 1 and np.all(np.isfinite(xb))
+        names = [k for k, (xb, xt) in values.items() if k != "traffic"
+                 and xb.size > 1 and np.all(np.isfinite(xb))
                  and np.all(np.isfinite(xt)) and np.ptp(xb) > 0]
     else:
         names = list(covariates)

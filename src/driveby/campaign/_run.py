@@ -48,6 +48,11 @@ class CampaignResult:
         vehicle).
     offset : ndarray
         (n_passes,) each pass's wheel path's lateral offset (m; 0 without a `Wander`).
+    traffic : ndarray
+        (n_passes,) the traffic's mass on the bridge while the pass's vehicle is on it, as
+        mode 1 feels it (kg: each contact's static load / g times mode 1's squared shape
+        at its position, of max 1, averaged over time; 0 without `Traffic`): what a site's
+        weigh-in-motion station and cameras could log; a covariate of `detect`.
     """
 
     speed: np.ndarray
@@ -56,6 +61,7 @@ class CampaignResult:
     expected: np.ndarray
     vehicle: np.ndarray
     offset: np.ndarray | None = None
+    traffic: np.ndarray | None = None
 
     @property
     def n_passes(self) -> int:
@@ -140,8 +146,31 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
             for (j, i), idn in zip(part, found, strict=True):
                 results[j][0][i] = np.where(idn.identified, idn.frequencies, np.nan)
                 results[j][1][i] = fb
-    return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index, p.offsets)
-            for p, (f, e) in zip(plans, results, strict=True)]
+    return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index, p.offsets,
+                           _loads(p, cache)) for p, (f, e) in zip(plans, results, strict=True)]
+
+
+def _loads(p: _Plan, cache: dict) -> np.ndarray:
+    """Each pass's traffic mass on the bridge while its vehicle is on it (`traffic_load`)."""
+    from ..model._bridge import vehicle_on_bridge
+    from ..model._traffic import traffic_load
+
+    out = np.zeros(p.n)
+    if not any(p.traffic):
+        return out
+    length = p.campaign.bridge.length
+    modal = p.campaign.bridge.modal_analysis(1)
+    shape = modal.vertical_shapes[0] / np.max(np.abs(modal.vertical_shapes[0]))
+
+    def weight(x):
+        return np.interp(x, modal.node_positions, shape) ** 2
+
+    for i in range(p.n):
+        if p.traffic[i]:
+            t, _, x, _ = pass_run(p, i, cache)
+            on = vehicle_on_bridge(x[0], x[0] - p.vehicles[i].length, length)
+            out[i] = traffic_load(p.traffic[i], t[on], length, weight)
+    return out
 
 
 def _key(p: _Plan, i: int) -> tuple:

@@ -33,7 +33,7 @@ from ..validation import InputError, positive, real
 from ._road import RoadProfile
 from ._vehicles import Vehicle
 
-__all__ = ["TrafficVehicle", "as_traffic"]
+__all__ = ["TrafficVehicle", "as_traffic", "traffic_load"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,3 +100,20 @@ def as_traffic(traffic) -> tuple[TrafficVehicle, ...]:
         return tuple(traffic)
     raise InputError(f"`traffic` must be a TrafficVehicle or a sequence of them, got "
                      f"{type(traffic).__name__}.")
+
+
+def traffic_load(traffic, time, bridge_length: float, weight=None) -> float:
+    """The traffic's mean mass on the bridge over ``time`` (kg): at each instant the sum of
+    each contact's static load / g on the bridge, times ``weight(x)`` at its position
+    (default 1: the mass on the bridge; a mode's squared shape, of max 1: the mass as the
+    mode feels it), averaged. 0 without traffic."""
+    from ._vehicles import GRAVITY
+
+    t = np.asarray(time, dtype=float)
+    total = np.zeros(t.size)
+    for tv in as_traffic(traffic):
+        x = tv.contact_x(t, bridge_length)
+        on = (x >= 0.0) & (x <= bridge_length)
+        w = on if weight is None else on * weight(np.clip(x, 0.0, bridge_length))
+        total += tv.vehicle.static_contact_loads(GRAVITY) / GRAVITY @ w
+    return float(total.mean()) if t.size else 0.0
