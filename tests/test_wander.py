@@ -123,3 +123,29 @@ def test_averaging_by_frequency_keeps_the_bridge_where_by_position_loses_it(pape
     assert not abs(by_x.peaks[0] / coupled - 1) < 0.015  # NaN or elsewhere
     pooled = run_campaign(c, seed=1, runs=runs).pooled[0]
     assert abs(pooled / coupled - 1) > abs(by_f.peaks[0] / coupled - 1)
+
+
+def test_passes_on_their_own_lines_are_integrated_as_one_batch(paper_bridge, case1_vehicle,
+                                                              monkeypatch):
+    # the runs that differ only in their wheel path go through one simulate_batch; the
+    # same frequencies as one simulate per run, to the kernels' round-off (measured 4e-12
+    # Hz; bound 1e-8 Hz, far below the resolution 1/T = 0.33 Hz)
+    import driveby.campaign._run as run
+
+    road = db.RoadProfile.iso8608("A", seed=1, dn=0.01)
+    c = Campaign(paper_bridge, case1_vehicle, road, 12, Distribution.fixed(10.0, "speed"),
+                 sensor=db.Sensor(200.0, noise_rms=0.01), method="pair", spacing=3.0,
+                 wander=Wander(Distribution.normal(0.0, 0.2, "offset"), step=0.1, seed=2))
+    calls = []
+    batch = run._run_batch
+
+    def counted(*args, **kw):
+        calls.append(len(args[-1]))
+        return batch(*args, **kw)
+
+    monkeypatch.setattr(run, "_run_batch", counted)
+    together = run_campaign(c, seed=3)
+    assert calls and calls[0] == np.unique(together.offset).size > 1
+    monkeypatch.setattr(run, "_batch_roads", lambda *args: None)
+    apart = run_campaign(c, seed=3)
+    np.testing.assert_allclose(together.frequencies, apart.frequencies, rtol=0, atol=1e-8)

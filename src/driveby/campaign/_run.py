@@ -128,6 +128,7 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     for j, p in enumerate(plans):
         for i in range(p.n):
             groups.setdefault(_key(p, i), []).append((j, i))
+    _batch_roads(plans, groups, cache)
     for key, members in groups.items():  # one run each, its passes' noise apart
         first = plans[members[0][0]]
         c, vehicle = first.campaign, first.vehicles[members[0][1]]
@@ -170,6 +171,54 @@ def _loads(p: _Plan, cache: dict) -> np.ndarray:
             t, _, x, _ = pass_run(p, i, cache)
             on = vehicle_on_bridge(x[0], x[0] - p.vehicles[i].length, length)
             out[i] = traffic_load(p.traffic[i], t[on], length, weight)
+    return out
+
+
+def _batch_roads(plans, groups: dict, cache: dict) -> None:
+    """The runs not yet in ``cache`` that differ only in their road (passes on their own
+    wheel paths, `Wander`), made together: one `simulate_batch` over their roads per set
+    (the batch kernel's numbers equal single runs' to round-off, ~1e-10)."""
+    sets: dict[tuple, list] = {}
+    for key, members in groups.items():
+        if (*key, None) not in cache:
+            j, i = members[0]
+            sets.setdefault(key[:2] + key[3:], []).append((key, plans[j], i))
+    for items in sets.values():
+        if len(items) < 2:
+            continue
+        _, p, i = items[0]
+        made = _run_batch(p.campaign, p.vehicles[i], float(p.speeds[i]), float(p.factors[i]),
+                          cache, p.traffic[i], [q.roads[k] for _, q, k in items])
+        for (key, q, k), run in zip(items, made, strict=True):
+            cache[(*key, None)] = (*run, q.traffic[k])
+
+
+def _run_batch(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
+               traffic: tuple, roads: list) -> list[tuple]:
+    """`_run` for several roads at once (`simulate_batch`): one tuple per road."""
+    from ..solver import simulate_batch
+
+    bridge = _at(campaign.bridge, factor, cache)
+    n = 2 if campaign.method == "pair" else 1
+    vehicles = [vehicle] * n
+    offsets = [k * campaign.spacing for k in range(n)] if n > 1 else None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the time-step rule's note
+        batch = simulate_batch(bridge, vehicles, speed, offsets, roads, traffic=traffic,
+                               **campaign.options)
+    t0 = batch.time
+    acc = batch.vehicle_acceleration
+    if acc is None:  # kept by default: an invariant, not an input
+        raise RuntimeError("simulate_batch kept no vehicle acceleration")
+    x0 = np.asarray(batch.front_contact_x)[:n]
+    out = []
+    fb = bridge.frequencies(campaign.n_modes)
+    for k, road in enumerate(roads):
+        t, a, x = t0, np.asarray(acc[k])[:n], x0
+        if campaign.sensor is not None:
+            t, a = campaign.sensor.sample(t0, a)
+            x = np.stack([np.interp(t, t0, row) for row in x0])
+        out.append((t, a, x, fb, campaign.bridge, vehicle, road, campaign.sensor))
     return out
 
 
