@@ -56,14 +56,14 @@ __all__ = ["DEFAULT_MEMORY_LIMIT", "DEFAULT_TIME_LIMIT", "SECONDS_PER_DOF_STEP",
 
 def memory_estimate(nt: int, n_contacts: int, n_vehicle_dof: int, n_bridge_dof: int, *,
                     store_bridge: bool, n_roads: int = 1, kept: int = 0) -> dict[str, float]:
-    """Bytes a run allocates, by part: the system (contact positions, elements and the
-    Hermite shape functions, value, slope and curvature, under every contact at every
-    step), the road under the contacts, the histories kept (contacts, vehicle DOFs, the
+    """Bytes a run allocates, by part: the system (contact positions, velocities and
+    accelerations, elements and the Hermite shape functions, value, slope and curvature,
+    under every contact at every step), the road under the contacts, the histories kept (contacts, vehicle DOFs, the
     bridge's DOFs if ``store_bridge``), and ``kept`` (n_roads, n_vehicles, nt) arrays of a
     batch."""
     f = 8.0 * nt
     return {
-        "system": f * (n_contacts * 16 + 1),
+        "system": f * (n_contacts * 16 + 2),
         "road": f * n_contacts * 3 * min(n_roads, 128),
         "histories": f * (n_contacts * 4 + n_vehicle_dof * 3
                           + (3 * n_bridge_dof if store_bridge else 0)),  # u, u'' (u' if damped)
