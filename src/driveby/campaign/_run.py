@@ -283,7 +283,7 @@ def plan_passes(campaign: Campaign, rng: np.random.Generator, cache: dict) -> _P
     traffic: tuple = ((),) * n
     if campaign.traffic is not None:
         extra = campaign.options.get("approach_length", 0.0) + campaign.options.get(
-            "exit_length", 0.0) + campaign.spacing
+            "exit_length", 0.0) + 2 * campaign.spacing  # up to three vehicles (shapes)
         traffic = tuple(
             campaign.traffic.draw(np.random.default_rng(s), (campaign.bridge.length + extra
                                                              + v.length) / speed,

@@ -58,9 +58,9 @@ def memory_estimate(nt: int, n_contacts: int, n_vehicle_dof: int, n_bridge_dof: 
                     store_bridge: bool, n_roads: int = 1, kept: int = 0) -> dict[str, float]:
     """Bytes a run allocates, by part: the system (contact positions, velocities and
     accelerations, elements and the Hermite shape functions, value, slope and curvature,
-    under every contact at every step), the road under the contacts, the histories kept (contacts, vehicle DOFs, the
-    bridge's DOFs if ``store_bridge``), and ``kept`` (n_roads, n_vehicles, nt) arrays of a
-    batch."""
+    under every contact at every step), the road under the contacts, the histories kept
+    (contacts, vehicle DOFs, the bridge's DOFs if ``store_bridge``), and ``kept``
+    (n_roads, n_vehicles, nt) arrays of a batch."""
     f = 8.0 * nt
     return {
         "system": f * (n_contacts * 16 + 2),
