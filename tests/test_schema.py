@@ -22,15 +22,23 @@ def _rows(spec):
     return sweep_run.evaluate_points(spec, spec.points())
 
 
-def test_every_toml_under_docs_and_every_printed_example_parses():
+def test_every_toml_under_docs_and_every_printed_example_parses(tmp_path):
+    from driveby.app.campaign import EXAMPLE as CAMPAIGN_EXAMPLE
+    from driveby.app.campaign import load_campaign
+
     for path in sorted(DOCS.rglob("*.toml")):
         data = tomllib.loads(path.read_text())
-        if "grid" in data:
+        if "campaign" in data:  # a campaign file (its [grid] is of "table.key" lists)
+            load_campaign(path)
+        elif "grid" in data:
             sweep.parse_spec(data)
         else:
             scenario.parse_scenario(data, base=path.parent)
     scenario.parse_scenario(tomllib.loads(scenario.EXAMPLE))
     sweep.parse_spec(tomllib.loads(sweep.EXAMPLE))
+    example = tmp_path / "campaign.toml"
+    example.write_text(CAMPAIGN_EXAMPLE)
+    load_campaign(example)
 
 
 def test_a_scenario_and_a_sweep_build_the_same_models_from_the_same_tables():
