@@ -334,6 +334,26 @@ def test_a_campaign_grid_runs_each_point_and_names_a_bad_one(tmp_path, capsys):
     assert "a key is \"table.key\"" in capsys.readouterr().err
 
 
+def test_a_campaign_grid_compares_whole_vehicle_tables(tmp_path):
+    # "vehicles" = [tables]: each point with its own vehicle (here two sprung masses, one
+    # given by its frequency); the report opens with the grid's table
+    import json
+
+    from driveby.app import cli
+
+    f = tmp_path / "v.toml"
+    f.write_text(SMALL.replace("[damage]", "[grid]\nvehicles = [{type = \"sprung_mass\", "
+                               "mass = 1000.0, stiffness = 170e3}, {type = \"sprung_mass\", "
+                               "mass = 2000.0, frequency = 2.5}]\n[damage]"))
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o"), "--quiet",
+                     "--workers", "1"]) == 0
+    out = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert [p["point"]["vehicles"]["mass"] for p in out["points"]] == [1000.0, 2000.0]
+    assert "driveby campaign: the grid" in (tmp_path / "o" / "report.html").read_text()
+    f.write_text(SMALL.replace("[damage]", "[grid]\nvehicles = [1.0]\n[damage]"))
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o2")]) == 2
+
+
 def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     # [campaign] shapes = true: the shape detector and located zone at the largest pass
     # count, in summary.json and the report (3 pairs of 4 passes: the machinery, not the

@@ -125,8 +125,9 @@ def load_campaign(path) -> CampaignFile:
     """Read and validate a campaign file (`EXAMPLE`); every error names its table and key.
 
     A ``[grid]`` table of ``"table.key" = [values]`` entries (any key of the file's tables,
-    ``vehicles.key`` for the vehicle) makes the product of its lists: each point is the
-    file with those values set, checked as a file of its own (its errors name the point).
+    ``vehicles.key`` for the vehicle, or ``vehicles`` = [tables]: whole vehicle tables, to
+    compare vehicle types) makes the product of its lists: each point is the file with
+    those values set, checked as a file of its own (its errors name the point).
     """
     import copy
     import itertools
@@ -144,6 +145,11 @@ def load_campaign(path) -> CampaignFile:
     known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
     for key, values in grid.items():
         table, _, name = key.partition(".")
+        if key == "vehicles":
+            if not isinstance(values, list) or not all(isinstance(v, dict) for v in values):
+                raise InputError("[grid] vehicles: must be a list of vehicle tables "
+                                 "({type = ..., ...}).")
+            continue
         if not name or table not in known or table == "output":
             raise InputError(f"[grid] {key!r}: a key is \"table.key\" with a table among "
                              f"{sorted(k for k in known if k != 'output')}.")
@@ -159,7 +165,9 @@ def load_campaign(path) -> CampaignFile:
         point = copy.deepcopy(data)
         for key, value in zip(keys, combo, strict=True):
             table, _, name = key.partition(".")
-            if table == "vehicles":
+            if key == "vehicles":
+                point["vehicles"] = [copy.deepcopy(value)]
+            elif table == "vehicles":
                 point.setdefault("vehicles", [{}])[0][name] = value
             else:
                 point.setdefault(table, {})[name] = value
@@ -322,8 +330,28 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None) -> dict
                                       "alarms", "trials", "unavailable"], rows)
     out = summaries[0] if not keys else {"grid": keys, "points": summaries}
     write_text(out_dir / "summary.json", json.dumps(out, indent=2, default=str))
+    if keys:  # the grid at a glance, before each point's section
+        sections = [_overview(keys, summaries), *sections]
     write_text(out_dir / "report.html", page("driveby campaign", sections))
     return out
+
+
+def _overview(keys: list, summaries: list) -> str:
+    """A table of every grid point's false alarms and minimum detectable damage."""
+    from .html_page import table
+
+    passes = summaries[0]["passes"]
+    head = [*keys, "false alarms (" + "/".join(map(str, passes)) + " passes)",
+            "minimum detectable damage (" + "/".join(map(str, passes)) + " passes)"]
+    rows = []
+    for s in summaries:
+        shown = [str(v) if not isinstance(v, dict) else v.get("type", "vehicle")
+                 for v in s["point"].values()]
+        fa = "/".join("-" if x is None or x != x else f"{x:.2f}" for x in s["false_alarms"])
+        mdd = "/".join("> tried" if m is None else f"{m:g}"
+                       for m in s["minimum_detectable_damage"])
+        rows.append([*shown, fa, mdd])
+    return "<h1>driveby campaign: the grid</h1>" + table(head, rows)
 
 
 def _point(spec: CampaignFile) -> tuple:
