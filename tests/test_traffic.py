@@ -202,3 +202,19 @@ def test_the_traffic_load_is_its_mass_on_the_bridge_as_the_mode_feels_it():
     assert traffic_load(tv, t, L, lambda x: np.sin(np.pi * x / L) ** 2) == pytest.approx(
         2400.0, rel=1e-3)
     assert traffic_load((), t, L) == 0.0
+
+
+def test_a_run_with_traffic_is_written_with_its_traffic(paper_bridge, case1_vehicle, tmp_path):
+    # the NetCDF file holds every vehicle (the convoy, then the traffic) and says what the
+    # traffic was
+    import xarray as xr
+
+    res = db.simulate(paper_bridge, case1_vehicle, 10.0,
+                      traffic=TrafficVehicle(HEAVY, 0.5, 12.0, -1))
+    res.to_netcdf(tmp_path / "run.nc")
+    ds = xr.open_dataset(tmp_path / "run.nc", engine="scipy")
+    assert ds.sizes["vehicle"] == 2 and "vehicle_1_acceleration" in ds
+    assert "direction -1" in ds.attrs["traffic"] and "12 m/s" in ds.attrs["traffic"]
+    ds.close()
+    plain = db.simulate(paper_bridge, case1_vehicle, 10.0)
+    assert plain.parameters()["traffic"] == "none"

@@ -387,6 +387,10 @@ class SimulationResult(Crossing):
             "vehicles": "; ".join(repr(v) for v in self.vehicles),
             "offsets": self.offsets.tolist(),
             "speed": repr(self.speed),
+            "traffic": "; ".join(f"{t.vehicle!r} entering at {t.entry_time:g} s at "
+                                 f"{t.speed:g} m/s, direction {t.direction:+d}"
+                                 + ("" if t.road is None else f", road {t.road.description}")
+                                 for t in self.traffic) or "none",
         }
 
     def to_dataset(self):
