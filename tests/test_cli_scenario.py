@@ -51,6 +51,38 @@ def test_a_runs_report_shows_the_bridges_modes_from_the_record(tmp_path):
     assert "MAC against FE" in (out / "report.html").read_text()
 
 
+def test_a_scenario_states_its_traffic(tmp_path):
+    # [[traffic]] tables: a 10 t sprung mass the other way; the run (NetCDF attributes, CSV
+    # columns) holds it after the instrumented car, whose report and records are the car's
+    # alone; its load on the bridge is in the bridge's response (10 t against the car's
+    # 1 t: the midspan deflection peaks more than twice as deep)
+    import xarray as xr
+
+    base = ("[[vehicles]]\ntype = \"sprung_mass\"\nmass = 1000.0\nstiffness = 170e3\n"
+            "[motion]\nspeed = 10.0\n[output]\ncsv = true\n")
+    f = tmp_path / "t.toml"
+    f.write_text(base + "[[traffic]]\ntype = \"sprung_mass\"\nmass = 10000.0\n"
+                 "frequency = 2.0\nentry_time = 0.5\nspeed = 15.0\ndirection = -1\n")
+    assert cli.main(["simulate", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    g = tmp_path / "plain.toml"
+    g.write_text(base)
+    assert cli.main(["simulate", str(g), "--out", str(tmp_path / "p"), "--quiet"]) == 0
+    with_traffic = json.loads((tmp_path / "o" / "summary.json").read_text())
+    plain = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert with_traffic["min_midspan_displacement_m"][0] < 2 * plain["min_midspan_displacement_m"][0]
+    assert len(with_traffic["modal_state"]) == 1
+    ds = xr.open_dataset(tmp_path / "o" / "result.nc", engine="scipy")
+    assert "direction -1" in ds.attrs["traffic"] and ds.sizes["vehicle"] == 2
+    ds.close()
+    assert "acceleration_1" in (tmp_path / "o" / "result.csv").read_text().splitlines()[0]
+    f.write_text(base + "[[traffic]]\ntype = \"sprung_mass\"\nmass = 1e4\nfrequency = 2.0\n"
+                 "speed = 15.0\n")
+    assert cli.main(["simulate", str(f), "--out", str(tmp_path / "o2")]) == 2
+    f.write_text(base + "[[traffic]]\ntype = \"sprung_mass\"\nmass = 1e4\nfrequency = 2.0\n"
+                 "entry_time = 0.0\nspeed = 15.0\ndirection = 0\n")
+    assert cli.main(["simulate", str(f), "--out", str(tmp_path / "o3")]) == 2
+
+
 def test_example_scenario_is_the_documented_file(capsys):
     assert cli.main(["example-scenario"]) == 0
     assert capsys.readouterr().out == EXAMPLES[[p.stem for p in EXAMPLES].index(

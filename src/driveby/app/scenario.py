@@ -25,6 +25,7 @@ from ..io._schema import (
     speed_from_table,
     typed,
     vehicle_from_table,
+    wrap,
 )
 from ..model._bridge import DEFAULT_ELEMENTS
 from ..model.presets import CASE1_VEHICLE, PAPER_SPEED
@@ -106,6 +107,9 @@ class Scenario:
     inputs: tuple[Path, ...] = ()
     #: The checked [sensor] table (empty: the exact response is what is identified).
     sensor: dict = field(default_factory=dict)
+    #: The [[traffic]] tables' vehicles (`driveby.model.TrafficVehicle`): simulated with
+    #: the convoy, not recorded.
+    traffic: tuple = ()
 
     def instrument(self, dt: float):
         """The [sensor] table's instrument for a run of time step ``dt`` (s), or None."""
@@ -140,8 +144,9 @@ def _section(data: dict, name: str) -> dict:
 def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
     """Build a Scenario from a parsed TOML dict (see `EXAMPLE`)."""
     for key in data:
-        if key not in (*SCHEMA, "vehicles"):
-            raise InputError(f"unknown section [{key}]; accepted: {sorted([*SCHEMA, 'vehicles'])}.")
+        if key not in (*SCHEMA, "vehicles", "traffic"):
+            raise InputError(f"unknown section [{key}]; accepted: "
+                             f"{sorted([*SCHEMA, 'traffic', 'vehicles'])}.")
     bridge = bridge_from_table(_section(data, "bridge"))
     raw = data.get("vehicles", [{"type": "sprung_mass", **CASE1_VEHICLE}])
     if not isinstance(raw, list) or not raw:
@@ -161,7 +166,31 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
         raise InputError(f"[sensor] seed must be >= 0, got {sensor['seed']}.")
     sensor_from_table(sensor, 1e-6)  # refused now if bad (built again for the run's step)
     return Scenario(bridge, tuple(vehicles), tuple(offsets), road, speed, options, output,
-                    tuple(inputs), sensor)
+                    tuple(inputs), sensor, _traffic(data.get("traffic", [])))
+
+
+def _traffic(raw) -> tuple:
+    """The [[traffic]] tables: each a vehicle table plus ``entry_time`` (s, when its front
+    contact reaches the end it enters from), ``speed`` (m/s) and ``direction`` (1 or -1)."""
+    from ..model._traffic import TrafficVehicle
+
+    if not isinstance(raw, list):
+        raise InputError("[[traffic]] must be one or more tables.")
+    out = []
+    for i, t in enumerate(raw):
+        where = f"[traffic][{i}]"
+        if not isinstance(t, dict):
+            raise InputError(f"{where} must be a table.")
+        for key in ("entry_time", "speed"):
+            if key not in t:
+                raise InputError(f"{where} {key}: missing.")
+        vehicle = vehicle_from_table(where, t, extra=("entry_time", "speed", "direction"))
+        entry = typed(f"{where} entry_time", t["entry_time"], float)
+        speed = typed(f"{where} speed", t["speed"], float)
+        direction = typed(f"{where} direction", t.get("direction", 1), int)
+        out.append(wrap(where, lambda v=vehicle, e=entry, s=speed, d=direction:
+                        TrafficVehicle(v, e, s, d)))
+    return tuple(out)
 
 
 def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
@@ -177,7 +206,7 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
 
     with single_threaded_blas():
         system = assemble(sc.bridge, list(sc.vehicles), sc.speed, list(sc.offsets), [sc.road],
-                          RunOptions(**sc.options))
+                          RunOptions(**sc.options), traffic=sc.traffic)
         # what the outputs add: writing the histories (NetCDF, CSV) and the summary's derived
         # histories cost about as much again as the histories (measured: a run estimated at
         # 1.03 GB without them peaked 1.71 GB above the interpreter's own)
@@ -203,7 +232,7 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
                 series.append(wheel)
         write_csv(out_dir / "result.csv", cols, np.column_stack(series), "{:.10g}".format)
     if sc.instrument(res.dt) is not None:  # what the instrument logged, for `identify`
-        for i in range(res.n_vehicles):  # one file each: on the bridge at different times
+        for i in range(res.n_convoy):  # one file each: on the bridge at different times
             write_csv(out_dir / f"recorded_{i}.csv", ["time", "acceleration", "position"],
                       np.column_stack(sc.recorded(res, i)), "{:.10g}".format)
     if sc.output["plots"]:
@@ -381,7 +410,7 @@ def _plots(res, out_dir: Path) -> None:
     from .plotting import response_figure, save
 
     v = float(res.speed.speed(0.0))
-    for i in range(res.n_vehicles):
+    for i in range(res.n_convoy):  # the instrumented vehicles (not the traffic)
         exp = expected_frequencies(res.bridge, res.vehicles[i], v, res.road)
         fig = response_figure(res, res.spectrum(i, window="hann"), exp, vehicle=i,
                               title=f"vehicle {i}")
