@@ -164,6 +164,15 @@ class DetectionRate:
     trials: int
     unavailable: int
 
+    @classmethod
+    def counted(cls, alarms: int, trials: int, unavailable: int) -> DetectionRate:
+        """The rate and its Wilson interval from the counts (NaN without a trial)."""
+        from ..analysis._statistics import wilson_interval
+
+        low, high = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
+        return cls(alarms / trials if trials else np.nan, low, high, int(alarms), int(trials),
+                   int(unavailable))
+
 
 def detection_rate(make_baseline: Callable[[int], CampaignResult],
                    make_test: Callable[[int], CampaignResult], repeats: int, *,
@@ -171,8 +180,6 @@ def detection_rate(make_baseline: Callable[[int], CampaignResult],
     """P(alarm) over ``repeats`` independent campaign pairs: ``make_baseline(seed)`` and
     ``make_test(seed)`` run a campaign from a seed (`run_campaign`), the seeds distinct
     across pairs and between the two campaigns of a pair."""
-    from ..analysis._statistics import wilson_interval
-
     n = positive_int("repeats", repeats)
     alarms = trials = missing = 0
     for r in range(n):
@@ -183,9 +190,7 @@ def detection_rate(make_baseline: Callable[[int], CampaignResult],
             continue
         trials += 1
         alarms += int(d.alarm)
-    rate = alarms / trials if trials else np.nan
-    low, high = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
-    return DetectionRate(rate, low, high, alarms, trials, missing)
+    return DetectionRate.counted(alarms, trials, missing)
 
 
 def minimum_detectable_damage(severities: Sequence[float], rates: Sequence[DetectionRate], *,
@@ -283,7 +288,6 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
     """
     from dataclasses import replace
 
-    from ..analysis._statistics import wilson_interval
     from ._run import run_campaigns
 
     sev = np.asarray(severities, dtype=float)
@@ -293,11 +297,7 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
     reps = positive_int("repeats", repeats)
     hurt = [damage(float(s)) for s in sev]
     cache: dict = {}
-
-    def rate(alarms, trials, missing):
-        lo, hi = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
-        return DetectionRate(alarms / trials if trials else np.nan, lo, hi, alarms, trials,
-                             missing)
+    rate = DetectionRate.counted
 
     rows, fas, minimum = [], [], []
     stats = np.full((len(counts), sev.size + 1, reps), np.nan)

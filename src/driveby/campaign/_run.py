@@ -182,6 +182,7 @@ def _batch_roads(plans, groups: dict, cache: dict) -> None:
     for key, members in groups.items():
         if (*key, None) not in cache:
             j, i = members[0]
+            # all of `_key` but the road (its third entry)
             sets.setdefault(key[:2] + key[3:], []).append((key, plans[j], i))
     for items in sets.values():
         if len(items) < 2:
@@ -199,27 +200,35 @@ def _run_batch(campaign: Campaign, vehicle, speed: float, factor: float, cache: 
     from ..solver import simulate_batch
 
     bridge = _at(campaign.bridge, factor, cache)
-    n = 2 if campaign.method == "pair" else 1
-    vehicles = [vehicle] * n
-    offsets = [k * campaign.spacing for k in range(n)] if n > 1 else None
+    vehicles, offsets = _convoy(campaign, vehicle, None)
+    n = len(vehicles)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
         batch = simulate_batch(bridge, vehicles, speed, offsets, roads, traffic=traffic,
                                **campaign.options)
-    t0 = batch.time
     acc = batch.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_batch kept no vehicle acceleration")
-    x0 = np.asarray(batch.front_contact_x)[:n]
-    out = []
+    x = np.asarray(batch.front_contact_x)[:n]
     fb = bridge.frequencies(campaign.n_modes)
-    for k, road in enumerate(roads):
-        t, a, x = t0, np.asarray(acc[k])[:n], x0
-        if campaign.sensor is not None:
-            t, a = campaign.sensor.sample(t0, a)
-            x = np.stack([np.interp(t, t0, row) for row in x0])
-        out.append((t, a, x, fb, campaign.bridge, vehicle, road, campaign.sensor))
-    return out
+    return [(*_sampled(campaign, batch.time, np.asarray(acc[k])[:n], x), fb, campaign.bridge,
+             vehicle, road, campaign.sensor) for k, road in enumerate(roads)]
+
+
+def _convoy(campaign: Campaign, vehicle, n_connected: int | None) -> tuple[list, list | None]:
+    """The vehicles a pass's run drives (one; the pair's two; ``n_connected``) and their
+    offsets, ``spacing`` apart."""
+    n = n_connected or (2 if campaign.method == "pair" else 1)
+    return [vehicle] * n, [k * campaign.spacing for k in range(n)] if n > 1 else None
+
+
+def _sampled(campaign: Campaign, t, a, x) -> tuple:
+    """A run's (time, records, front-contact positions) through the campaign's sensor
+    (filter and sampling, no noise yet), as they are without one."""
+    if campaign.sensor is None:
+        return t, a, x
+    t2, a2 = campaign.sensor.sample(t, a)
+    return t2, a2, np.stack([np.interp(t2, t, row) for row in x])
 
 
 def _key(p: _Plan, i: int) -> tuple:
@@ -354,23 +363,16 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
     from ..solver import simulate
 
     bridge = _at(campaign.bridge, factor, cache)
-    n = n_connected or (2 if campaign.method == "pair" else 1)
-    vehicles, offsets = ([vehicle] * n, [k * campaign.spacing for k in range(n)]) \
-        if n > 1 else (vehicle, None)
+    vehicles, offsets = _convoy(campaign, vehicle, n_connected)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
         res = simulate(bridge, vehicles, speed, offsets=offsets,
                        road=campaign.road if road is None else road, traffic=traffic,
                        **campaign.options)
     n = res.n_convoy  # the instrumented vehicles' rows (the traffic's follow)
-    t = res.time
     a, x = np.asarray(res.vehicle_acceleration)[:n], np.asarray(res.front_contact_x)[:n]
-    if campaign.sensor is not None:
-        t2, a = campaign.sensor.sample(t, a)
-        x = np.stack([np.interp(t2, t, row) for row in x])
-        t = t2
-    return (t, a, x, bridge.frequencies(n_modes), campaign.bridge, vehicle, road,
-            campaign.sensor)
+    return (*_sampled(campaign, res.time, a, x), bridge.frequencies(n_modes), campaign.bridge,
+            vehicle, road, campaign.sensor)
 
 
 def _at(bridge, factor: float, cache: dict):

@@ -224,7 +224,6 @@ def shape_detection(campaign: Campaign, damage, severities, passes: int, repeats
     shared through one cache)."""
     from dataclasses import replace
 
-    from ..analysis._statistics import wilson_interval
     from ._detect import DetectionRate
 
     sev = np.asarray(severities, dtype=float)
@@ -247,11 +246,6 @@ def shape_detection(campaign: Campaign, damage, severities, passes: int, repeats
                 tallies[j, 1] += 1
             if j and b.n_shapes and t.n_shapes:
                 located[j - 1, r] = locate_change(b, t, mode=mode)[0]
-
-    def rate(alarms, trials, missing):
-        lo, hi = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
-        return DetectionRate(alarms / trials if trials else np.nan, lo, hi, int(alarms),
-                             int(trials), int(missing))
-
+    rate = DetectionRate.counted
     return ShapeDetection(sev, n, rate(*tallies[0]),
                           tuple(rate(*tallies[j + 1]) for j in range(sev.size)), located)

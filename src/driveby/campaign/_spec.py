@@ -63,6 +63,11 @@ class Distribution:
     def uniform(cls, low: float, high: float, name: str = "value") -> Distribution:
         return cls("uniform", low, high, name)
 
+    @property
+    def mean(self) -> float:
+        """The distribution's mean, in the quantity's unit."""
+        return float(self.a) if self.kind in ("fixed", "normal") else 0.5 * (self.a + self.b)
+
     def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` values."""
         if self.kind == "fixed":
@@ -260,7 +265,7 @@ class Traffic:
             raise InputError(f"traffic `opposite` must be a share in [0, 1], got "
                              f"{self.opposite!r}.")
         positive("traffic spacing", self.spacing)
-        mean_speed = self._mean(self.speed)
+        mean_speed = self.speed.mean
         if mean_speed <= 0:
             raise InputError(f"traffic `speed` must have a positive mean, got {mean_speed:g} "
                              "m/s.")
@@ -274,17 +279,13 @@ class Traffic:
                     f"{mean_speed:g} m/s, where a `spacing` of {self.spacing:g} m holds at "
                     f"most {1000 / self.spacing:.3g}.")
 
-    @staticmethod
-    def _mean(d: Distribution) -> float:
-        return float(d.a) if d.kind in ("fixed", "normal") else 0.5 * (d.a + d.b)
-
     def draw(self, rng: np.random.Generator, duration: float, bridge_length: float) -> tuple:
         """The vehicles arriving within ``duration`` (s) of t = 0, both directions (a tuple
         of `driveby.model.TrafficVehicle`, the same-direction stream first)."""
         from ..model import SprungMass, TrafficVehicle
 
         out = []
-        mean_speed = self._mean(self.speed)
+        mean_speed = self.speed.mean
         for direction, share, road in ((1, 1.0 - self.opposite, self.lane_road),
                                        (-1, self.opposite, self.opposite_road)):
             rate = self.flow * share / 3600.0  # vehicles/s
