@@ -207,3 +207,83 @@ def test_the_bridge_histories_of_a_modal_run_are_its_own_on_a_second_pass():
                           (first_pass, np.empty((3, 0, 0)), np.empty((6, 1, 0))), None)
     assert np.array_equal(res.bridge_dof_displacement, first_pass @ modes[0].T)
     assert res.bridge_dof_velocity is not None  # a damped bridge: its rates, replayed
+
+
+@pytest.mark.parametrize("n_cars", [1, 2, 3])
+def test_realizations_of_their_own_stiffness_equal_single_runs(setting, n_cars):
+    # stiffness_factors: each column its own modal stiffness and damping in the shared
+    # modes (and its own S: closed forms for one and two contacts, LU for more); each
+    # equals simulate on its own bridge at the batch's step (the stiffest bridge's rule).
+    # The quarter car has two contacts' worth of DOFs and one contact; three vehicles give
+    # three contacts. Round-off bound as above (measured ~1e-10).
+    bridge, cars, roads = setting
+    fleet = [cars[0], cars[1], cars[0]][:n_cars]
+    offsets = [0.0, 4.0, 8.0][:n_cars]
+    factors = [0.97, 1.0, 1.04, 0.97]
+    batch = db.simulate_batch(bridge, fleet, 4.0, offsets, roads=roads[:4],
+                              stiffness_factors=factors)
+    stiffest = bridge.with_rigidity(bridge.flexural_rigidity * 1.04, bridge.axial_rigidity * 1.04)
+    assert batch.dt == db.simulate(stiffest, fleet, 4.0, offsets, road=roads[0]).dt
+    for k, f in enumerate(factors):
+        own = bridge.with_rigidity(bridge.flexural_rigidity * f, bridge.axial_rigidity * f)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", db.TimeStepWarning)  # finer than its own rule
+            single = db.simulate(own, fleet, 4.0, offsets, road=roads[k], dt=batch.dt)
+        a, b = batch.vehicle_acceleration[k], single.vehicle_acceleration
+        assert np.max(np.abs(a - b)) < 1e-8 * np.max(np.abs(b))
+    # a factor changes the answer (the check above is not vacuous)
+    plain = db.simulate_batch(bridge, fleet, 4.0, offsets, roads=roads[:4], dt=batch.dt)
+    assert np.max(np.abs(plain.vehicle_acceleration[0] - batch.vehicle_acceleration[0])) > 1e-4 * \
+        np.max(np.abs(plain.vehicle_acceleration[0]))
+
+
+def test_stiffness_factors_on_bridges_that_share_no_modes_run_apart():
+    # support springs do not scale with E: the modes differ, so each factor is its own
+    # batch (at the stiffest's step, put back in order); the same numbers as single runs
+    bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 12,
+                                        damping_ratio=0.01).with_rigidity(
+        np.full(12, 27.5e9 * 0.175), support_springs=(1e9, 0.0))
+    car = db.SprungMass(1000.0, 170e3, 2e3)
+    roads = [db.RoadProfile.iso8608("B", seed=s) for s in range(3)]
+    factors = [0.95, 1.05, 0.95]
+    got = []
+    batch = db.simulate_batch(bridge, car, 5.0, roads=roads, stiffness_factors=factors,
+                              reduce=lambda part: (part.first_road, part.n_roads), chunk_size=2)
+    assert batch.reduced == [(0, 2), (2, 1)]
+    for k, f in enumerate(factors):
+        own = bridge.with_rigidity(bridge.flexural_rigidity * f, bridge.axial_rigidity * f)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", db.TimeStepWarning)
+            single = db.simulate(own, car, 5.0, road=roads[k], dt=batch.dt)
+        got.append(np.max(np.abs(batch.vehicle_acceleration[k, 0] - single.vehicle_acceleration[0]))
+                   / np.max(np.abs(single.vehicle_acceleration)))
+    assert max(got) < 1e-8
+
+
+def test_a_modal_truncation_converges_to_the_full_basis(setting):
+    # bridge_modes: the lowest modes only. The left-out modes' static part falls as n^-4
+    # (a simply supported beam's point-load series; the slope's as n^-3), so the error
+    # falls fast with the modes kept (measured on this 24-DOF bridge, class C, 5 m/s:
+    # 3.1e-4, 4.7e-5, 6.5e-6 of the peak at 3, 6, 12 modes; bounds 3x those); all modes
+    # kept is the full basis exactly
+    bridge, cars, roads = setting
+    full = db.simulate_batch(bridge, cars[0], 5.0, roads=roads[:2])
+    scale = np.max(np.abs(full.vehicle_acceleration))
+    err = [np.max(np.abs(db.simulate_batch(bridge, cars[0], 5.0, roads=roads[:2],
+                                           bridge_modes=k).vehicle_acceleration
+                         - full.vehicle_acceleration)) / scale for k in (3, 6, 12)]
+    assert err[0] > err[1] > err[2] > 0
+    assert err[0] < 1e-3 and err[1] < 1.5e-4 and err[2] < 2e-5
+    assert np.array_equal(db.simulate_batch(bridge, cars[0], 5.0, roads=roads[:2],
+                                            bridge_modes=99).vehicle_acceleration,
+                          full.vehicle_acceleration)
+
+
+def test_stiffness_factors_and_modes_refuse_bad_input(setting):
+    bridge, cars, roads = setting
+    for bad, match in (([1.0], "one factor per road"), ([1.0, -1.0], r"stiffness_factors\[1\]"),
+                       ([1.0, np.nan], r"stiffness_factors\[1\]"), ("ab", "numbers > 0")):
+        with pytest.raises(db.InputError, match=match):
+            db.simulate_batch(bridge, cars[0], 5.0, roads=roads[:2], stiffness_factors=bad)
+    with pytest.raises(db.InputError, match="`bridge_modes` must be an integer"):
+        db.simulate_batch(bridge, cars[0], 5.0, roads=roads[:2], bridge_modes=0)

@@ -177,9 +177,11 @@ def test_detect_names_what_it_cannot_do():
 
 
 def test_campaigns_run_together_equal_campaigns_run_alone():
-    # run_campaigns groups every pass sharing a run across campaigns into one
-    # identify_batch call; each result is what run_campaign gives (identify_batch's own
-    # equality with identify: round-off)
+    # run_campaigns batches the runs of every campaign that differ only in temperature
+    # and road (one simulate_batch, columns of their own stiffness) and identifies their
+    # passes together; each result is what run_campaign gives. A column's numbers do not
+    # depend on its batch but for round-off (the kernel's vectorised lanes; records agree
+    # to ~1e-10 relative), which moves a parabola-refined peak by ~1e-12 of it: rtol 1e-9
     from driveby.campaign import run_campaigns
 
     bridge = db.presets.paper_bridge()
@@ -191,7 +193,7 @@ def test_campaigns_run_together_equal_campaigns_run_alone():
     together = run_campaigns(jobs)
     for (c, s), got in zip(jobs, together, strict=True):
         alone = run_campaign(c, seed=s)
-        np.testing.assert_allclose(got.frequencies, alone.frequencies, rtol=1e-12)
+        np.testing.assert_allclose(got.frequencies, alone.frequencies, rtol=1e-9)
         np.testing.assert_array_equal(got.speed, alone.speed)
         assert np.all(np.abs(got.temperature / 5.0 - np.round(got.temperature / 5.0)) < 1e-12)
 

@@ -205,6 +205,29 @@ def test_a_batch_equals_one_record_at_a_time():
         assert got.vehicle_frequency == one.vehicle_frequency
 
 
+def test_records_each_about_its_own_expected_frequencies():
+    # identified_frequencies (a campaign's passes at their temperatures): one FFT call for
+    # the stack, each record's windows about its own expected frequencies; each row must
+    # be identify's frequencies for that record and its expected (NaN where not
+    # identified), bit for bit
+    from driveby.analysis._identification import identified_frequencies
+
+    t = np.arange(0, 15, 0.005)
+    rng = np.random.default_rng(4)
+    truth = (3.75, 3.9, 3.9, 4.0)
+    recs = np.stack([np.sin(2 * np.pi * f * t) + s * rng.normal(size=t.size)
+                     for f, s in zip(truth, (0.05, 0.5, 50.0, 0.1), strict=True)])
+    expected = np.array([[3.7, 15.0], [3.85, 15.4], [3.85, 15.4], [4.05, 16.0]])
+    got = identified_frequencies(t, recs, 2.0, 30.0, expected, 2.07)
+    for r in range(4):
+        one = db.identify(t, recs[r], 2.0, 30.0, expected[r], 2.07)
+        assert np.array_equal(got[r], np.where(one.identified, one.frequencies, np.nan),
+                              equal_nan=True)
+    assert np.isnan(got[2, 0]) and np.all(np.isfinite(got[[0, 1, 3], 0]))  # 50x noise: lost
+    with pytest.raises(InputError, match="one row per record"):
+        identified_frequencies(t, recs, 2.0, 30.0, expected[:2], 2.07)
+
+
 def test_batch_names_the_bad_record():
     t = np.arange(0, 5, 0.01)
     a = np.ones((3, t.size))

@@ -140,12 +140,12 @@ def test_passes_on_their_own_lines_are_integrated_as_one_batch(paper_bridge, cas
     batch = run._run_batch
 
     def counted(*args, **kw):
-        calls.append(len(args[-1]))
+        calls.append(len(args[5]))  # the roads
         return batch(*args, **kw)
 
     monkeypatch.setattr(run, "_run_batch", counted)
     together = run_campaign(c, seed=3)
     assert calls and calls[0] == np.unique(together.offset).size > 1
-    monkeypatch.setattr(run, "_batch_roads", lambda *args: None)
+    monkeypatch.setattr(run, "_batch_runs", lambda *args: None)  # one run each
     apart = run_campaign(c, seed=3)
     np.testing.assert_allclose(together.frequencies, apart.frequencies, rtol=0, atol=1e-8)

@@ -63,10 +63,20 @@ from ._search import (
 from ._spectra import Spectrum, stacked_spectra
 
 __all__ = [
-    "CELLS_PER_BIN", "HANN_CORRELATION", "MAX_ABS_ACCELERATION", "MEDIAN_EFFICIENCY",
-    "STACK_VALUES", "ZERO_PAD",
-    "Identification", "Peak", "check_record", "identify", "identify_batch",
-    "records_per_stack", "threshold_db",
+    "CELLS_PER_BIN",
+    "HANN_CORRELATION",
+    "MAX_ABS_ACCELERATION",
+    "MEDIAN_EFFICIENCY",
+    "STACK_VALUES",
+    "ZERO_PAD",
+    "Identification",
+    "Peak",
+    "check_record",
+    "identified_frequencies",
+    "identify",
+    "identify_batch",
+    "records_per_stack",
+    "threshold_db",
 ]
 
 #: Most spectral values (records x padded length) that ``identify_batch`` holds at once
@@ -361,6 +371,54 @@ resample, driving_harmonics
         out += _identify_stack(t, a[i:i + per], speed, bridge_length, expected,
                                vehicle_frequency, false_alarm, band, search_width,
                                driving_harmonics)
+    return out
+
+
+def identified_frequencies(time, accelerations, speed: float | None, bridge_length: float | None,
+                           expected, vehicle_frequency: float | None = None, *,
+                           false_alarm: float = FALSE_ALARM) -> np.ndarray:
+    """The expected modes' frequencies of many records on one time base, each record
+    looking about its own expected frequencies: ``identify_batch``'s ``frequencies``
+    where ``identified`` (NaN elsewhere), without the blind search.
+
+    Parameters
+    ----------
+    time, accelerations, speed, bridge_length, vehicle_frequency, false_alarm
+        As for [identify_batch][driveby.identify_batch].
+    expected : array_like
+        (n_records, n_modes) each record's expected bridge frequencies (Hz), e.g. the
+        bridge's at each pass's temperature.
+
+    Returns
+    -------
+    ndarray
+        (n_records, n_modes) Hz, NaN where a mode was not identified. Row r equals
+        ``identify_batch(time, [accelerations[r]], ..., expected[r])``'s.
+
+    Raises
+    ------
+    InputError
+        As ``identify_batch``; ``expected`` not one row per record.
+    """
+    t, a = _check_stack(time, accelerations, False)
+    exp = np.asarray(expected, dtype=float)
+    if exp.ndim != 2 or exp.shape[0] != a.shape[0]:
+        raise InputError(f"`expected` must be (n_records, n_modes) with one row per record "
+                         f"({a.shape[0]}), got shape {exp.shape}.")
+    out = np.full(exp.shape, np.nan)
+    rows_of: dict[tuple, list[int]] = {}
+    for r, row in enumerate(exp):
+        rows_of.setdefault(tuple(row.tolist()), []).append(r)
+    per = records_per_stack(t.size)
+    for lo in range(0, a.shape[0], per):
+        f, amps, _ = stacked_spectra(t, a[lo:lo + per], window="hann", zero_pad=ZERO_PAD)
+        for row, members in rows_of.items():
+            mine = np.array([r for r in members if lo <= r < lo + per], dtype=int)
+            if mine.size == 0:
+                continue
+            s = settings(t, speed, bridge_length, np.array(row), vehicle_frequency,
+                         false_alarm, None, None, 10)
+            out[mine] = expected_modes(f, amps[mine - lo], s).frequencies
     return out
 
 

@@ -6,9 +6,12 @@ bridge (its stiffness at the pass's temperature) at the pass's speed, through th
 contact point or the pair residual, on the bridge: `driveby.analysis.methods`), then
 `identify` near the bridge's frequencies at the pass's temperature. Passes whose
 conditions coincide (the same logged speed and temperature, vehicle, method) share one
-run and one sensor filtering, their noise drawn apart, and are identified together
-(`identify_batch`). With background traffic (`Traffic`, drawn per pass) every pass is
-its own run.
+run and one sensor filtering, their noise drawn apart. The runs that differ only in
+their temperature and wheel path (the same bridge, vehicle, speed, sensor and method)
+are one `simulate_batch` (each column its own stiffness factor and road: the bridge's
+modes are shared), and their passes are identified together, each about its own
+expected frequencies (`identified_frequencies`: one FFT call for the set). With
+background traffic (`Traffic`, drawn per pass) every pass is its own run.
 """
 
 from __future__ import annotations
@@ -118,7 +121,7 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     that shares a run (the same bridge, vehicle, road, sensor, options and logged
     conditions) is identified in one `identify_batch` call. Each result equals what
     `run_campaign` gives for its pair."""
-    from ..analysis._identification import identify_batch, records_per_stack
+    from ..analysis._identification import records_per_stack
 
     cache = {} if runs is None else runs
     plans = [plan_passes(c, as_generator(s), cache) for c, s in jobs]
@@ -128,25 +131,28 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     for j, p in enumerate(plans):
         for i in range(p.n):
             groups.setdefault(_key(p, i), []).append((j, i))
-    _batch_roads(plans, groups, cache)
-    for key, members in groups.items():  # one run each, its passes' noise apart
-        first = plans[members[0][0]]
-        c, vehicle = first.campaign, first.vehicles[members[0][1]]
-        speed = key[5]
-        t, a, x, fb = pass_run(first, members[0][1], cache)
-        fv = float(vehicle.frequencies()[0])
+    _batch_runs(plans, groups, cache)
+    sets: dict[tuple, list[tuple]] = {}  # the runs of one time base and record method
+    for key, members in groups.items():
+        sets.setdefault(_set_key(key), []).append((key, members))
+    for entries in sets.values():  # their passes identified in stacks, each about its own f
+        first = plans[entries[0][1][0][0]]
+        c, vehicle = first.campaign, first.vehicles[entries[0][1][0][1]]
+        speed, fv = float(first.speeds[entries[0][1][0][1]]), float(vehicle.frequencies()[0])
         method = declared_method(c.method)
-        step = records_per_stack(t.size)
-        for lo in range(0, len(members), step):
-            part = members[lo:lo + step]
-            made = [pass_record(method, c, vehicle, t, a, x, plans[j].noise_seeds[i])
-                    for j, i in part]
-            t_rec = made[0][0]
-            found = identify_batch(t_rec, np.stack([r for _, r in made]), speed,
-                                   c.bridge.length, fb, fv)
-            for (j, i), idn in zip(part, found, strict=True):
-                results[j][0][i] = np.where(idn.identified, idn.frequencies, np.nan)
-                results[j][1][i] = fb
+        pending: list[tuple] = []  # (j, i, record, expected)
+        where = (speed, c.bridge.length, fv)
+        for _, members in entries:
+            t, a, x, fb = pass_run(plans[members[0][0]], members[0][1], cache)
+            for j, i in members:
+                made = pass_record(method, c, vehicle, t, a, x, plans[j].noise_seeds[i])
+                if pending and (pending[0][2][0].size != made[0].size
+                                or not np.array_equal(pending[0][2][0], made[0])):
+                    _identify(pending, where, results)  # another time base (runs made apart)
+                pending.append((j, i, made, fb))
+                if len(pending) >= records_per_stack(made[0].size):
+                    _identify(pending, where, results)
+        _identify(pending, where, results)
     return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index, p.offsets,
                            _loads(p, cache)) for p, (f, e) in zip(plans, results, strict=True)]
 
@@ -174,45 +180,72 @@ def _loads(p: _Plan, cache: dict) -> np.ndarray:
     return out
 
 
-def _batch_roads(plans, groups: dict, cache: dict) -> None:
+def _identify(pending: list[tuple], where: tuple, results: list) -> None:
+    """Identify the ``pending`` passes' records ((j, i, (time, record), expected) on one time
+    base) together, each about its own expected frequencies, into ``results``; empty it."""
+    from ..analysis._identification import identified_frequencies
+
+    if not pending:
+        return
+    speed, length, fv = where
+    found = identified_frequencies(pending[0][2][0], np.stack([r[1] for _, _, r, _ in pending]),
+                                   speed, length, np.stack([e for *_, e in pending]), fv)
+    for (j, i, _, fb), f in zip(pending, found, strict=True):
+        results[j][0][i] = f
+        results[j][1][i] = fb
+    pending.clear()
+
+
+def _set_key(key: tuple) -> tuple:
+    """All of a run's `_key` but its road (third entry) and stiffness factor (seventh): the
+    runs of one set share their matrices but for the bridge's stiffness, and their time
+    base (the same `rule_factor`)."""
+    return key[:2] + key[3:6] + key[7:]
+
+
+def _batch_runs(plans, groups: dict, cache: dict) -> None:
     """The runs not yet in ``cache`` that differ only in their road (passes on their own
-    wheel paths, `Wander`), made together: one `simulate_batch` over their roads per set
-    (the batch kernel's numbers equal single runs' to round-off, ~1e-10)."""
+    wheel paths, `Wander`) and temperature (the bridge's stiffness factor), made together:
+    one `simulate_batch` over their roads and factors per set (the batch kernel's numbers
+    equal single runs' at its time step to round-off, ~1e-10; the step is the stiffest
+    bridge's)."""
     sets: dict[tuple, list] = {}
     for key, members in groups.items():
-        if (*key, None) not in cache:
+        if (*key, None) not in cache and key[-1] is None:  # traffic: each pass its own run
             j, i = members[0]
-            # all of `_key` but the road (its third entry)
-            sets.setdefault(key[:2] + key[3:], []).append((key, plans[j], i))
+            sets.setdefault(_set_key(key), []).append((key, plans[j], i))
     for items in sets.values():
-        if len(items) < 2:
-            continue
         _, p, i = items[0]
-        made = _run_batch(p.campaign, p.vehicles[i], float(p.speeds[i]), float(p.factors[i]),
-                          cache, p.traffic[i], [q.roads[k] for _, q, k in items])
+        made = _run_batch(p.campaign, p.vehicles[i], float(p.speeds[i]),
+                          [float(q.factors[k]) for _, q, k in items], cache,
+                          [q.roads[k] for _, q, k in items])
         for (key, q, k), run in zip(items, made, strict=True):
             cache[(*key, None)] = (*run, q.traffic[k])
 
 
-def _run_batch(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
-               traffic: tuple, roads: list) -> list[tuple]:
-    """`_run` for several roads at once (`simulate_batch`): one tuple per road."""
+def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], cache: dict,
+               roads: list, traffic: tuple = (), n_connected: int | None = None) -> list[tuple]:
+    """`_run` for several (road, stiffness factor) columns of one `rule_factor` at once
+    (`simulate_batch` over the bridge at that factor, each column its own factor relative
+    to it): one tuple per column."""
     from ..solver import simulate_batch
 
-    bridge = _at(campaign.bridge, factor, cache)
-    vehicles, offsets = _convoy(campaign, vehicle, None)
+    vehicles, offsets = _convoy(campaign, vehicle, n_connected)
     n = len(vehicles)
+    top = rule_factor(campaign, max(factors))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the time-step rule's note
-        batch = simulate_batch(bridge, vehicles, speed, offsets, roads, traffic=traffic,
+        batch = simulate_batch(_at(campaign.bridge, top, cache), vehicles, speed, offsets, roads,
+                               stiffness_factors=[f / top for f in factors], traffic=traffic,
                                **campaign.options)
     acc = batch.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_batch kept no vehicle acceleration")
     x = np.asarray(batch.front_contact_x)[:n]
-    fb = bridge.frequencies(campaign.n_modes)
-    return [(*_sampled(campaign, batch.time, np.asarray(acc[k])[:n], x), fb, campaign.bridge,
-             vehicle, road, campaign.sensor) for k, road in enumerate(roads)]
+    return [(*_sampled(campaign, batch.time, np.asarray(acc[k])[:n], x),
+             _at(campaign.bridge, f, cache).frequencies(campaign.n_modes), campaign.bridge,
+             vehicle, road, campaign.sensor) for k, (road, f) in enumerate(zip(roads, factors,
+                                                                                  strict=True))]
 
 
 def _convoy(campaign: Campaign, vehicle, n_connected: int | None) -> tuple[list, list | None]:
@@ -236,7 +269,23 @@ def _key(p: _Plan, i: int) -> tuple:
     c = p.campaign
     return (id(c.bridge), id(p.vehicles[i]), id(p.roads[i]), id(c.sensor),
             repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
-            c.n_modes, c.method, float(c.spacing), id(p.traffic[i]) if p.traffic[i] else None)
+            c.n_modes, c.method, float(c.spacing), rule_factor(c, float(p.factors[i])),
+            id(p.traffic[i]) if p.traffic[i] else None)
+
+
+#: With a temperature law, every pass of factor <= RULE_FACTOR is integrated at the time
+#: step of the bridge stiffened by RULE_FACTOR (a stiffness 10 % above the reference's:
+#: 5 % more steps than the reference's own), so that a pass's numbers do not depend on
+#: which others share its batch; a stiffer pass takes its own bridge's step.
+RULE_FACTOR = 1.1
+
+
+def rule_factor(campaign: Campaign, factor: float) -> float:
+    """The stiffness factor whose bridge sets the time step of a pass of ``factor``: 1
+    without a temperature law, `RULE_FACTOR` or the pass's own where it is stiffer."""
+    if campaign.temperature is None:
+        return 1.0
+    return max(RULE_FACTOR, factor)
 
 
 def pass_run(p: _Plan, i: int, cache: dict, n_connected: int | None = None) -> tuple:
@@ -246,8 +295,7 @@ def pass_run(p: _Plan, i: int, cache: dict, n_connected: int | None = None) -> t
     key = (*_key(p, i), n_connected)
     if key not in cache:
         cache[key] = (*_run(p.campaign, p.vehicles[i], float(p.speeds[i]), float(p.factors[i]),
-                            p.campaign.n_modes, cache, p.traffic[i], p.roads[i], n_connected),
-                      p.traffic[i])
+                            cache, p.traffic[i], p.roads[i], n_connected), p.traffic[i])
     return cache[key][:4]
 
 
@@ -353,26 +401,16 @@ def pass_record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tup
         raise InputError(f"campaign method {method.name!r}: {exc}") from None
 
 
-def _run(campaign: Campaign, vehicle, speed: float, factor: float, n_modes: int,
-         cache: dict, traffic: tuple = (), road=None, n_connected: int | None = None) -> tuple:
+def _run(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
+         traffic: tuple = (), road=None, n_connected: int | None = None) -> tuple:
     """One pass's run: (time, the vehicles' records through the sensor without its noise
     (one row per vehicle: the pair's two for the "pair" method), their front-contact
     positions, the bridge's frequencies at ``factor``), and the objects the cache's key
     names (kept alive, so that their ids stay theirs). ``n_connected``: that many of the
-    vehicle ``spacing`` apart instead (the shapes' three connected vehicles)."""
-    from ..solver import simulate
-
-    bridge = _at(campaign.bridge, factor, cache)
-    vehicles, offsets = _convoy(campaign, vehicle, n_connected)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the time-step rule's note
-        res = simulate(bridge, vehicles, speed, offsets=offsets,
-                       road=campaign.road if road is None else road, traffic=traffic,
-                       **campaign.options)
-    n = res.n_convoy  # the instrumented vehicles' rows (the traffic's follow)
-    a, x = np.asarray(res.vehicle_acceleration)[:n], np.asarray(res.front_contact_x)[:n]
-    return (*_sampled(campaign, res.time, a, x), bridge.frequencies(n_modes), campaign.bridge,
-            vehicle, road, campaign.sensor)
+    vehicle ``spacing`` apart instead (the shapes' three connected vehicles). A batch of
+    one (`_run_batch`: the time step of its `rule_factor`, as in a batch of many)."""
+    return _run_batch(campaign, vehicle, speed, [factor], cache,
+                      [campaign.road if road is None else road], traffic, n_connected)[0]
 
 
 def _at(bridge, factor: float, cache: dict):

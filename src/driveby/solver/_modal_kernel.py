@@ -6,11 +6,17 @@ bridge DOFs u_b = Phi q turn the step's banded solve and banded products into
 diagonal ones, and each contact's 4-DOF shape vector N_j into the dense row Phi^T N_j.
 Newmark's update is linear, so it commutes with the change of coordinates: the step is
 that of ``_batch_kernel`` (same algebra, `driveby.solver._steps`), in other coordinates,
-and the vehicles' histories agree with it to round-off. All modes are kept (none is
-truncated). Per realization and step the bridge costs ~15 flops a mode (plus 3 a mode
-and contact) instead of ~30 a DOF, with no sequential triangular sweeps, and each mode's
-state is read twice and written once (two passes over the modes instead of ten: the
-working set of a chunk of realizations stays in the cache).
+and the vehicles' histories agree with it to round-off. By default all modes are kept
+(exact); a batch may keep only the lowest (``phi`` with fewer columns: a modal
+truncation, `simulate_batch`'s ``bridge_modes``). Two extensions of the batch: each
+realization (column) may have its own modal stiffness and damping (``dvec``, ``cmod``
+(n_modes, n_columns): bridges whose stiffness differs by a uniform factor share their
+modes, `simulate_batch`'s ``stiffness_factors``), and then its own coupling matrix S per
+step (a few flops a mode and contact pair). Per realization and step the bridge costs
+~15 flops a mode (plus 3 a mode and contact) instead of ~30 a DOF, with no sequential
+triangular sweeps, and each mode's state is read twice and written once (two passes over
+the modes instead of ten: the working set of a chunk of realizations stays in the
+cache).
 """
 
 from __future__ import annotations
@@ -22,12 +28,15 @@ from ._cache import drop_stale
 from ._steps import (
     add_py_cols,
     contact_forces_cols,
+    contact_forces_solved,
     contact_inputs_cols,
     contact_kappa,
     coupling_matrix,
     dimensions,
     effective_cols,
     known_contact_load,
+    lu_factor,
+    lu_solve_cols,
     newmark_update_cols,
     record_cols,
     state_cols,
@@ -49,12 +58,11 @@ FAST = {"reassoc", "contract", "nsz", "arcp"}
 
 
 @njit(cache=True, inline="always")
-def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
-    """``_steps.coupling`` in modal coordinates: the rows Phi^T N_j (``nwm``) and P_j Phi
-    (``pjm``) of the contacts on the bridge (each one pass over the modes),
-    P Y = P_j Phi diag(1/d) Phi^T N_l and S."""
+def _modal_rows(s, phi, m, kappa, on, nwm, pjm):
+    """The rows Phi^T N_j (``nwm``) and P_j Phi (``pjm``) of the contacts on the bridge at
+    step m (each one pass over the modes), and which contacts are on it (``on``)."""
     nc = kappa.size
-    nb = inv_d.size
+    nb = phi.shape[1]
     for j in range(nc):
         e = s.elem[j, m]
         on[j] = e >= 0
@@ -74,6 +82,14 @@ def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
             for i in range(nb):
                 nwm[j, i] = w0 * r0[i] + w1 * r1[i] + w2 * r2[i] + w3 * r3[i]
                 pjm[j, i] = p0 * r0[i] + p1 * r1[i] + p2 * r2[i] + p3 * r3[i]
+
+
+@njit(cache=True, inline="always")
+def _modal_coupling(s, on, nwm, pjm, inv_d, py, smat, piv):
+    """``_steps.coupling`` in modal coordinates from the rows of `_modal_rows`:
+    P Y = P_j Phi diag(1/d) Phi^T N_l and the LU factors of S, for one column's 1/d."""
+    nc = on.size
+    nb = inv_d.size
     for j in range(nc):
         for l in range(nc):
             acc = 0.0
@@ -82,6 +98,84 @@ def _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv):
                     acc += pjm[j, i] * nwm[l, i] * inv_d[i]
             py[j, l] = acc
     coupling_matrix(s, on, py, smat, piv)
+
+
+@njit(cache=True, inline="always")
+def _coupling_cols(s, on, nwm, pjm, inv_d, pyc, sinv):
+    """`_modal_coupling` for columns of their own modal stiffness (``inv_d`` (nb, nr)),
+    vectorised over the columns: (P Y)_r into ``pyc`` (nc, nc, nr) and S_r^-1 into
+    ``sinv`` (nc, nc, nr), S_r = I + (P Y)_r (I - D) (closed form for one or two
+    contacts, LU with partial pivoting for more)."""
+    nc, nb = nwm.shape
+    nr = inv_d.shape[1]
+    for j in range(nc):
+        for l in range(nc):
+            for r in range(nr):
+                pyc[j, l, r] = 0.0
+            if on[j] and on[l]:
+                for i in range(nb):
+                    w = pjm[j, i] * nwm[l, i]
+                    for r in range(nr):
+                        pyc[j, l, r] += w * inv_d[i, r]
+    for j in range(nc):  # S into sinv, as `coupling_matrix` forms it
+        for l in range(nc):
+            for r in range(nr):
+                sinv[j, l, r] = 1.0 if j == l else 0.0
+            for k in range(nc):
+                if on[k]:
+                    e = (1.0 if k == l else 0.0) - s.dmat[k, l]
+                    for r in range(nr):
+                        sinv[j, l, r] += pyc[j, k, r] * e
+    if nc == 1:
+        for r in range(nr):
+            sinv[0, 0, r] = 1.0 / sinv[0, 0, r]
+    elif nc == 2:
+        for r in range(nr):
+            a, b, c, d = sinv[0, 0, r], sinv[0, 1, r], sinv[1, 0, r], sinv[1, 1, r]
+            inv_det = 1.0 / (a * d - b * c)
+            sinv[0, 0, r] = d * inv_det
+            sinv[0, 1, r] = -b * inv_det
+            sinv[1, 0, r] = -c * inv_det
+            sinv[1, 1, r] = a * inv_det
+    else:
+        smat = np.empty((nc, nc))
+        piv = np.zeros(nc, dtype=np.int64)
+        eye = np.empty((nc, nc))
+        for r in range(nr):
+            for j in range(nc):
+                for l in range(nc):
+                    smat[j, l] = sinv[j, l, r]
+                    eye[j, l] = 1.0 if j == l else 0.0
+            lu_factor(smat, piv)
+            lu_solve_cols(smat, piv, eye)
+            for j in range(nc):
+                for l in range(nc):
+                    sinv[j, l, r] = eye[j, l]
+
+
+@njit(cache=True, inline="always")
+def _add_py_cols(pyc, h, g):
+    """g[:, r] += (P Y)_r h[:, r] (``pyc`` (nc, nc, nr))."""
+    nc = h.shape[0]
+    for j in range(nc):
+        for l in range(nc):
+            for r in range(h.shape[1]):
+                g[j, r] += pyc[j, l, r] * h[l, r]
+
+
+@njit(cache=True, inline="always")
+def _solve_cols(sinv, g, work):
+    """g[:, r] = S_r^-1 g[:, r] (``sinv`` (nc, nc, nr); ``work`` (nc, nr))."""
+    nc = g.shape[0]
+    for j in range(nc):
+        for r in range(g.shape[1]):
+            work[j, r] = 0.0
+        for l in range(nc):
+            for r in range(g.shape[1]):
+                work[j, r] += sinv[j, l, r] * g[l, r]
+    for j in range(nc):
+        for r in range(g.shape[1]):
+            g[j, r] = work[j, r]
 
 
 @njit(cache=True, inline="always")
@@ -207,43 +301,72 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
     #   pass B, mode by mode: u_new = y0 + sum_j (Phi^T N_j / d) (f_road,j + f_j) — the
     #     contact loads of the right-hand side and the coupling forces together, since
     #     A^-1 N_j f enters both the same way — then Newmark's update of the mode.
-    nt, nb, nc, nv = dimensions(s)
+    nt, _, nc, nv = dimensions(s)
+    nb = phi.shape[1]  # the modes kept (all: exact; fewer: a truncation)
     nr = hi - lo
     coef = s.coef
     a0, a1, a2, a3, a4, a5, a6, a7 = (coef[0], coef[1], coef[2], coef[3], coef[4], coef[5],
                                       coef[6], coef[7])
     kappa = contact_kappa(s)
     u, ud, udd = state_cols(lo, hi, u0, ud0, udd0)
-    hm, hc, rb, rv, yv, h, g, delta, road, py, smat, piv, on = work_cols(nb, nv, nc, nr)
+    hm, hc, rb, rv, yv, h, g, delta, road, _, _, _, on = work_cols(nb, nv, nc, nr)
     load = np.zeros((nc, nr))  # the contacts' loads on the bridge, then load + force
     dsum = np.zeros((nc, nr))  # N_j^T hc of the bridge
     hci = np.empty(nr)
     hcb = np.empty(nb)  # the bridge's damping history of one realization
     nwm = np.zeros((nc, nb))
     pjm = np.zeros((nc, nb))
-    inv_d = 1.0 / dvec
+    # dvec, cmod (nb, 1): shared by every column; (nb, n_columns): each column its own
+    # (then each its own S: st = 1)
+    st = 1 if dvec.shape[1] > 1 else 0
+    cols = np.arange(lo, hi) if st else np.zeros(1, dtype=np.int64)
+    inv_d = np.empty((nb, cols.size))  # the chunk's columns, (nb, 1) when shared
+    cm = np.empty((nb, cols.size))
+    for k in range(cols.size):
+        for i in range(nb):
+            inv_d[i, k] = 1.0 / dvec[i, cols[k]]
+            cm[i, k] = cmod[i, cols[k]]
+    py = np.zeros((nc, nc))  # shared: one P Y and S for every column
+    smat = np.zeros((nc, nc))
+    piv = np.zeros(nc, dtype=np.int64)
+    pyc = np.zeros((nc, nc, nr * st))  # each column its own: (P Y)_r and S_r^-1
+    sinv = np.zeros((nc, nc, nr * st))
+    gw = np.zeros((nc, nr))
+    inv_d1 = inv_d[:, 0].copy()  # one column's (the pass over the modes of `_pass_a_one`)
+    cm1 = cm[:, 0].copy()
     if first == 0:
         record_cols(out_acc, out_disp, lo, 0, u, udd, nb, body)
         _record_state(out_modal, out_vehicle, 0, u, ud, udd, nb)
         _record_contacts(out_contact, s, phi, 0, u, ud, udd)
     for n in range(first, min(last, nt) - 1):
         m = n + 1
-        _modal_coupling(s, phi, inv_d, m, kappa, on, nwm, pjm, py, smat, piv)
+        _modal_rows(s, phi, m, kappa, on, nwm, pjm)
+        if st == 0:
+            _modal_coupling(s, on, nwm, pjm, inv_d1, py, smat, piv)
+        else:
+            _coupling_cols(s, on, nwm, pjm, inv_d, pyc, sinv)
         for j in range(nc):
             for r in range(nr):
                 dsum[j, r] = 0.0
                 g[j, r] = 0.0
         if nr == 1:  # one realization: loops over the modes alone (vectorised)
-            _pass_a_one(coef, u, ud, udd, cmod, inv_d, on, nwm, pjm, hcb, rb, dsum, g)
+            _pass_a_one(coef, u, ud, udd, cm1, inv_d1, on, nwm, pjm, hcb, rb, dsum, g)
         else:
             for i in range(nb):  # pass A: M_b = I, C_b = diag(cmod), A_b = diag(dvec)
-                c = cmod[i]
-                di = inv_d[i]
-                for r in range(nr):
-                    x, xd, xdd = u[i, r], ud[i, r], udd[i, r]
-                    hc_ir = a1 * x + a4 * xd + a5 * xdd
-                    hci[r] = hc_ir
-                    rb[i, r] = (a0 * x + a2 * xd + a3 * xdd + c * hc_ir) * di
+                if st == 0:
+                    c = cm[i, 0]
+                    di = inv_d[i, 0]
+                    for r in range(nr):
+                        x, xd, xdd = u[i, r], ud[i, r], udd[i, r]
+                        hc_ir = a1 * x + a4 * xd + a5 * xdd
+                        hci[r] = hc_ir
+                        rb[i, r] = (a0 * x + a2 * xd + a3 * xdd + c * hc_ir) * di
+                else:  # each column its own modal stiffness and damping
+                    for r in range(nr):
+                        x, xd, xdd = u[i, r], ud[i, r], udd[i, r]
+                        hc_ir = a1 * x + a4 * xd + a5 * xdd
+                        hci[r] = hc_ir
+                        rb[i, r] = (a0 * x + a2 * xd + a3 * xdd + cm[i, r] * hc_ir) * inv_d[i, r]
                 for j in range(nc):
                     if on[j]:
                         w = nwm[j, i]
@@ -263,23 +386,33 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
                 load[j, r] = known_contact_load(s.wc[j], s.cc[j], road[r],
                                                 delta[r]) if on[j] else 0.0
         vehicle_solve_cols(s, kappa, rv, yv, h)
-        add_py_cols(py, load, g)  # g = P y0 + P Y load (py is zero off the bridge)
-        add_py_cols(py, h, g)
-        contact_forces_cols(s, smat, piv, g, h)
+        if st == 0:
+            add_py_cols(py, load, g)  # g = P y0 + P Y load (py is zero off the bridge)
+            add_py_cols(py, h, g)
+            contact_forces_cols(s, smat, piv, g, h)
+        else:
+            _add_py_cols(pyc, load, g)
+            _add_py_cols(pyc, h, g)
+            _solve_cols(sinv, g, gw)
+            contact_forces_solved(s, g, h)
         for j in range(nc):
             if on[j]:
                 for r in range(nr):
                     load[j, r] += h[j, r]
         if nr == 1:
-            _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb)
+            _pass_b_one(coef, u, ud, udd, inv_d1, on, nwm, load, rb)
         else:
             for i in range(nb):  # pass B
-                di = inv_d[i]
                 for j in range(nc):
                     if on[j]:
-                        y = nwm[j, i] * di
-                        for r in range(nr):
-                            rb[i, r] += y * load[j, r]
+                        if st == 0:
+                            y = nwm[j, i] * inv_d[i, 0]
+                            for r in range(nr):
+                                rb[i, r] += y * load[j, r]
+                        else:
+                            w = nwm[j, i]
+                            for r in range(nr):
+                                rb[i, r] += w * inv_d[i, r] * load[j, r]
                 for r in range(nr):  # newmark_update_cols' formula, fused into the pass (a
                     # helper on row views measured 1.5-2.3x slower for one realization a thread)
                     x_new = rb[i, r]
@@ -303,8 +436,10 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
 def integrate_modal(s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
                     n_split):
     """``_batch_kernel.integrate_batch`` in modal coordinates: ``phi`` (n_bridge_dof,
-    n_bridge_dof) the modes (columns), ``dvec`` diag(Phi^T A_b Phi), ``cmod``
-    diag(Phi^T C_b Phi); the bridge rows of ``u0, ud0, udd0`` are modal coordinates."""
+    n_modes) the modes kept (columns), ``dvec`` diag(Phi^T A_b Phi) and ``cmod``
+    diag(Phi^T C_b Phi), each (n_modes, 1) for every realization or (n_modes,
+    n_realizations) one column each; the bridge rows of ``u0, ud0, udd0`` are modal
+    coordinates (n_modes of them)."""
     total = rr.shape[0]
     for c in prange(n_split):
         lo = c * total // n_split

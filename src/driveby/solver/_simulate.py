@@ -261,7 +261,8 @@ def _modal_pass(system: VBISystem, modes, road_under, state, outputs,
     start = (ud0[0, :nb].copy(), udd0[0, :nb].copy())
     empty = np.empty((1, n_veh, 0))
     out_modal, out_vehicle, out_contact = outputs
-    args = (system.matrices, phi, dvec, cmod, rr[None], rp[None], u0, ud0, udd0,
+    args = (system.matrices, phi, dvec.reshape(-1, 1), cmod.reshape(-1, 1), rr[None], rp[None],
+            u0, ud0, udd0,
             system.body_dofs, empty, empty, out_modal, out_vehicle, out_contact)
     _integrate(lambda first, last: _modal_kernel.integrate_modal_serial(*args, first, last),
                system.time.size, progress)

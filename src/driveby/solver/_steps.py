@@ -37,6 +37,7 @@ __all__ = [
     "chol_solve_cols",
     "contact_column",
     "contact_forces_cols",
+    "contact_forces_solved",
     "contact_inputs_cols",
     "contact_kappa",
     "coupling",
@@ -433,6 +434,12 @@ def add_py_cols(py, h, g):
 def contact_forces_cols(s, smat, piv, g, h):
     """g = S^-1 g, then the contact forces f = h - (I - D) g into h."""
     lu_solve_cols(smat, piv, g)
+    contact_forces_solved(s, g, h)
+
+
+@njit(cache=True, inline="always")
+def contact_forces_solved(s, g, h):
+    """The contact forces f = h - (I - D) g into h, g already S^-1 g."""
     nc = h.shape[0]
     for j in range(nc):  # row j needs only h[j] and g
         for r in range(h.shape[1]):
