@@ -127,7 +127,7 @@ def test_averaging_by_frequency_keeps_the_bridge_where_by_position_loses_it(pape
 
 def test_passes_on_their_own_lines_are_integrated_as_one_batch(paper_bridge, case1_vehicle,
                                                               monkeypatch):
-    # the runs that differ only in their wheel path go through one simulate_batch; the
+    # the runs that differ only in their wheel path go through one simulate_passes; the
     # same frequencies as one simulate per run, to the kernels' round-off (measured 4e-12
     # Hz; bound 1e-8 Hz, far below the resolution 1/T = 0.33 Hz)
     import driveby.campaign._run as run
@@ -137,13 +137,13 @@ def test_passes_on_their_own_lines_are_integrated_as_one_batch(paper_bridge, cas
                  sensor=db.Sensor(200.0, noise_rms=0.01), method="pair", spacing=3.0,
                  wander=Wander(Distribution.normal(0.0, 0.2, "offset"), step=0.1, seed=2))
     calls = []
-    batch = run._run_batch
+    batch = run._run_passes
 
     def counted(*args, **kw):
-        calls.append(len(args[5]))  # the roads
+        calls.append(len(args[2]))  # the (speed, factor, road) columns
         return batch(*args, **kw)
 
-    monkeypatch.setattr(run, "_run_batch", counted)
+    monkeypatch.setattr(run, "_run_passes", counted)
     together = run_campaign(c, seed=3)
     assert calls and calls[0] == np.unique(together.offset).size > 1
     monkeypatch.setattr(run, "_batch_runs", lambda *args: None)  # one run each

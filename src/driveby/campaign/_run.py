@@ -198,36 +198,127 @@ def _identify(pending: list[tuple], where: tuple, results: list) -> None:
 
 def _set_key(key: tuple) -> tuple:
     """All of a run's `_key` but its road (third entry) and stiffness factor (seventh): the
-    runs of one set share their matrices but for the bridge's stiffness, and their time
-    base (the same `rule_factor`)."""
+    runs of one time base (the same speed and `rule_factor`), identified together."""
     return key[:2] + key[3:6] + key[7:]
 
 
 def _batch_runs(plans, groups: dict, cache: dict) -> None:
-    """The runs not yet in ``cache`` that differ only in their road (passes on their own
-    wheel paths, `Wander`) and temperature (the bridge's stiffness factor), made together:
-    one `simulate_batch` over their roads and factors per set (the batch kernel's numbers
-    equal single runs' at its time step to round-off, ~1e-10; the step is the stiffest
-    bridge's)."""
+    """The runs not yet in ``cache``, made together where they can be: the runs of one
+    bridge, vehicle, sensor and method that differ only in speed, temperature (the
+    bridge's stiffness factor) and road (passes on their own wheel paths, `Wander`) are
+    one `simulate_passes` (each column its own speed and factor, one spatial grid; where
+    it applies: `_passes_apply`); otherwise the runs of one speed are one
+    `simulate_batch`, and a pass with traffic is its own run. Every kernel's numbers equal
+    single runs' at the same step to round-off (~1e-10)."""
     sets: dict[tuple, list] = {}
     for key, members in groups.items():
-        if (*key, None) not in cache and key[-1] is None:  # traffic: each pass its own run
+        if (*key, None) not in cache:
             j, i = members[0]
-            sets.setdefault(_set_key(key), []).append((key, plans[j], i))
+            sets.setdefault(_run_set(plans[j], key), []).append((key, plans[j], i))
     for items in sets.values():
         _, p, i = items[0]
-        made = _run_batch(p.campaign, p.vehicles[i], float(p.speeds[i]),
-                          [float(q.factors[k]) for _, q, k in items], cache,
-                          [q.roads[k] for _, q, k in items])
+        made = _runs(p.campaign, p.vehicles[i], [(float(q.speeds[k]), float(q.factors[k]),
+                                                  q.roads[k]) for _, q, k in items],
+                     cache, p.traffic[i])
         for (key, q, k), run in zip(items, made, strict=True):
             cache[(*key, None)] = (*run, q.traffic[k])
 
 
+def _run_set(p: _Plan, key: tuple) -> tuple:
+    """The runs made in one call: all of `_key` but road, speed and stiffness factor for
+    `simulate_passes`; but road and factor (one speed) for `simulate_batch`; a pass with
+    traffic alone."""
+    if _passes_apply(p.campaign) and key[-1] is None:
+        return ("passes", *key[:2], *key[3:5], *key[7:])
+    return ("batch", *_set_key(key))
+
+
+def _passes_apply(campaign: Campaign) -> bool:
+    """Whether a campaign's runs can be `simulate_passes`: the modal kernel takes its
+    bridge (flexible, at most MODAL_LIMIT DOFs; no support springs under a temperature law,
+    which would change its modes), no time step of the user's (a spatial grid sets it) and
+    no option `simulate_passes` does not have."""
+    from ..solver._system import MODAL_LIMIT
+
+    b, o = campaign.bridge, campaign.options
+    return (set(o) <= PASS_OPTIONS and not o.get("rigid_bridge", False)
+            and int(b.flexural_dofs.size) <= MODAL_LIMIT
+            and not (b.support_springs and campaign.temperature is not None))
+
+
+#: The `simulate` options a campaign's passes may share with `simulate_passes`.
+PASS_OPTIONS = frozenset({"start", "approach_length", "exit_length", "gravity", "newmark",
+                          "n_modes", "memory_limit", "time_limit"})
+
+
+def speed_floor(campaign: Campaign) -> float:
+    """The slowest speed (m/s) whose accuracy rule sets the spatial step of the campaign's
+    passes: the speed distribution's low end (a normal's mean - 3 sd, at least a quarter
+    of its mean); a slower pass takes its own speed's step."""
+    d = campaign.speed
+    if d.kind == "normal":
+        return float(max(d.a - 3.0 * d.b, 0.25 * d.a))
+    return float(d.a)
+
+
+def step_speed(campaign: Campaign, speed: float) -> float:
+    """The speed whose accuracy rule sets a pass's spatial step (`speed_floor`, or the
+    pass's own where it is slower): so that a pass's numbers do not depend on which others
+    share its call."""
+    floor = speed_floor(campaign)
+    return floor if speed >= floor else float(speed)
+
+
+def _runs(campaign: Campaign, vehicle, columns: list[tuple], cache: dict, traffic: tuple = (),
+          n_connected: int | None = None) -> list[tuple]:
+    """The runs of ``columns`` ((speed, stiffness factor, road) each, one `_run_set`): one
+    `_run` tuple each."""
+    if _passes_apply(campaign) and not traffic:
+        return _run_passes(campaign, vehicle, columns, cache, n_connected)
+    return _run_batch(campaign, vehicle, columns[0][0], [f for _, f, _ in columns], cache,
+                      [r for _, _, r in columns], traffic, n_connected)
+
+
+def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
+                n_connected: int | None) -> list[tuple]:
+    """`_runs` by `simulate_passes` (one `rule_factor` and `step_speed` among the columns):
+    the bridge at the rule factor, each column its own factor relative to it, the spatial
+    step of `pass_step` at the step speed; each speed's columns through the sensor
+    together."""
+    from ..solver import pass_step, simulate_passes
+
+    vehicles, offsets = _convoy(campaign, vehicle, n_connected)
+    n = len(vehicles)
+    speeds = np.array([v for v, _, _ in columns])
+    factors = [f for _, f, _ in columns]
+    top = rule_factor(campaign, max(factors))
+    bridge = _at(campaign.bridge, top, cache)
+    dx = pass_step(bridge, vehicles, step_speed(campaign, float(np.min(speeds))), campaign.road,
+                   n_modes=campaign.options.get("n_modes", 3))
+    res = simulate_passes(bridge, vehicles, speeds, offsets, [r for _, _, r in columns],
+                          stiffness_factors=[f / top for f in factors], dx=dx,
+                          bridge_modes=campaign.bridge_modes, **campaign.options)
+    acc = res.vehicle_acceleration
+    if acc is None:  # kept by default: an invariant, not an input
+        raise RuntimeError("simulate_passes kept no vehicle acceleration")
+    x = np.asarray(res.front_contact_x)[:n]
+    out: list = [None] * len(columns)
+    for v in np.unique(speeds):  # one time base per speed: its columns sampled together
+        idx = np.flatnonzero(speeds == v)
+        t2, a2, x2 = _sampled(campaign, res.time(int(idx[0])),
+                              acc[idx, :n].reshape(idx.size * n, -1), x)
+        a2 = a2.reshape(idx.size, n, -1)
+        for j, k in enumerate(idx):
+            f, road = columns[k][1], columns[k][2]
+            out[k] = (t2, a2[j], x2, expected_at(campaign, f, cache),
+                      campaign.bridge, vehicle, road, campaign.sensor)
+    return out
+
+
 def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], cache: dict,
                roads: list, traffic: tuple = (), n_connected: int | None = None) -> list[tuple]:
-    """`_run` for several (road, stiffness factor) columns of one `rule_factor` at once
-    (`simulate_batch` over the bridge at that factor, each column its own factor relative
-    to it): one tuple per column."""
+    """`_runs` by `simulate_batch` (one speed and `rule_factor` among the columns): the
+    bridge at that factor, each column its own factor relative to it."""
     from ..solver import simulate_batch
 
     vehicles, offsets = _convoy(campaign, vehicle, n_connected)
@@ -237,13 +328,13 @@ def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], 
         warnings.simplefilter("ignore")  # the time-step rule's note
         batch = simulate_batch(_at(campaign.bridge, top, cache), vehicles, speed, offsets, roads,
                                stiffness_factors=[f / top for f in factors], traffic=traffic,
-                               **campaign.options)
+                               bridge_modes=campaign.bridge_modes, **campaign.options)
     acc = batch.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_batch kept no vehicle acceleration")
     x = np.asarray(batch.front_contact_x)[:n]
     return [(*_sampled(campaign, batch.time, np.asarray(acc[k])[:n], x),
-             _at(campaign.bridge, f, cache).frequencies(campaign.n_modes), campaign.bridge,
+             expected_at(campaign, f, cache), campaign.bridge,
              vehicle, road, campaign.sensor) for k, (road, f) in enumerate(zip(roads, factors,
                                                                                   strict=True))]
 
@@ -270,7 +361,7 @@ def _key(p: _Plan, i: int) -> tuple:
     return (id(c.bridge), id(p.vehicles[i]), id(p.roads[i]), id(c.sensor),
             repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
             c.n_modes, c.method, float(c.spacing), rule_factor(c, float(p.factors[i])),
-            id(p.traffic[i]) if p.traffic[i] else None)
+            step_speed(c, float(p.speeds[i])), id(p.traffic[i]) if p.traffic[i] else None)
 
 
 #: With a temperature law, every pass of factor <= RULE_FACTOR is integrated at the time
@@ -407,10 +498,20 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
     (one row per vehicle: the pair's two for the "pair" method), their front-contact
     positions, the bridge's frequencies at ``factor``), and the objects the cache's key
     names (kept alive, so that their ids stay theirs). ``n_connected``: that many of the
-    vehicle ``spacing`` apart instead (the shapes' three connected vehicles). A batch of
-    one (`_run_batch`: the time step of its `rule_factor`, as in a batch of many)."""
-    return _run_batch(campaign, vehicle, speed, [factor], cache,
-                      [campaign.road if road is None else road], traffic, n_connected)[0]
+    vehicle ``spacing`` apart instead (the shapes' three connected vehicles). A call of
+    one (`_runs`: the step of its `rule_factor` and `step_speed`, as in a call of many)."""
+    return _runs(campaign, vehicle, [(speed, factor, campaign.road if road is None else road)],
+                 cache, traffic, n_connected)[0]
+
+
+def expected_at(campaign: Campaign, factor: float, cache: dict) -> np.ndarray:
+    """The bridge's first ``n_modes`` frequencies at a stiffness ``factor`` (Hz): the
+    reference's times sqrt(factor) (exact for a uniform change of E: K scales, M stays),
+    or the scaled bridge's own modal analysis where support springs do not scale."""
+    bridge = campaign.bridge
+    if bridge.support_springs:
+        return _at(bridge, factor, cache).frequencies(campaign.n_modes)
+    return bridge.frequencies(campaign.n_modes) * np.sqrt(factor)
 
 
 def _at(bridge, factor: float, cache: dict):

@@ -349,6 +349,9 @@ class Campaign:
         Background traffic, drawn per pass (then every pass is its own run).
     wander : Wander, optional
         Each pass's wheel path across the lane; default the road's line every pass.
+    bridge_modes : int, optional
+        Integrate the bridge on its lowest ``bridge_modes`` modes only (a modal truncation,
+        `simulate_batch`'s: docs/verification.md "Modal truncation"); default all (exact).
     """
 
     bridge: Any
@@ -366,9 +369,12 @@ class Campaign:
     spacing: float = 0.0
     traffic: Traffic | None = None
     wander: Wander | None = None
+    bridge_modes: int | None = None
 
     def __post_init__(self) -> None:
         positive_int("n_passes", self.n_passes)
+        if self.bridge_modes is not None:
+            positive_int("bridge_modes", self.bridge_modes)
         positive_int("n_modes", self.n_modes)
         if not isinstance(self.speed, Distribution):
             raise InputError(f"`speed` must be a Distribution, got {type(self.speed).__name__}.")

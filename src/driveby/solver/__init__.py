@@ -5,21 +5,25 @@
   (``_time_step.py``);
 - [simulate][driveby.simulate]: one road (``_simulate.py``);
   [simulate_batch][driveby.simulate_batch]: many roads as multiple right-hand sides
-  (``_batch.py``); the results (``_response.py``); the two excitation sources of Section 5
-  taken apart by two runs (``_sources.py``);
+  (``_batch.py``); [simulate_passes][driveby.solver.simulate_passes]: passes of their
+  own speeds and stiffness on one spatial grid (``_passes.py``); the results
+  (``_response.py``); the two excitation sources of Section 5 taken apart by two runs
+  (``_sources.py``);
 - the step algebra, written once (``_steps.py``), and its thin loops (``_kernel.py``,
-  ``_batch_kernel.py``, ``_modal_kernel.py``); BLAS thread control (``_threads.py``).
+  ``_batch_kernel.py``, ``_modal_kernel.py``, ``_passes_kernel.py``); BLAS thread
+  control (``_threads.py``).
 """
 
 from ..model._run import RunOptions, Start
 from ._batch import KEEPABLE, simulate_batch
+from ._passes import PassesResult, pass_step, simulate_passes
 from ._response import BatchResult, Crossing, SimulationResult, VehicleResponse
 from ._simulate import run, simulate
 from ._sources import SourceSeparation, separate_sources
 from ._system import StepMatrices, VBISystem, assemble
 from ._time_step import TimeStepRule, time_step_rule
 
-__all__ = ["KEEPABLE", "BatchResult", "Crossing", "RunOptions",
+__all__ = ["KEEPABLE", "BatchResult", "Crossing", "PassesResult", "RunOptions",
            "SimulationResult", "SourceSeparation", "Start", "StepMatrices", "TimeStepRule",
-           "VBISystem", "VehicleResponse", "assemble", "run", "separate_sources", "simulate",
-           "simulate_batch", "time_step_rule"]
+           "VBISystem", "VehicleResponse", "assemble", "pass_step", "run", "separate_sources",
+           "simulate", "simulate_batch", "simulate_passes", "time_step_rule"]

@@ -330,6 +330,26 @@ def to_band(a, p: int) -> np.ndarray:
     return band
 
 
+def run_geometry(length: float, fleet, off: np.ndarray, opts: RunOptions
+                 ) -> tuple[np.ndarray, float]:
+    """(front-contact start positions (n_vehicles,), travel distance) of a run (m): from
+    the offsets on the bridge ("on-bridge", travel L), or behind the approach ("approach",
+    travel L + exit + the rear vehicle's length from its start)."""
+    if opts.start == "on-bridge":
+        return off.copy(), float(length)
+    x0 = off - off[-1] - opts.approach_length
+    return x0, float(length + opts.exit_length + fleet[0].length - x0[0])
+
+
+def vehicle_step(coef: np.ndarray, mv, cv, kv, att, kc, cc) -> tuple[np.ndarray, ...]:
+    """The vehicles' step matrices for Newmark's ``coef``: A_vv^-1 (A_vv = K_v + a0 M_v +
+    a1 C_v + a^T diag(kappa) a, kappa = k + a1 c), Z = A_vv^-1 a^T and D = kappa a Z."""
+    kappa = kc + coef[1] * cc
+    avv_inv = np.linalg.inv(kv + coef[0] * mv + coef[1] * cv + (att.T * kappa) @ att)
+    z = avv_inv @ att.T
+    return avv_inv, z, kappa[:, None] * (att @ z)
+
+
 def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
              speed: float | SpeedProfile, offsets: Sequence[float] | None = None,
              roads: Sequence[RoadProfile] = (), options: RunOptions | None = None,
@@ -412,12 +432,7 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
         )
 
     # ---- geometry of the run: front-contact start positions and travel distance
-    if opts.start == "on-bridge":
-        x0 = off.copy()
-        travel = length
-    else:
-        x0 = off - off[-1] - opts.approach_length
-        travel = length + opts.exit_length + fleet[0].length - x0[0]
+    x0, travel = run_geometry(length, fleet, off, opts)
     t_end = profile.time_to_travel(travel)
     roughest = max(roads + [t.road for t in others if t.road is not None],
                    key=lambda r: r.max_spatial_frequency)
@@ -505,12 +520,10 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
     acc[:n_convoy_contacts] = profile.acceleration(time)
     for k, t in enumerate(others):
         vel[owner == len(fleet) + k] = t.velocity
-    kappa = kc + coef[1] * cc
-    avv_inv = np.linalg.inv(kv + coef[0] * mv + coef[1] * cv + (att.T * kappa) @ att)
-    z = avv_inv @ att.T
+    avv_inv, z, dmat = vehicle_step(coef, mv, cv, kv, att, kc, cc)
     matrices = StepMatrices(
         coef=coef, chol=chol, mband=mband, cband=cband, edofs=edofs, elem=elem, nw=nw, ns=ns,
-        nss=nss, mv=mv, cv=cv, avv_inv=avv_inv, att=att, z=z, dmat=kappa[:, None] * (att @ z),
+        nss=nss, mv=mv, cv=cv, avv_inv=avv_inv, att=att, z=z, dmat=dmat,
         kc=kc, cc=cc, wc=wc, vel=vel, acc=acc)
     return VBISystem(
         bridge=bridge, vehicles=everyone, speed=profile, offsets=off, options=opts,

@@ -1,0 +1,277 @@
+"""Many passes over one bridge at once: each its own speed, stiffness factor and road.
+
+[simulate_passes][driveby.solver.simulate_passes] steps every pass over one spatial
+grid (`driveby.solver._passes_kernel`): the contacts of all passes advance dx per step,
+pass c at dt_c = dx / v_c, so the shape functions and the bridge's modal rows are shared
+and only small per-pass constants differ. It is what a campaign's passes are made of
+(`driveby.campaign`): one call instead of one run per distinct speed and temperature.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..model._bridge import Bridge
+from ..model._newmark import AVERAGE_ACCELERATION, Newmark
+from ..model._road import RoadProfile
+from ..model._run import RunOptions, Start
+from ..model._vehicles import GRAVITY, Vehicle, convoy
+from ..validation import InputError, positive, positive_int
+from ._system import (
+    DEFAULT_MEMORY_LIMIT,
+    DEFAULT_TIME_LIMIT,
+    TimeStepWarning,
+    assemble,
+    modal_basis,
+    run_geometry,
+    vehicle_step,
+)
+from ._threads import single_threaded_blas
+from ._time_step import TimeStepRule, time_step_rule
+
+__all__ = ["PassesResult", "pass_step", "simulate_passes"]
+
+
+@dataclass(frozen=True, eq=False)
+class PassesResult:
+    """The passes of [simulate_passes][driveby.solver.simulate_passes]: one spatial grid,
+    each pass its own time step.
+
+    Attributes
+    ----------
+    speed : ndarray
+        (n_passes,) each pass's speed (m/s).
+    dt : ndarray
+        (n_passes,) each pass's time step dx / v (s).
+    dx : float
+        The distance the contacts advance per step (m).
+    time_step_rule : TimeStepRule
+        The accuracy rule at the slowest pass (its bridge, vehicle and road limits, s).
+    bridge_length : float
+        m.
+    contact_vehicle : ndarray
+        (n_contacts,) vehicle index of every contact.
+    contact_x : ndarray
+        (n_contacts, n_steps) x of every contact at each step (m), every pass's.
+    vehicle_acceleration : ndarray or None
+        (n_passes, n_vehicles, n_steps) body accelerations (m/s^2), if kept.
+    vehicle_displacement : ndarray or None
+        (n_passes, n_vehicles, n_steps) body displacements (m), if kept.
+    """
+
+    speed: np.ndarray
+    dt: np.ndarray
+    dx: float
+    time_step_rule: TimeStepRule
+    bridge_length: float
+    contact_vehicle: np.ndarray
+    contact_x: np.ndarray
+    vehicle_acceleration: np.ndarray | None
+    vehicle_displacement: np.ndarray | None
+
+    @property
+    def n_passes(self) -> int:
+        return int(self.speed.size)
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.contact_x.shape[1])
+
+    def time(self, k: int) -> np.ndarray:
+        """(n_steps,) pass ``k``'s sample times (s)."""
+        return np.arange(self.n_steps) * float(self.dt[k])
+
+    @property
+    def front_contact_x(self) -> np.ndarray:
+        """(n_vehicles, n_steps) x of each vehicle's front contact (m)."""
+        first = [int(np.flatnonzero(self.contact_vehicle == i)[0])
+                 for i in range(int(self.contact_vehicle.max()) + 1)]
+        return self.contact_x[first]
+
+
+def pass_step(bridge: Bridge, vehicles, speed: float, road: RoadProfile | None = None, *,
+              n_modes: int = 3) -> float:
+    """The spatial step (m) of the accuracy rule for passes as slow as ``speed`` (m/s):
+    the bridge's and the vehicles' limits times the speed (they are limits on time), the
+    road's as it is (a limit on distance: 20 steps per shortest wavelength)."""
+    road = RoadProfile.smooth() if road is None else road
+    rule = time_step_rule(bridge, convoy(vehicles), speed, road, n_modes=n_modes)
+    return float(min(min(rule.bridge, rule.vehicle) * speed, rule.road * speed))
+
+
+def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speeds,
+                    offsets: Sequence[float] | None = None,
+                    roads: Sequence[RoadProfile] | None = None, *,
+                    stiffness_factors=None, bridge_modes: int | None = None,
+                    dx: float | None = None, start: Start = "on-bridge",
+                    approach_length: float = 0.0, exit_length: float = 0.0,
+                    gravity: float = GRAVITY, newmark: Newmark = AVERAGE_ACCELERATION,
+                    n_modes: int = 3, keep: Sequence[str] = ("vehicle_acceleration",),
+                    threads: int | None = None, memory_limit: float = DEFAULT_MEMORY_LIMIT,
+                    time_limit: float = DEFAULT_TIME_LIMIT) -> PassesResult:
+    """Passes of one convoy over one bridge, each at its own constant speed, bridge
+    stiffness and road, integrated together.
+
+    Parameters
+    ----------
+    bridge, vehicles, offsets
+        As for [simulate][driveby.simulate].
+    speeds : array_like
+        (n_passes,) each pass's constant speed (m/s, > 0).
+    roads : sequence of RoadProfile, optional
+        (n_passes,) each pass's road (default smooth; the same object may repeat: it is
+        evaluated once).
+    stiffness_factors : array_like, optional
+        (n_passes,) each pass's bridge EI and EA times its factor (> 0; default 1), as
+        `simulate_batch`'s. Needs a bridge without support springs where they differ from 1.
+    bridge_modes : int, optional
+        Keep the lowest modes only (a modal truncation; `simulate_batch`'s); default all.
+    dx : float, optional
+        The distance the contacts advance per step (m). Default `pass_step` at the slowest
+        pass and the stiffest bridge (so every pass meets the accuracy rule; faster passes
+        take finer time steps than their own rule's). It is shortened so that a whole
+        number of steps spans the run. A coarser dx warns (`TimeStepWarning`).
+    start, approach_length, exit_length, gravity, newmark, n_modes
+        As for [simulate][driveby.simulate].
+    keep : sequence of {"vehicle_acceleration", "vehicle_displacement"}
+        What is kept (n_passes, n_vehicles, n_steps).
+    threads : int, optional
+        Threads of the integration (default all cores).
+    memory_limit, time_limit
+        As for [simulate][driveby.simulate].
+
+    Returns
+    -------
+    PassesResult
+        Pass k's histories at its times ``result.time(k)``: each equals
+        [simulate][driveby.simulate] of that pass at ``dt = result.dt[k]`` to round-off.
+
+    Raises
+    ------
+    InputError
+        A bad input, named; a bridge the modal kernel does not take (more than 600 DOFs,
+        rigid), support springs with stiffness factors other than 1.
+    """
+    from . import _passes_kernel
+    from ._batch import KEEPABLE
+
+    v = np.atleast_1d(np.asarray(speeds, dtype=float))
+    if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v) & (v > 0)):
+        raise InputError(f"`speeds` must be a non-empty list of speeds > 0 (m/s), got "
+                         f"{speeds!r}.")
+    n = v.size
+    road_list = [RoadProfile.smooth()] * n if roads is None else list(roads)
+    if len(road_list) != n:
+        raise InputError(f"`roads` must hold one road per pass ({n}), got {len(road_list)}.")
+    f = np.ones(n) if stiffness_factors is None else np.asarray(stiffness_factors, dtype=float)
+    if f.shape != (n,) or not np.all(np.isfinite(f) & (f > 0)):
+        raise InputError(f"`stiffness_factors` must hold one factor > 0 per pass ({n}), got "
+                         f"{stiffness_factors!r}.")
+    for name in keep:
+        if name not in KEEPABLE:
+            raise InputError(f"`keep` entries must be among {KEEPABLE}, got {name!r}.")
+    if not isinstance(bridge, Bridge):
+        raise InputError(f"`bridge` must be a driveby.Bridge, got {type(bridge).__name__}.")
+    if bridge.support_springs and np.any(f != f[0]):
+        raise InputError("`stiffness_factors` on a bridge with support springs: its modes "
+                         "change with the factor (the springs do not scale); use "
+                         "simulate_batch, which runs each factor apart.")
+    n_threads = positive_int("threads", threads) if threads is not None else (os.cpu_count() or 1)
+    top = max(1.0, float(np.max(f)))
+    stiffest = (bridge.with_rigidity(bridge.flexural_rigidity * top, bridge.axial_rigidity * top)
+                if top != 1.0 else bridge)
+    unique: dict[int, RoadProfile] = {}
+    for r in road_list:
+        if not isinstance(r, RoadProfile):
+            raise InputError(f"`roads` must hold driveby.RoadProfile, got {type(r).__name__}.")
+        unique.setdefault(id(r), r)
+    fleet = convoy(vehicles)
+    roughest = max(unique.values(), key=lambda r: r.max_spatial_frequency)
+    v_ref = float(np.min(v))
+    rule = time_step_rule(stiffest, fleet, float(np.max(v)), roughest, n_modes=n_modes)
+    needed = pass_step(stiffest, fleet, v_ref, roughest, n_modes=n_modes)
+    step = needed if dx is None else positive("dx", dx)
+    if step > needed * (1 + 1e-9):
+        warnings.warn(f"dx={step:g} m is coarser than the accuracy rule's {needed:.3g} m at "
+                      f"the slowest pass ({v_ref:g} m/s); running anyway.", TimeStepWarning,
+                      stacklevel=2)
+    options = RunOptions(start=start, approach_length=approach_length, exit_length=exit_length,
+                         gravity=gravity, newmark=newmark, n_modes=n_modes,
+                         memory_limit=memory_limit, time_limit=time_limit)
+    off = np.zeros(1) if offsets is None else np.asarray(offsets, dtype=float)
+    try:
+        _, travel = run_geometry(stiffest.length, fleet, off, options)
+    except (IndexError, TypeError, ValueError):
+        travel = stiffest.length  # assemble names what is wrong with the offsets below
+    n_steps = max(1, int(np.ceil(travel / step - 1e-9)))
+    step = travel / n_steps
+    with warnings.catch_warnings(), single_threaded_blas():
+        warnings.simplefilter("ignore", TimeStepWarning)  # dx was checked above
+        system = assemble(stiffest, fleet, v_ref, offsets, list(unique.values()),
+                          replace(options, dt=step / v_ref), kept=len(keep) * len(fleet) * n)
+        modes = modal_basis(system)
+    if modes is None:
+        raise InputError("simulate_passes needs the modal kernel (a flexible, classically "
+                         "damped bridge of at most 600 flexural DOFs); use simulate_batch.")
+    phi, lam, cdiag, to_modal = modes
+    nb_full = phi.shape[1]
+    k = nb_full if bridge_modes is None else min(positive_int("bridge_modes", bridge_modes),
+                                                  nb_full)
+    s = system.matrices
+    nt = system.time.size
+    nc = s.kc.size
+    # per pass: Newmark's constants at dt = dx / v, the vehicles' step matrices, the modes'
+    # stiffness and damping at its factor (K(f) = f / f_top K: `simulate_batch`'s)
+    dts = step / v
+    coefs = np.stack([newmark.constants(float(dt)) for dt in dts])
+    kappas = s.kc[None, :] + coefs[:, 1:2] * s.cc[None, :]
+    mats = [vehicle_step(c, s.mv, s.cv, system.vehicle_stiffness, s.att, s.kc, s.cc)
+            for c in coefs]
+    avvs, zs, dmats = (np.ascontiguousarray(np.stack([m[i] for m in mats])) for i in range(3))
+    a0, a1 = s.coef[0], s.coef[1]
+    omega2 = (lam - a0 - a1 * cdiag)[:k, None]
+    ratio = (f / top)[None, :]
+    cmod = np.ascontiguousarray(cdiag[:k, None] * np.sqrt(ratio))
+    dvec = np.ascontiguousarray(omega2 * ratio + coefs[:, 0][None, :] + coefs[:, 1][None, :] * cmod)
+    orders = (0, 1) if np.any(s.cc != 0.0) else (0,)
+    evaluated = dict(zip(unique, system.roads_under(list(unique.values()), orders), strict=True))
+    rr = np.empty((nt, nc, n))  # step-major: a step's values of every pass together
+    rp = np.zeros((nt, nc, n))
+    for i, r in enumerate(road_list):
+        rr[:, :, i] = evaluated[id(r)][0].T
+        if len(orders) == 2:
+            rp[:, :, i] = evaluated[id(r)][1].T
+    with single_threaded_blas():
+        # the initial state at each pass's speed: the road's slope enters it only as v r'
+        u0, ud0, udd0 = system.initial_state(rr[0].T, rp[0].T * (v / v_ref)[:, None])
+    nbp = system.n_bridge_dof
+    states = []
+    for x in (u0, ud0, udd0):
+        out = np.empty((n, k + x.shape[1] - nbp))
+        out[:, :k] = x[:, :nbp] @ to_modal[:k].T
+        out[:, k:] = x[:, nbp:]
+        states.append(out)
+    n_veh = len(fleet)
+    acc = np.empty((n, n_veh, nt if "vehicle_acceleration" in keep else 0))
+    disp = np.empty((n, n_veh, nt if "vehicle_displacement" in keep else 0))
+    kernel: Any = _passes_kernel.integrate_passes  # a numba dispatcher
+    kernel(
+        s, np.ascontiguousarray(phi[:, :k]), dvec, cmod, coefs, v.copy(), kappas, avvs, zs,
+        dmats, rr, rp, *states, system.body_dofs, acc, disp, min(n_threads, n))
+    last = states[0]
+    if not np.isfinite(last).all() or (acc.size and not np.isfinite(acc).all()):
+        bad = int(np.argmin(np.isfinite(last).all(axis=1)))
+        raise InputError(f"the run overflowed: pass {bad} is not finite; check the vehicles' "
+                         "and roads' parameters (a stiffness or damping far beyond a "
+                         "vehicle's, an elevation far beyond a road's).")
+    return PassesResult(
+        speed=v.copy(), dt=dts, dx=float(step), time_step_rule=rule,
+        bridge_length=system.bridge.length, contact_vehicle=system.contact_vehicle,
+        contact_x=system.contact_x, vehicle_acceleration=acc if acc.shape[2] else None,
+        vehicle_displacement=disp if disp.shape[2] else None)

@@ -1,0 +1,346 @@
+"""The step loop of many passes at once, each its own speed and stiffness, compiled.
+
+A campaign's passes differ in speed and in the bridge's stiffness (temperature), not in
+the bridge's mesh, the convoy or the road. Stepped in *space* — every pass's contacts
+advance by the same dx per step, pass c's step dt_c = dx / v_c — the contacts of every
+pass stand at the same places at step m, so the element under each contact and its shape
+functions are shared, and so are the rows Phi^T N_j, Phi^T N'_j of the bridge's modes
+(which a uniform stiffness change leaves alone). What each pass (column) has of its own is
+small: Newmark's constants a0..a7 of its dt_c, its speed, the contact stiffness
+kappa_j = k_j + a1 c_j, the vehicles' A_vv^-1, Z and D, and the modes' diagonal
+stiffness d_i and damping c_i. The step is `_modal_kernel`'s (the same algebra, the same
+order, `driveby.solver._steps`' contact law) with those read per column:
+
+    P_j Phi = kappa_j Phi^T N_j + c_j v Phi^T N'_j,  (P Y)_jl = sum_i (P_j Phi)_i (Phi^T N_l)_i / d_i,
+    S = I + P Y (I - D)  (its inverse in closed form for one or two contacts).
+
+Each column equals `simulate` of its pass at its dt_c to round-off (tests/test_passes.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ._cache import drop_stale
+from ._modal_kernel import FAST
+from ._steps import lu_factor, lu_solve_cols
+
+drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
+
+__all__ = ["integrate_passes"]
+
+
+@njit(cache=True, inline="always")
+def _rows(s, phi, m, on, nwm, nsm):
+    """Which contacts are on the bridge at step m, and their rows Phi^T N_j (``nwm``) and
+    Phi^T N'_j (``nsm``): shared by every pass."""
+    nb = phi.shape[1]
+    for j in range(s.kc.size):
+        e = s.elem[j, m]
+        on[j] = e >= 0
+        if on[j]:
+            for i in range(nb):
+                nwm[j, i] = 0.0
+                nsm[j, i] = 0.0
+            for q in range(4):
+                d = s.edofs[e, q]
+                if d >= 0:
+                    w, sl = s.nw[j, m, q], s.ns[j, m, q]
+                    row = phi[d]
+                    for i in range(nb):
+                        nwm[j, i] += w * row[i]
+                        nsm[j, i] += sl * row[i]
+
+
+@njit(cache=True, inline="always")
+def _coupling(s, on, nwm, nsm, inv_d, kap, vel, dm, pyw, pys, py, sinv):
+    """(P Y)_r into ``py`` and S_r^-1 into ``sinv`` (nc, nc, nr) for every column r."""
+    nc, nb = nwm.shape
+    nr = inv_d.shape[1]
+    for j in range(nc):
+        for l in range(nc):
+            for r in range(nr):
+                pyw[r] = 0.0
+                pys[r] = 0.0
+            if on[j] and on[l]:
+                for i in range(nb):
+                    ww = nwm[j, i] * nwm[l, i]
+                    sw = nsm[j, i] * nwm[l, i]
+                    for r in range(nr):
+                        pyw[r] += ww * inv_d[i, r]
+                        pys[r] += sw * inv_d[i, r]
+            cj = s.cc[j]
+            for r in range(nr):
+                py[j, l, r] = kap[j, r] * pyw[r] + cj * vel[r] * pys[r]
+    for j in range(nc):  # S = I + P Y (I - D), as `_steps.coupling_matrix` forms it
+        for l in range(nc):
+            for r in range(nr):
+                sinv[j, l, r] = 1.0 if j == l else 0.0
+            for k in range(nc):
+                if on[k]:
+                    for r in range(nr):
+                        sinv[j, l, r] += py[j, k, r] * ((1.0 if k == l else 0.0) - dm[r, k, l])
+    if nc == 1:
+        for r in range(nr):
+            sinv[0, 0, r] = 1.0 / sinv[0, 0, r]
+    elif nc == 2:
+        for r in range(nr):
+            a, b, c, d = sinv[0, 0, r], sinv[0, 1, r], sinv[1, 0, r], sinv[1, 1, r]
+            inv_det = 1.0 / (a * d - b * c)
+            sinv[0, 0, r] = d * inv_det
+            sinv[0, 1, r] = -b * inv_det
+            sinv[1, 0, r] = -c * inv_det
+            sinv[1, 1, r] = a * inv_det
+    else:  # LU with partial pivoting, column by column
+        smat = np.empty((nc, nc))
+        piv = np.zeros(nc, dtype=np.int64)
+        eye = np.empty((nc, nc))
+        for r in range(nr):
+            for j in range(nc):
+                for l in range(nc):
+                    smat[j, l] = sinv[j, l, r]
+                    eye[j, l] = 1.0 if j == l else 0.0
+            lu_factor(smat, piv)
+            lu_solve_cols(smat, piv, eye)
+            for j in range(nc):
+                for l in range(nc):
+                    sinv[j, l, r] = eye[j, l]
+
+
+#: Steps recorded at a time (`_flush`).
+BLOCK = 64
+
+
+@njit(cache=True, inline="always")
+def _flush(buf, out, lo, first, count):
+    """Steps first..first+count-1 of the block ``buf`` (BLOCK, n_vehicles, nr) into
+    ``out`` (n, n_vehicles, nt) rows lo..; nothing when ``out`` has no time axis."""
+    if out.shape[2] == 0:
+        return
+    for r in range(buf.shape[2]):
+        for k in range(buf.shape[1]):
+            for q in range(count):
+                out[lo + r, k, first + q] = buf[q, k, r]
+
+
+@njit(cache=True, fastmath=FAST)
+def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
+           u0, ud0, udd0, body, out_acc, out_disp):
+    nt = s.elem.shape[1]
+    nc = s.kc.size
+    nv = s.mv.shape[0]
+    nb = phi.shape[1]
+    nr = hi - lo
+    # the chunk's columns: their own constants, laid out (.., nr) for the column loops
+    a = np.empty((8, nr))
+    vel = np.empty(nr)
+    kap = np.empty((nc, nr))
+    inv_d = np.empty((nb, nr))
+    cm = np.empty((nb, nr))
+    for r in range(nr):
+        for k in range(8):
+            a[k, r] = coefs[lo + r, k]
+        vel[r] = vels[lo + r]
+        for j in range(nc):
+            kap[j, r] = kappas[lo + r, j]
+        for i in range(nb):
+            inv_d[i, r] = 1.0 / dvec[i, lo + r]
+            cm[i, r] = cmod[i, lo + r]
+    avv = avvs[lo:hi]
+    zz = zs[lo:hi]
+    dm = dmats[lo:hi]
+    ntot = nb + nv
+    u = np.empty((ntot, nr))
+    ud = np.empty((ntot, nr))
+    udd = np.empty((ntot, nr))
+    for r in range(nr):
+        for i in range(ntot):
+            u[i, r] = u0[lo + r, i]
+            ud[i, r] = ud0[lo + r, i]
+            udd[i, r] = udd0[lo + r, i]
+    hm = np.empty((nv, nr))
+    hc = np.empty((nv, nr))
+    rb = np.empty((nb, nr))
+    rv = np.empty((nv, nr))
+    yv = np.empty((nv, nr))
+    h = np.empty((nc, nr))
+    g = np.empty((nc, nr))
+    gw = np.empty((nc, nr))
+    gs = np.empty((nc, nr))
+    dsum = np.empty((nc, nr))
+    load = np.empty((nc, nr))
+    delta = np.empty(nr)
+    road = np.empty(nr)
+    hci = np.empty(nr)
+    pyw = np.empty(nr)
+    pys = np.empty(nr)
+    py = np.empty((nc, nc, nr))
+    sinv = np.empty((nc, nc, nr))
+    on = np.zeros(nc, dtype=np.bool_)
+    nwm = np.zeros((nc, nb))
+    nsm = np.zeros((nc, nb))
+    # the histories recorded a block of steps at a time (each pass's row written in runs of
+    # BLOCK steps, not one strided value a step)
+    nk = body.size
+    buf_a = np.empty((BLOCK, nk, nr))
+    buf_u = np.empty((BLOCK, nk, nr))
+    for k in range(nk):
+        for r in range(nr):
+            buf_a[0, k, r] = udd[nb + body[k], r]
+            buf_u[0, k, r] = u[nb + body[k], r]
+    for n in range(nt - 1):
+        m = n + 1
+        _rows(s, phi, m, on, nwm, nsm)
+        _coupling(s, on, nwm, nsm, inv_d, kap, vel, dm, pyw, pys, py, sinv)
+        for j in range(nc):
+            for r in range(nr):
+                dsum[j, r] = 0.0
+                gw[j, r] = 0.0
+                gs[j, r] = 0.0
+        # pass A, mode by mode: y0 = (h_m + c h_c) / d, N_j^T hc and the two parts of P_j y0
+        for i in range(nb):
+            for r in range(nr):
+                x, xd, xdd = u[i, r], ud[i, r], udd[i, r]
+                hc_ir = a[1, r] * x + a[4, r] * xd + a[5, r] * xdd
+                hci[r] = hc_ir
+                rb[i, r] = (a[0, r] * x + a[2, r] * xd + a[3, r] * xdd
+                            + cm[i, r] * hc_ir) * inv_d[i, r]
+            for j in range(nc):
+                if on[j]:
+                    w = nwm[j, i]
+                    sl = nsm[j, i]
+                    for r in range(nr):
+                        dsum[j, r] += w * hci[r]
+                        gw[j, r] += w * rb[i, r]
+                        gs[j, r] += sl * rb[i, r]
+        for j in range(nc):
+            cj = s.cc[j]
+            for r in range(nr):
+                g[j, r] = kap[j, r] * gw[j, r] + cj * vel[r] * gs[j, r]
+        # the vehicles' effective loads, each column its own constants
+        for k in range(nv):
+            for r in range(nr):
+                x, xd, xdd = u[nb + k, r], ud[nb + k, r], udd[nb + k, r]
+                hm[k, r] = a[0, r] * x + a[2, r] * xd + a[3, r] * xdd
+                hc[k, r] = a[1, r] * x + a[4, r] * xd + a[5, r] * xdd
+        for k in range(nv):
+            for r in range(nr):
+                acc = 0.0
+                for q in range(nv):
+                    acc += s.mv[k, q] * hm[q, r] + s.cv[k, q] * hc[q, r]
+                rv[k, r] = acc
+        # the contacts: dashpot history, the road's load (k r + c v r'), the known load
+        for j in range(nc):
+            kc, cc, wc = s.kc[j], s.cc[j], s.wc[j]
+            for r in range(nr):
+                acc = 0.0
+                for k in range(nv):
+                    acc += s.att[j, k] * hc[k, r]
+                if on[j]:
+                    acc -= dsum[j, r]
+                delta[r] = acc
+                road[r] = kc * rr[m, j, lo + r] + cc * vel[r] * rp[m, j, lo + r]
+            for k in range(nv):
+                if s.att[j, k] != 0.0:
+                    for r in range(nr):
+                        rv[k, r] += s.att[j, k] * (road[r] + cc * delta[r])
+            for r in range(nr):
+                load[j, r] = (-wc - road[r] - cc * delta[r]) if on[j] else 0.0
+        # yv = A_vv^-1 rv, h_j = kappa_j a_j^T yv
+        for k in range(nv):
+            for r in range(nr):
+                acc = 0.0
+                for q in range(nv):
+                    acc += avv[r, k, q] * rv[q, r]
+                yv[k, r] = acc
+        for j in range(nc):
+            for r in range(nr):
+                acc = 0.0
+                for k in range(nv):
+                    acc += s.att[j, k] * yv[k, r]
+                h[j, r] = kap[j, r] * acc
+        # g += P Y (load + h); g = S^-1 g; the contact forces h - (I - D) g
+        for j in range(nc):
+            for l in range(nc):
+                for r in range(nr):
+                    g[j, r] += py[j, l, r] * (load[l, r] + h[l, r])
+        for j in range(nc):
+            for r in range(nr):
+                acc = 0.0
+                for l in range(nc):
+                    acc += sinv[j, l, r] * g[l, r]
+                gw[j, r] = acc
+        for j in range(nc):
+            for r in range(nr):
+                g[j, r] = gw[j, r]
+        for j in range(nc):
+            for r in range(nr):
+                acc = h[j, r]
+                for l in range(nc):
+                    acc -= ((1.0 if j == l else 0.0) - dm[r, j, l]) * g[l, r]
+                h[j, r] = acc
+                if on[j]:
+                    load[j, r] += acc
+        # pass B: u_new = y0 + sum_j (Phi^T N_j / d) (load_j + f_j), then Newmark's update
+        for i in range(nb):
+            for j in range(nc):
+                if on[j]:
+                    w = nwm[j, i]
+                    for r in range(nr):
+                        rb[i, r] += w * inv_d[i, r] * load[j, r]
+            for r in range(nr):
+                x_new = rb[i, r]
+                acc_new = a[0, r] * (x_new - u[i, r]) - a[2, r] * ud[i, r] - a[3, r] * udd[i, r]
+                ud[i, r] = ud[i, r] + a[6, r] * udd[i, r] + a[7, r] * acc_new
+                udd[i, r] = acc_new
+                u[i, r] = x_new
+        # the vehicles: yv + Z g, then Newmark's update
+        for k in range(nv):
+            for r in range(nr):
+                acc = yv[k, r]
+                for j in range(nc):
+                    acc += zz[r, k, j] * g[j, r]
+                x_new = acc
+                row = nb + k
+                acc_new = (a[0, r] * (x_new - u[row, r]) - a[2, r] * ud[row, r]
+                           - a[3, r] * udd[row, r])
+                ud[row, r] = ud[row, r] + a[6, r] * udd[row, r] + a[7, r] * acc_new
+                udd[row, r] = acc_new
+                u[row, r] = x_new
+        b = m % BLOCK
+        for k in range(nk):
+            for r in range(nr):
+                buf_a[b, k, r] = udd[nb + body[k], r]
+                buf_u[b, k, r] = u[nb + body[k], r]
+        if b == BLOCK - 1 or m == nt - 1:
+            _flush(buf_a, out_acc, lo, m - b, b + 1)
+            _flush(buf_u, out_disp, lo, m - b, b + 1)
+    if nt == 1:
+        _flush(buf_a, out_acc, lo, 0, 1)
+        _flush(buf_u, out_disp, lo, 0, 1)
+    for r in range(nr):  # the state reached (the last step's, for checks)
+        for i in range(ntot):
+            u0[lo + r, i] = u[i, r]
+
+
+@njit(cache=True, parallel=True)
+def integrate_passes(s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
+                     u0, ud0, udd0, body, out_acc, out_disp, n_split):
+    """Step every pass (column) over the shared spatial grid of ``s`` (a `StepMatrices` of
+    the convoy; its element and shape-function tables are every pass's). ``phi`` (n_dof,
+    n_modes) the modes kept; per pass: ``dvec``, ``cmod`` (n_modes, n) the modes' diagonal
+    effective stiffness and damping, ``coefs`` (n, 8) Newmark's constants, ``vels`` (n,)
+    speeds, ``kappas`` (n, nc), ``avvs`` (n, nv, nv), ``zs`` (n, nv, nc), ``dmats`` (n, nc,
+    nc); ``rr``, ``rp`` (nt, nc, n: step-major, a step's values of every pass together)
+    the road and its slope under the contacts; ``u0``,
+    ``ud0``, ``udd0`` (n, n_modes + nv) the initial states (bridge rows modal), u0 left
+    holding the last. Body accelerations and displacements into ``out_acc``, ``out_disp``
+    (n, n_vehicles, nt; no time axis: not recorded). ``n_split`` chunks over the cores."""
+    total = rr.shape[2]
+    for c in prange(n_split):
+        lo = c * total // n_split
+        hi = (c + 1) * total // n_split
+        if hi > lo:
+            _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
+                   u0, ud0, udd0, body, out_acc, out_disp)
