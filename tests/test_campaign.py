@@ -428,3 +428,30 @@ def test_a_campaign_by_pairs_sees_the_bridge_where_single_passes_see_the_road():
     with pytest.raises(db.InputError, match=r"must exceed the longest vehicle's length 5\.85 m"):
         replace(base, vehicle=db.Truck.preset("example-rigid-3axle-26t"), method="pair",
                 spacing=3.0)
+
+
+def test_a_campaign_keeps_the_modes_its_sensor_can_see():
+    # bridge_modes="sensor" (default): the modes below twice the sensor's cut-off (200 Hz
+    # sensor, cut-off 80 Hz: the paper bridge's modes 1-6, 3.8-138 Hz; mode 7 is 188 Hz);
+    # "all" keeps the 40; a count is taken as given. The truncation moves the identified
+    # frequencies by the left-out modes' static part only (docs/verification.md "Modal
+    # truncation": ~1e-4 Hz at most, 1e-3 of the resolution 1/T = 0.17 Hz; bound 1e-3 Hz)
+    # and is not nothing (the check is not vacuous)
+    from driveby.campaign._run import kept_modes
+
+    bridge = db.presets.paper_bridge()
+    c = replace(_noisy(bridge, 12), speed=Distribution.normal(5.0, 0.5, "speed"))
+    assert kept_modes(c) == 6
+    assert kept_modes(replace(c, bridge_modes="all")) is None
+    assert kept_modes(replace(c, bridge_modes=9)) == 9
+    assert kept_modes(replace(c, sensor=None)) is None
+    some = run_campaign(c, seed=2).frequencies
+    every = run_campaign(replace(c, bridge_modes="all"), seed=2).frequencies
+    both = np.isfinite(some) & np.isfinite(every)
+    assert both.sum() >= 10
+    diff = np.abs(some[both] - every[both])
+    assert 0.0 < np.max(diff) < 1e-3
+    for bad, match in (("most", "`bridge_modes` must be one of"), (0, "`bridge_modes` must be"),
+                       (True, "`bridge_modes` must be an integer")):
+        with pytest.raises(db.InputError, match=match):
+            replace(c, bridge_modes=bad)

@@ -143,8 +143,16 @@ UNIFORM_JITTER = 1e-3
 
 
 def steps_uniform(dt: np.ndarray) -> bool:
-    """True if the (positive) time steps ``dt`` (s) are uniform up to `UNIFORM_JITTER`."""
-    return bool(np.ptp(dt) <= UNIFORM_JITTER * np.median(dt))
+    """True if the (positive) time steps ``dt`` (s) are uniform up to `UNIFORM_JITTER`:
+    their spread at most the jitter times their median (the median lies between the least
+    and the largest step: it is computed only where they do not decide)."""
+    lo, hi = float(np.min(dt)), float(np.max(dt))
+    spread = hi - lo
+    if spread <= UNIFORM_JITTER * lo:
+        return True
+    if spread > UNIFORM_JITTER * hi:
+        return False
+    return bool(spread <= UNIFORM_JITTER * np.median(dt))
 
 
 def uniform_step(t: np.ndarray, name: str = "time") -> float:

@@ -405,20 +405,26 @@ def identified_frequencies(time, accelerations, speed: float | None, bridge_leng
     if exp.ndim != 2 or exp.shape[0] != a.shape[0]:
         raise InputError(f"`expected` must be (n_records, n_modes) with one row per record "
                          f"({a.shape[0]}), got shape {exp.shape}.")
-    out = np.full(exp.shape, np.nan)
-    rows_of: dict[tuple, list[int]] = {}
-    for r, row in enumerate(exp):
-        rows_of.setdefault(tuple(row.tolist()), []).append(r)
+    s = settings(t, speed, bridge_length, exp[0], vehicle_frequency, false_alarm, None, None,
+                 10)
+    # every row as `settings` checks one (the first that fails is named by it)
+    with np.errstate(invalid="ignore"):
+        lines = np.sort(np.concatenate([exp, np.full((exp.shape[0], 1 if s.vehicle_frequency
+                                                       else 0), s.vehicle_frequency or 0.0)],
+                                       axis=1), axis=1)
+        ok = (np.all(np.isfinite(exp), axis=1) & np.all(exp > 0, axis=1)
+              & np.all(exp < s.sampling_rate / 2, axis=1)
+              & np.all(np.diff(exp, axis=1) > 0, axis=1)
+              & np.all(np.diff(lines, axis=1) >= 2 * s.resolution, axis=1)
+              & (np.min(exp, axis=1) >= 2 * s.resolution))
+    if not np.all(ok):
+        settings(t, speed, bridge_length, exp[int(np.argmin(ok))], vehicle_frequency,
+                 false_alarm, None, None, 10)
+    out = np.empty(exp.shape)
     per = records_per_stack(t.size)
     for lo in range(0, a.shape[0], per):
         f, amps, _ = stacked_spectra(t, a[lo:lo + per], window="hann", zero_pad=ZERO_PAD)
-        for row, members in rows_of.items():
-            mine = np.array([r for r in members if lo <= r < lo + per], dtype=int)
-            if mine.size == 0:
-                continue
-            s = settings(t, speed, bridge_length, np.array(row), vehicle_frequency,
-                         false_alarm, None, None, 10)
-            out[mine] = expected_modes(f, amps[mine - lo], s).frequencies
+        out[lo:lo + per] = expected_modes(f, amps, s, exp[lo:lo + per]).frequencies
     return out
 
 

@@ -168,58 +168,80 @@ class ModeEstimates:
     frequencies: np.ndarray  # estimate, NaN where not detected (Hz)
     peak_frequencies: np.ndarray  # the raw peak in the window (Hz)
     visibility: np.ndarray  # dB
-    threshold: np.ndarray  # dB
+    threshold: np.ndarray  # dB: (n_modes,), or (n_records, n_modes) for per-record windows
     uncertainty: np.ndarray  # Hz
     kind: np.ndarray  # "peak", "pair midpoint", "shift-corrected"
     detected: np.ndarray  # bool
 
 
-def expected_modes(f: np.ndarray, amps: np.ndarray, s: Settings) -> ModeEstimates:
+def expected_modes(f: np.ndarray, amps: np.ndarray, s: Settings,
+                   expected: np.ndarray | None = None) -> ModeEstimates:
     """The peak, visibility, threshold and estimate of every expected mode of every record
-    (the shift correction: module docstring of driveby.analysis._identification)."""
+    (the shift correction: module docstring of driveby.analysis._identification).
+
+    ``expected`` (n_records, n_modes): each record about its own expected frequencies
+    (a campaign's passes at their temperatures; ``s.expected`` only validated the count);
+    the records that share a row are searched together, as one stack. The thresholds are
+    then (n_records, n_modes) (a window's cells depend on where it falls); default every
+    record about ``s.expected`` and (n_modes,) thresholds."""
     n_rec, n_exp = amps.shape[0], s.expected.size
+    exp = np.broadcast_to(s.expected, (n_rec, n_exp)) if expected is None else expected
     rows = np.arange(n_rec)
     res, duration = s.resolution, s.duration
     est, peak_f, vis = (np.full((n_rec, n_exp), np.nan) for _ in range(3))
-    thr = np.full(n_exp, np.nan)
+    thr = np.full((n_rec, n_exp), np.nan)
     unc = np.full((n_rec, n_exp), res)
     kinds = np.full((n_rec, n_exp), "peak", dtype=object)
-    windows = s.windows()
-    for k, fk in enumerate(s.expected):
-        lo, hi = windows[k]
-        inside = np.flatnonzero((f >= lo) & (f <= hi))
-        if inside.size == 0:
-            raise InputError(f"no spectral line in the search window of {fk:g} Hz.")
-        i_pk = inside[np.argmax(amps[:, inside], axis=1)]
-        floor, cells = floor_rows(f, amps, fk, s.floor_half_width,
-                                  [windows[k], *s.vehicle_windows])
+    for k in range(n_exp):
+        sh = shift(k + 1, s.speed, s.bridge_length)
+        half = s.search_width if s.search_width is not None else sh + 2 * res  # `windows`
+        values, where = np.unique(exp[:, k], return_inverse=True)
+        i_pk = np.empty(n_rec, dtype=int)
+        floor = np.empty(n_rec)
+        tops = [np.empty(n_rec, dtype=int), np.empty(n_rec, dtype=int)]
+        pair = sh > 0 and 2 * sh >= 2 * res
+        for g, fk in enumerate(values):
+            # one stack per expected value: all rows at once when they share it (no copy)
+            rg: slice | np.ndarray = slice(None) if values.size == 1 else np.flatnonzero(where == g)
+            lo, hi = fk - half, fk + half
+            # the bins lo <= f <= hi (f increases: by bisection, the same bins)
+            b0, b1 = int(np.searchsorted(f, lo, "left")), int(np.searchsorted(f, hi, "right"))
+            if b1 <= b0:
+                raise InputError(f"no spectral line in the search window of {fk:g} Hz.")
+            i_pk[rg] = b0 + np.argmax(amps[rg, b0:b1], axis=1)
+            floor[rg], cells = floor_rows(f, amps[rg] if values.size > 1 else amps, float(fk),
+                                          s.floor_half_width, [(lo, hi), *s.vehicle_windows])
+            thr[rg, k] = threshold_db(s.false_alarm, CELLS_PER_BIN * (hi - lo) * duration, cells)
+            if pair:  # each line of the shifted pair within 1/T of its place
+                for q, centre in enumerate((fk - sh, fk + sh)):
+                    # |f - centre| <= res, tested on the bins bisection brackets it with
+                    c0 = max(int(np.searchsorted(f, centre - 2 * res, "left")), 0)
+                    c1 = int(np.searchsorted(f, centre + 2 * res, "right"))
+                    w = c0 + np.flatnonzero(np.abs(f[c0:c1] - centre) <= res)
+                    tops[q][rg] = w[np.argmax(amps[rg, w[0]:w[-1] + 1], axis=1)]
         has_floor = floor > 0
         with np.errstate(divide="ignore", invalid="ignore"):
             vis[:, k] = np.where(has_floor, 20 * np.log10(amps[rows, i_pk] / floor), np.nan)
-        thr[k] = threshold_db(s.false_alarm, CELLS_PER_BIN * (hi - lo) * duration, cells)
         peak_f[:, k] = refine_at(f, amps, rows, i_pk)
-        sh = shift(k + 1, s.speed, s.bridge_length)
         value = peak_f[:, k].copy()
-        if sh > 0 and 2 * sh >= 2 * res:
-            # look for both lines of the shifted pair, each within 1/T of its place
-            tops, above = [], np.ones(n_rec, dtype=bool)
-            for centre in (fk - sh, fk + sh):
-                w = np.flatnonzero(np.abs(f - centre) <= res)
-                j = w[np.argmax(amps[:, w], axis=1)]
+        if pair:
+            above = np.ones(n_rec, dtype=bool)
+            for j in tops:
                 with np.errstate(divide="ignore", invalid="ignore"):
                     tv = np.where(has_floor, 20 * np.log10(amps[rows, j] / floor), -np.inf)
-                tops.append(j)
-                above &= tv >= thr[k]
+                above &= tv >= thr[:, k]
             midpoint = 0.5 * (refine_at(f, amps, rows, tops[0])
                               + refine_at(f, amps, rows, tops[1]))
-            corrected = np.where(peak_f[:, k] < fk, peak_f[:, k] + sh, peak_f[:, k] - sh)
+            corrected = np.where(peak_f[:, k] < exp[:, k], peak_f[:, k] + sh, peak_f[:, k] - sh)
             value = np.where(above, midpoint, corrected)
             kinds[:, k] = np.where(above, "pair midpoint", "shift-corrected")
         else:
             unc[:, k] = res + sh
         est[:, k] = value
-    detected = np.nan_to_num(vis, nan=-np.inf) >= thr[None, :]
-    return ModeEstimates(np.where(detected, est, np.nan), peak_f, vis, thr, unc, kinds, detected)
+    detected = np.nan_to_num(vis, nan=-np.inf) >= thr
+    threshold = thr[0].copy() if expected is None else thr
+    return ModeEstimates(np.where(detected, est, np.nan), peak_f, vis, threshold, unc, kinds,
+                         detected)
 
 
 @dataclass(frozen=True)

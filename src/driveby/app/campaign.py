@@ -68,6 +68,8 @@ spacing = 3.0            #   residual of two such vehicles this far apart, m)
 seed = 1
 # shapes = true          # also the shape detector and the located zone (three connected
 # shape_repeats = 10     #   vehicles `spacing` apart, at the largest pass count)
+# bridge_modes = "all"   # the bridge's modes integrated: "sensor" (default: below twice
+#                        #   the sensor's cut-off), "all" (exact), or a count
 
 [temperature]            # optional: E(T) = E_ref (1 + coefficient (T - reference))
 coefficient = -0.003     # 1/deg C
@@ -265,7 +267,7 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         speed_step=c.get("speed_step"),
         temperature_step=table("temperature").get("step") if law else None,
         method=c.get("method", "single"), spacing=c.get("spacing", 0.0), traffic=traffic,
-        wander=wander))
+        wander=wander, bridge_modes=c.get("bridge_modes", "sensor")))
     fa = c.get("false_alarm", 0.05)
     if not 0.0 < fa < 0.5:
         raise InputError(f"[campaign] false_alarm must lie in (0, 0.5), got {fa!r}.")

@@ -117,12 +117,11 @@ def run_campaign(campaign: Campaign, seed=None, *, runs: dict | None = None) -> 
 
 
 def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
-    """`run_campaign` for many (campaign, seed) pairs at once: every pass of every campaign
-    that shares a run (the same bridge, vehicle, road, sensor, options and logged
-    conditions) is identified in one `identify_batch` call. Each result equals what
-    `run_campaign` gives for its pair."""
-    from ..analysis._identification import records_per_stack
-
+    """`run_campaign` for many (campaign, seed) pairs at once: the runs of every campaign
+    are made together (`_batch_runs`), and the passes of each time base are identified
+    together (one stack of spectra, each pass about its own expected frequencies), the
+    time bases one after the other. Each result equals what `run_campaign` gives for
+    its pair (to the kernels' round-off)."""
     cache = {} if runs is None else runs
     plans = [plan_passes(c, as_generator(s), cache) for c, s in jobs]
     results = [(np.full((p.n, p.campaign.n_modes), np.nan),
@@ -135,24 +134,8 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     sets: dict[tuple, list[tuple]] = {}  # the runs of one time base and record method
     for key, members in groups.items():
         sets.setdefault(_set_key(key), []).append((key, members))
-    for entries in sets.values():  # their passes identified in stacks, each about its own f
-        first = plans[entries[0][1][0][0]]
-        c, vehicle = first.campaign, first.vehicles[entries[0][1][0][1]]
-        speed, fv = float(first.speeds[entries[0][1][0][1]]), float(vehicle.frequencies()[0])
-        method = declared_method(c.method)
-        pending: list[tuple] = []  # (j, i, record, expected)
-        where = (speed, c.bridge.length, fv)
-        for _, members in entries:
-            t, a, x, fb = pass_run(plans[members[0][0]], members[0][1], cache)
-            for j, i in members:
-                made = pass_record(method, c, vehicle, t, a, x, plans[j].noise_seeds[i])
-                if pending and (pending[0][2][0].size != made[0].size
-                                or not np.array_equal(pending[0][2][0], made[0])):
-                    _identify(pending, where, results)  # another time base (runs made apart)
-                pending.append((j, i, made, fb))
-                if len(pending) >= records_per_stack(made[0].size):
-                    _identify(pending, where, results)
-        _identify(pending, where, results)
+    for entries in sets.values():
+        _identify_set(entries, plans, cache, results)
     return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index, p.offsets,
                            _loads(p, cache)) for p, (f, e) in zip(plans, results, strict=True)]
 
@@ -178,6 +161,30 @@ def _loads(p: _Plan, cache: dict) -> np.ndarray:
             on = vehicle_on_bridge(x[0], x[0] - p.vehicles[i].length, length)
             out[i] = traffic_load(p.traffic[i], t[on], length, weight)
     return out
+
+
+def _identify_set(entries: list, plans: list, cache: dict, results: list) -> None:
+    """The passes of one time base (``entries``: (key, members) of one `_set_key`) recorded
+    with their noise and identified in stacks, each about its own expected frequencies."""
+    from ..analysis._identification import records_per_stack
+
+    first = plans[entries[0][1][0][0]]
+    c, vehicle = first.campaign, first.vehicles[entries[0][1][0][1]]
+    speed, fv = float(first.speeds[entries[0][1][0][1]]), float(vehicle.frequencies()[0])
+    method = declared_method(c.method)
+    pending: list[tuple] = []  # (j, i, record, expected)
+    where = (speed, c.bridge.length, fv)
+    for _, members in entries:
+        t, a, x, fb = pass_run(plans[members[0][0]], members[0][1], cache)
+        for j, i in members:
+            made = pass_record(method, c, vehicle, t, a, x, plans[j].noise_seeds[i])
+            if pending and (pending[0][2][0].size != made[0].size
+                            or not np.array_equal(pending[0][2][0], made[0])):
+                _identify(pending, where, results)  # another time base (runs made apart)
+            pending.append((j, i, made, fb))
+            if len(pending) >= records_per_stack(made[0].size):
+                _identify(pending, where, results)
+    _identify(pending, where, results)
 
 
 def _identify(pending: list[tuple], where: tuple, results: list) -> None:
@@ -297,13 +304,14 @@ def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
                    n_modes=campaign.options.get("n_modes", 3))
     res = simulate_passes(bridge, vehicles, speeds, offsets, [r for _, _, r in columns],
                           stiffness_factors=[f / top for f in factors], dx=dx,
-                          bridge_modes=campaign.bridge_modes, **campaign.options)
+                          bridge_modes=kept_modes(campaign), **campaign.options)
     acc = res.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_passes kept no vehicle acceleration")
     x = np.asarray(res.front_contact_x)[:n]
     out: list = [None] * len(columns)
-    for v in np.unique(speeds):  # one time base per speed: its columns sampled together
+
+    def sample(v: float) -> None:  # one time base per speed: its columns sampled together
         idx = np.flatnonzero(speeds == v)
         t2, a2, x2 = _sampled(campaign, res.time(int(idx[0])),
                               acc[idx, :n].reshape(idx.size * n, -1), x)
@@ -312,6 +320,9 @@ def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
             f, road = columns[k][1], columns[k][2]
             out[k] = (t2, a2[j], x2, expected_at(campaign, f, cache),
                       campaign.bridge, vehicle, road, campaign.sensor)
+
+    for v in np.unique(speeds):
+        sample(float(v))
     return out
 
 
@@ -328,7 +339,7 @@ def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], 
         warnings.simplefilter("ignore")  # the time-step rule's note
         batch = simulate_batch(_at(campaign.bridge, top, cache), vehicles, speed, offsets, roads,
                                stiffness_factors=[f / top for f in factors], traffic=traffic,
-                               bridge_modes=campaign.bridge_modes, **campaign.options)
+                               bridge_modes=kept_modes(campaign), **campaign.options)
     acc = batch.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_batch kept no vehicle acceleration")
@@ -361,7 +372,8 @@ def _key(p: _Plan, i: int) -> tuple:
     return (id(c.bridge), id(p.vehicles[i]), id(p.roads[i]), id(c.sensor),
             repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
             c.n_modes, c.method, float(c.spacing), rule_factor(c, float(p.factors[i])),
-            step_speed(c, float(p.speeds[i])), id(p.traffic[i]) if p.traffic[i] else None)
+            step_speed(c, float(p.speeds[i])), c.bridge_modes,
+            id(p.traffic[i]) if p.traffic[i] else None)
 
 
 #: With a temperature law, every pass of factor <= RULE_FACTOR is integrated at the time
@@ -502,6 +514,31 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
     one (`_runs`: the step of its `rule_factor` and `step_speed`, as in a call of many)."""
     return _runs(campaign, vehicle, [(speed, factor, campaign.road if road is None else road)],
                  cache, traffic, n_connected)[0]
+
+
+#: "sensor" truncation: the modes below this many times the sensor's anti-alias cut-off
+#: are integrated (docs/verification.md "Modal truncation").
+CUTOFF_MULTIPLE = 2.0
+
+
+def kept_modes(campaign: Campaign) -> int | None:
+    """The bridge modes a campaign's runs keep (`Campaign.bridge_modes`): None for all
+    (``"all"``; ``"sensor"`` without a sensor, or a bridge the modal kernel does not take),
+    else a count."""
+    from ..solver._system import MODAL_LIMIT
+
+    m = campaign.bridge_modes
+    dofs = int(campaign.bridge.flexural_dofs.size)
+    if m == "all" or dofs > MODAL_LIMIT or campaign.options.get("rigid_bridge", False):
+        return None
+    if not isinstance(m, str):
+        return int(m)
+    sensor = campaign.sensor
+    if sensor is None:
+        return None
+    cutoff = sensor.cutoff if sensor.cutoff is not None else 0.4 * sensor.sampling_rate
+    below = int(np.count_nonzero(campaign.bridge.frequencies(dofs) <= CUTOFF_MULTIPLE * cutoff))
+    return max(below, campaign.n_modes, int(campaign.options.get("n_modes", 3)))
 
 
 def expected_at(campaign: Campaign, factor: float, cache: dict) -> np.ndarray:

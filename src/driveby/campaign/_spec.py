@@ -349,9 +349,12 @@ class Campaign:
         Background traffic, drawn per pass (then every pass is its own run).
     wander : Wander, optional
         Each pass's wheel path across the lane; default the road's line every pass.
-    bridge_modes : int, optional
-        Integrate the bridge on its lowest ``bridge_modes`` modes only (a modal truncation,
-        `simulate_batch`'s: docs/verification.md "Modal truncation"); default all (exact).
+    bridge_modes : int or {"sensor", "all"}
+        The bridge modes the passes are integrated on (a modal truncation,
+        `simulate_batch`'s: docs/verification.md "Modal truncation"). ``"sensor"``
+        (default): the modes below twice the sensor's anti-alias cut-off (and at least the
+        modes of interest), all of them without a sensor; ``"all"``: every mode (exact); an
+        integer: that many (the lowest).
     """
 
     bridge: Any
@@ -369,11 +372,13 @@ class Campaign:
     spacing: float = 0.0
     traffic: Traffic | None = None
     wander: Wander | None = None
-    bridge_modes: int | None = None
+    bridge_modes: int | str = "sensor"
 
     def __post_init__(self) -> None:
         positive_int("n_passes", self.n_passes)
-        if self.bridge_modes is not None:
+        if isinstance(self.bridge_modes, str):
+            choice("bridge_modes", self.bridge_modes, ("sensor", "all"))
+        else:
             positive_int("bridge_modes", self.bridge_modes)
         positive_int("n_modes", self.n_modes)
         if not isinstance(self.speed, Distribution):

@@ -54,7 +54,7 @@ CAMPAIGN_SCHEMA: dict[str, dict[str, type | tuple]] = {
     "campaign": {"passes": list, "repeats": int, "speed_mean": float, "speed_sd": float,
                  "speed_step": float, "false_alarm": float, "target": float, "seed": int,
                  "baseline_passes": int, "method": str, "spacing": float, "shapes": bool,
-                 "shape_repeats": int},
+                 "shape_repeats": int, "bridge_modes": (int, str)},
     "temperature": {"coefficient": float, "mean": float, "sd": float, "reference": float,
                     "step": float},
     "damage": {"location": float, "length": float, "severities": list},

@@ -477,7 +477,10 @@ class Bridge:
 
     def frequencies(self, n_modes: int = 3) -> np.ndarray:
         """Natural frequencies (Hz) of the first ``n_modes`` flexural (vertical) modes."""
-        return self.modal_analysis(n_modes).frequencies
+        n = positive_int("n_modes", n_modes)
+        if n not in self._modes:  # computed once (`modal_analysis`), no shapes copied
+            self._modes[n] = self._modal_analysis(n)
+        return self._modes[n][0] / (2 * np.pi)
 
     # ---------------------------------------------------------------- interpolation
     def locate(self, x) -> tuple[np.ndarray, np.ndarray]:

@@ -8,6 +8,7 @@ T_num / T = (omega dt / 2) / arctan(omega dt / 2), about 1 + (omega dt)^2 / 12.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,7 +66,12 @@ def period_error(omega_dt):
 
 def max_omega_dt(tolerance: float) -> float:
     """Largest omega*dt whose period error (average acceleration) is <= ``tolerance``."""
+    return _max_omega_dt(positive("tolerance", tolerance))
+
+
+@functools.lru_cache(maxsize=16)
+def _max_omega_dt(tol: float) -> float:
+    """`max_omega_dt` solved once per tolerance (every run's time-step rule asks)."""
     from scipy.optimize import brentq
 
-    tol = positive("tolerance", tolerance)
     return float(brentq(lambda x: period_error(x) - tol, 1e-8, 1e3))

@@ -137,6 +137,11 @@ class Vehicle(ABC):
 
     def frequencies(self) -> np.ndarray:
         """Undamped natural frequencies (Hz) on a rigid road, ascending."""
+        return self._frequencies.copy()
+
+    @cached_property
+    def _frequencies(self) -> np.ndarray:
+        """`frequencies`, computed once (a vehicle is immutable)."""
         from scipy.linalg import eigh
 
         m, _, k = self.internal_matrices()

@@ -225,31 +225,29 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
                                                   nb_full)
     s = system.matrices
     nt = system.time.size
-    nc = s.kc.size
     # per pass: Newmark's constants at dt = dx / v, the vehicles' step matrices, the modes'
     # stiffness and damping at its factor (K(f) = f / f_top K: `simulate_batch`'s)
     dts = step / v
     coefs = np.stack([newmark.constants(float(dt)) for dt in dts])
     kappas = s.kc[None, :] + coefs[:, 1:2] * s.cc[None, :]
-    mats = [vehicle_step(c, s.mv, s.cv, system.vehicle_stiffness, s.att, s.kc, s.cc)
-            for c in coefs]
-    avvs, zs, dmats = (np.ascontiguousarray(np.stack([m[i] for m in mats])) for i in range(3))
+    avvs, zs, dmats = vehicle_step(coefs, s.mv, s.cv, system.vehicle_stiffness, s.att, s.kc,
+                                   s.cc)
     a0, a1 = s.coef[0], s.coef[1]
     omega2 = (lam - a0 - a1 * cdiag)[:k, None]
     ratio = (f / top)[None, :]
     cmod = np.ascontiguousarray(cdiag[:k, None] * np.sqrt(ratio))
     dvec = np.ascontiguousarray(omega2 * ratio + coefs[:, 0][None, :] + coefs[:, 1][None, :] * cmod)
     orders = (0, 1) if np.any(s.cc != 0.0) else (0,)
-    evaluated = dict(zip(unique, system.roads_under(list(unique.values()), orders), strict=True))
-    rr = np.empty((nt, nc, n))  # step-major: a step's values of every pass together
-    rp = np.zeros((nt, nc, n))
-    for i, r in enumerate(road_list):
-        rr[:, :, i] = evaluated[id(r)][0].T
-        if len(orders) == 2:
-            rp[:, :, i] = evaluated[id(r)][1].T
+    evaluated = system.roads_under(list(unique.values()), orders)
+    # step-major (a step's values of every road together), each pass an index into them
+    rr = np.ascontiguousarray(np.stack([e[0] for e in evaluated], axis=-1).transpose(1, 0, 2))
+    rp = (np.ascontiguousarray(np.stack([e[1] for e in evaluated], axis=-1).transpose(1, 0, 2))
+          if len(orders) == 2 else np.zeros(rr.shape))
+    place = {key: i for i, key in enumerate(unique)}
+    which = np.array([place[id(r)] for r in road_list], dtype=np.int64)
     with single_threaded_blas():
         # the initial state at each pass's speed: the road's slope enters it only as v r'
-        u0, ud0, udd0 = system.initial_state(rr[0].T, rp[0].T * (v / v_ref)[:, None])
+        u0, ud0, udd0 = system.initial_state(rr[0].T[which], rp[0].T[which] * (v / v_ref)[:, None])
     nbp = system.n_bridge_dof
     states = []
     for x in (u0, ud0, udd0):
@@ -263,7 +261,7 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
     kernel: Any = _passes_kernel.integrate_passes  # a numba dispatcher
     kernel(
         s, np.ascontiguousarray(phi[:, :k]), dvec, cmod, coefs, v.copy(), kappas, avvs, zs,
-        dmats, rr, rp, *states, system.body_dofs, acc, disp, min(n_threads, n))
+        dmats, rr, rp, which, *states, system.body_dofs, acc, disp, min(n_threads, n))
     last = states[0]
     if not np.isfinite(last).all() or (acc.size and not np.isfinite(acc).all()):
         bad = int(np.argmin(np.isfinite(last).all(axis=1)))

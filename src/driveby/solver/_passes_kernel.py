@@ -125,7 +125,7 @@ def _flush(buf, out, lo, first, count):
 
 
 @njit(cache=True, fastmath=FAST)
-def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
+def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp, which,
            u0, ud0, udd0, body, out_acc, out_disp):
     nt = s.elem.shape[1]
     nc = s.kc.size
@@ -240,7 +240,8 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                 if on[j]:
                     acc -= dsum[j, r]
                 delta[r] = acc
-                road[r] = kc * rr[m, j, lo + r] + cc * vel[r] * rp[m, j, lo + r]
+                q = which[lo + r]
+                road[r] = kc * rr[m, j, q] + cc * vel[r] * rp[m, j, q]
             for k in range(nv):
                 if s.att[j, k] != 0.0:
                     for r in range(nr):
@@ -325,22 +326,22 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
 
 
 @njit(cache=True, parallel=True)
-def integrate_passes(s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
+def integrate_passes(s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp, which,
                      u0, ud0, udd0, body, out_acc, out_disp, n_split):
     """Step every pass (column) over the shared spatial grid of ``s`` (a `StepMatrices` of
     the convoy; its element and shape-function tables are every pass's). ``phi`` (n_dof,
     n_modes) the modes kept; per pass: ``dvec``, ``cmod`` (n_modes, n) the modes' diagonal
     effective stiffness and damping, ``coefs`` (n, 8) Newmark's constants, ``vels`` (n,)
     speeds, ``kappas`` (n, nc), ``avvs`` (n, nv, nv), ``zs`` (n, nv, nc), ``dmats`` (n, nc,
-    nc); ``rr``, ``rp`` (nt, nc, n: step-major, a step's values of every pass together)
-    the road and its slope under the contacts; ``u0``,
+    nc); ``rr``, ``rp`` (nt, nc, n_roads: step-major) the roads and their slopes under the
+    contacts, ``which`` (n,) each pass's road among them; ``u0``,
     ``ud0``, ``udd0`` (n, n_modes + nv) the initial states (bridge rows modal), u0 left
     holding the last. Body accelerations and displacements into ``out_acc``, ``out_disp``
     (n, n_vehicles, nt; no time axis: not recorded). ``n_split`` chunks over the cores."""
-    total = rr.shape[2]
+    total = vels.size
     for c in prange(n_split):
         lo = c * total // n_split
         hi = (c + 1) * total // n_split
         if hi > lo:
             _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
-                   u0, ud0, udd0, body, out_acc, out_disp)
+                   which, u0, ud0, udd0, body, out_acc, out_disp)

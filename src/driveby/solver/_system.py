@@ -343,11 +343,15 @@ def run_geometry(length: float, fleet, off: np.ndarray, opts: RunOptions
 
 def vehicle_step(coef: np.ndarray, mv, cv, kv, att, kc, cc) -> tuple[np.ndarray, ...]:
     """The vehicles' step matrices for Newmark's ``coef``: A_vv^-1 (A_vv = K_v + a0 M_v +
-    a1 C_v + a^T diag(kappa) a, kappa = k + a1 c), Z = A_vv^-1 a^T and D = kappa a Z."""
-    kappa = kc + coef[1] * cc
-    avv_inv = np.linalg.inv(kv + coef[0] * mv + coef[1] * cv + (att.T * kappa) @ att)
+    a1 C_v + a^T diag(kappa) a, kappa = k + a1 c), Z = A_vv^-1 a^T and D = kappa a Z;
+    ``coef`` (n, 8) gives them for n steps at once (stacked along a first axis)."""
+    c = np.asarray(coef)[..., None, None]
+    a0, a1 = c[..., 0, :, :], c[..., 1, :, :]
+    kappa = kc + a1[..., 0] * cc  # (.., n_contacts)
+    avv_inv = np.linalg.inv(kv + a0 * mv + a1 * cv + np.einsum("jk,...j,jl->...kl", att, kappa,
+                                                                  att))
     z = avv_inv @ att.T
-    return avv_inv, z, kappa[:, None] * (att @ z)
+    return avv_inv, z, kappa[..., :, None] * (att @ z)
 
 
 def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
