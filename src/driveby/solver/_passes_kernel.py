@@ -28,7 +28,7 @@ from ._steps import lu_factor, lu_solve_cols
 
 drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
 
-__all__ = ["integrate_passes"]
+__all__ = ["integrate_chunk", "integrate_passes"]
 
 
 @njit(cache=True, inline="always")
@@ -189,6 +189,9 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
         for r in range(nr):
             buf_a[0, k, r] = udd[nb + body[k], r]
             buf_u[0, k, r] = u[nb + body[k], r]
+    one = nc == 1 and nv == 1
+    at0, kc0, cc0, wc0 = s.att[0, 0], s.kc[0], s.cc[0], s.wc[0]
+    mv0, cv0 = s.mv[0, 0], s.cv[0, 0]
     for n in range(nt - 1):
         m = n + 1
         _rows(s, phi, m, on, nwm, nsm)
@@ -214,75 +217,100 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                         dsum[j, r] += w * hci[r]
                         gw[j, r] += w * rb[i, r]
                         gs[j, r] += sl * rb[i, r]
-        for j in range(nc):
-            cj = s.cc[j]
+        if one:
+            # one contact on a one-DOF vehicle (a sprung mass): each column's algebra in one
+            # pass, its values in registers (the general loops below, with sizes 1)
             for r in range(nr):
-                g[j, r] = kap[j, r] * gw[j, r] + cj * vel[r] * gs[j, r]
-        # the vehicles' effective loads, each column its own constants
-        for k in range(nv):
-            for r in range(nr):
-                x, xd, xdd = u[nb + k, r], ud[nb + k, r], udd[nb + k, r]
-                hm[k, r] = a[0, r] * x + a[2, r] * xd + a[3, r] * xdd
-                hc[k, r] = a[1, r] * x + a[4, r] * xd + a[5, r] * xdd
-        for k in range(nv):
-            for r in range(nr):
-                acc = 0.0
-                for q in range(nv):
-                    acc += s.mv[k, q] * hm[q, r] + s.cv[k, q] * hc[q, r]
-                rv[k, r] = acc
-        # the contacts: dashpot history, the road's load (k r + c v r'), the known load
-        for j in range(nc):
-            kc, cc, wc = s.kc[j], s.cc[j], s.wc[j]
-            for r in range(nr):
-                acc = 0.0
-                for k in range(nv):
-                    acc += s.att[j, k] * hc[k, r]
-                if on[j]:
-                    acc -= dsum[j, r]
-                delta[r] = acc
+                x, xd, xdd = u[nb, r], ud[nb, r], udd[nb, r]
+                a0r, a2r, a3r = a[0, r], a[2, r], a[3, r]
+                hcv = a[1, r] * x + a[4, r] * xd + a[5, r] * xdd
+                vr = vel[r]
+                dl = at0 * hcv - (dsum[0, r] if on[0] else 0.0)
                 q = which[lo + r]
-                road[r] = kc * rr[m, j, q] + cc * vel[r] * rp[m, j, q]
-            for k in range(nv):
-                if s.att[j, k] != 0.0:
-                    for r in range(nr):
-                        rv[k, r] += s.att[j, k] * (road[r] + cc * delta[r])
-            for r in range(nr):
-                load[j, r] = (-wc - road[r] - cc * delta[r]) if on[j] else 0.0
-        # yv = A_vv^-1 rv, h_j = kappa_j a_j^T yv
-        for k in range(nv):
-            for r in range(nr):
-                acc = 0.0
-                for q in range(nv):
-                    acc += avv[r, k, q] * rv[q, r]
-                yv[k, r] = acc
-        for j in range(nc):
-            for r in range(nr):
-                acc = 0.0
-                for k in range(nv):
-                    acc += s.att[j, k] * yv[k, r]
-                h[j, r] = kap[j, r] * acc
-        # g += P Y (load + h); g = S^-1 g; the contact forces h - (I - D) g
-        for j in range(nc):
-            for l in range(nc):
+                rd0 = kc0 * rr[m, 0, q] + cc0 * vr * rp[m, 0, q]
+                rv0 = mv0 * (a0r * x + a2r * xd + a3r * xdd) + cv0 * hcv + at0 * (rd0 + cc0 * dl)
+                ld = (-wc0 - rd0 - cc0 * dl) if on[0] else 0.0
+                yv0 = avv[r, 0, 0] * rv0
+                h0 = kap[0, r] * (at0 * yv0)
+                g0 = sinv[0, 0, r] * (kap[0, r] * gw[0, r] + cc0 * vr * gs[0, r]
+                                      + py[0, 0, r] * (ld + h0))
+                f0 = h0 - (1.0 - dm[r, 0, 0]) * g0
+                load[0, r] = ld + f0 if on[0] else ld
+                x_new = yv0 + zz[r, 0, 0] * g0
+                acc_new = a0r * (x_new - x) - a2r * xd - a3r * xdd
+                ud[nb, r] = xd + a[6, r] * xdd + a[7, r] * acc_new
+                udd[nb, r] = acc_new
+                u[nb, r] = x_new
+        else:
+            for j in range(nc):
+                cj = s.cc[j]
                 for r in range(nr):
-                    g[j, r] += py[j, l, r] * (load[l, r] + h[l, r])
-        for j in range(nc):
-            for r in range(nr):
-                acc = 0.0
+                    g[j, r] = kap[j, r] * gw[j, r] + cj * vel[r] * gs[j, r]
+            # the vehicles' effective loads, each column its own constants
+            for k in range(nv):
+                for r in range(nr):
+                    x, xd, xdd = u[nb + k, r], ud[nb + k, r], udd[nb + k, r]
+                    hm[k, r] = a[0, r] * x + a[2, r] * xd + a[3, r] * xdd
+                    hc[k, r] = a[1, r] * x + a[4, r] * xd + a[5, r] * xdd
+            for k in range(nv):
+                for r in range(nr):
+                    acc = 0.0
+                    for q in range(nv):
+                        acc += s.mv[k, q] * hm[q, r] + s.cv[k, q] * hc[q, r]
+                    rv[k, r] = acc
+            # the contacts: dashpot history, the road's load (k r + c v r'), the known load
+            for j in range(nc):
+                kc, cc, wc = s.kc[j], s.cc[j], s.wc[j]
+                for r in range(nr):
+                    acc = 0.0
+                    for k in range(nv):
+                        acc += s.att[j, k] * hc[k, r]
+                    if on[j]:
+                        acc -= dsum[j, r]
+                    delta[r] = acc
+                    q = which[lo + r]
+                    road[r] = kc * rr[m, j, q] + cc * vel[r] * rp[m, j, q]
+                for k in range(nv):
+                    if s.att[j, k] != 0.0:
+                        for r in range(nr):
+                            rv[k, r] += s.att[j, k] * (road[r] + cc * delta[r])
+                for r in range(nr):
+                    load[j, r] = (-wc - road[r] - cc * delta[r]) if on[j] else 0.0
+            # yv = A_vv^-1 rv, h_j = kappa_j a_j^T yv
+            for k in range(nv):
+                for r in range(nr):
+                    acc = 0.0
+                    for q in range(nv):
+                        acc += avv[r, k, q] * rv[q, r]
+                    yv[k, r] = acc
+            for j in range(nc):
+                for r in range(nr):
+                    acc = 0.0
+                    for k in range(nv):
+                        acc += s.att[j, k] * yv[k, r]
+                    h[j, r] = kap[j, r] * acc
+            # g += P Y (load + h); g = S^-1 g; the contact forces h - (I - D) g
+            for j in range(nc):
                 for l in range(nc):
-                    acc += sinv[j, l, r] * g[l, r]
-                gw[j, r] = acc
-        for j in range(nc):
-            for r in range(nr):
-                g[j, r] = gw[j, r]
-        for j in range(nc):
-            for r in range(nr):
-                acc = h[j, r]
-                for l in range(nc):
-                    acc -= ((1.0 if j == l else 0.0) - dm[r, j, l]) * g[l, r]
-                h[j, r] = acc
-                if on[j]:
-                    load[j, r] += acc
+                    for r in range(nr):
+                        g[j, r] += py[j, l, r] * (load[l, r] + h[l, r])
+            for j in range(nc):
+                for r in range(nr):
+                    acc = 0.0
+                    for l in range(nc):
+                        acc += sinv[j, l, r] * g[l, r]
+                    gw[j, r] = acc
+            for j in range(nc):
+                for r in range(nr):
+                    g[j, r] = gw[j, r]
+            for j in range(nc):
+                for r in range(nr):
+                    acc = h[j, r]
+                    for l in range(nc):
+                        acc -= ((1.0 if j == l else 0.0) - dm[r, j, l]) * g[l, r]
+                    h[j, r] = acc
+                    if on[j]:
+                        load[j, r] += acc
         # pass B: u_new = y0 + sum_j (Phi^T N_j / d) (load_j + f_j), then Newmark's update
         for i in range(nb):
             for j in range(nc):
@@ -296,19 +324,20 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                 ud[i, r] = ud[i, r] + a[6, r] * udd[i, r] + a[7, r] * acc_new
                 udd[i, r] = acc_new
                 u[i, r] = x_new
-        # the vehicles: yv + Z g, then Newmark's update
-        for k in range(nv):
-            for r in range(nr):
-                acc = yv[k, r]
-                for j in range(nc):
-                    acc += zz[r, k, j] * g[j, r]
-                x_new = acc
-                row = nb + k
-                acc_new = (a[0, r] * (x_new - u[row, r]) - a[2, r] * ud[row, r]
-                           - a[3, r] * udd[row, r])
-                ud[row, r] = ud[row, r] + a[6, r] * udd[row, r] + a[7, r] * acc_new
-                udd[row, r] = acc_new
-                u[row, r] = x_new
+        if not one:
+            # the vehicles: yv + Z g, then Newmark's update
+            for k in range(nv):
+                for r in range(nr):
+                    acc = yv[k, r]
+                    for j in range(nc):
+                        acc += zz[r, k, j] * g[j, r]
+                    x_new = acc
+                    row = nb + k
+                    acc_new = (a[0, r] * (x_new - u[row, r]) - a[2, r] * ud[row, r]
+                               - a[3, r] * udd[row, r])
+                    ud[row, r] = ud[row, r] + a[6, r] * udd[row, r] + a[7, r] * acc_new
+                    udd[row, r] = acc_new
+                    u[row, r] = x_new
         b = m % BLOCK
         for k in range(nk):
             for r in range(nr):
@@ -323,6 +352,16 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
     for r in range(nr):  # the state reached (the last step's, for checks)
         for i in range(ntot):
             u0[lo + r, i] = u[i, r]
+
+
+@njit(cache=True, nogil=True)
+def integrate_chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
+                    which, u0, ud0, udd0, body, out_acc, out_disp):
+    """Passes lo..hi-1 of `integrate_passes`, without the GIL: the caller's threads split
+    the passes between them (measured steadier on this machine's two cores than numba's
+    OpenMP layer, which sped two chunks up by 1.0-1.8x from call to call)."""
+    _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp, which,
+           u0, ud0, udd0, body, out_acc, out_disp)
 
 
 @njit(cache=True, parallel=True)
