@@ -10,6 +10,8 @@ power over the floor follows F(2, 2 K / 2.08) and ``threshold_db`` is the visibi
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..validation import InputError
@@ -63,7 +65,14 @@ def threshold_db(false_alarm: float, cells: float, floor_cells: float = np.inf) 
     p = float(false_alarm)
     if not 0.0 < p < 1.0:
         raise InputError(f"`false_alarm` must be in (0, 1), got {false_alarm!r}.")
-    return float(thresholds_db(p, np.asarray(float(cells)), np.asarray(float(floor_cells))))
+    return _threshold(p, float(cells), float(floor_cells))
+
+
+@functools.lru_cache(maxsize=4096)
+def _threshold(p: float, cells: float, floor_cells: float) -> float:
+    """`threshold_db` of checked numbers, computed once per triple (the windows of a
+    campaign's stacks repeat the same few cell counts)."""
+    return float(thresholds_db(p, np.asarray(cells), np.asarray(floor_cells)))
 
 
 def thresholds_db(p: float, cells: np.ndarray, floor_cells: np.ndarray) -> np.ndarray:
@@ -95,7 +104,18 @@ def floor_rows(f: np.ndarray, amps: np.ndarray, centre: float, half_band: float,
     if count < 8:
         return np.full(amps.shape[0], np.nan), 0.0
     cells = count / ZERO_PAD / HANN_CORRELATION
-    return np.median(amps[:, i0:i1][:, sel], axis=1), cells
+    return median_rows(amps[:, i0:i1][:, sel]), cells
+
+
+def median_rows(values: np.ndarray) -> np.ndarray:
+    """``np.median(values, axis=1)`` of finite values, by one partition (the same numbers:
+    the middle value, or the mean of the middle two)."""
+    n = values.shape[1]
+    half = n // 2
+    if n % 2:
+        return np.partition(values, half, axis=1)[:, half]
+    part = np.partition(values, [half - 1, half], axis=1)
+    return (part[:, half - 1] + part[:, half]) / 2.0
 
 
 def blind_floors(f: np.ndarray, amps: np.ndarray, rows: np.ndarray, idx: np.ndarray,

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -370,7 +371,7 @@ def _key(p: _Plan, i: int) -> tuple:
     """What pass ``i`` of ``p``'s run is made of: passes with one key share a run."""
     c = p.campaign
     return (id(c.bridge), id(p.vehicles[i]), id(p.roads[i]), id(c.sensor),
-            repr(sorted(c.options.items())), float(p.speeds[i]), float(p.factors[i]),
+            p.options_key, float(p.speeds[i]), float(p.factors[i]),
             c.n_modes, c.method, float(c.spacing), rule_factor(c, float(p.factors[i])),
             step_speed(c, float(p.speeds[i])), c.bridge_modes,
             id(p.traffic[i]) if p.traffic[i] else None)
@@ -417,6 +418,11 @@ class _Plan:
     traffic: tuple
     roads: tuple
     offsets: np.ndarray
+
+    @cached_property
+    def options_key(self) -> str:
+        """The campaign's run options as a key (`_key`), written once."""
+        return repr(sorted(self.campaign.options.items()))
 
     @property
     def n(self) -> int:

@@ -195,7 +195,19 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
     for n in range(nt - 1):
         m = n + 1
         _rows(s, phi, m, on, nwm, nsm)
-        _coupling(s, on, nwm, nsm, inv_d, kap, vel, dm, pyw, pys, py, sinv)
+        if one:  # the two sums of P Y over the modes; the rest of S in the column pass
+            for r in range(nr):
+                pyw[r] = 0.0
+                pys[r] = 0.0
+            if on[0]:
+                for i in range(nb):
+                    ww = nwm[0, i] * nwm[0, i]
+                    sw = nsm[0, i] * nwm[0, i]
+                    for r in range(nr):
+                        pyw[r] += ww * inv_d[i, r]
+                        pys[r] += sw * inv_d[i, r]
+        else:
+            _coupling(s, on, nwm, nsm, inv_d, kap, vel, dm, pyw, pys, py, sinv)
         for j in range(nc):
             for r in range(nr):
                 dsum[j, r] = 0.0
@@ -231,10 +243,12 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                 rv0 = mv0 * (a0r * x + a2r * xd + a3r * xdd) + cv0 * hcv + at0 * (rd0 + cc0 * dl)
                 ld = (-wc0 - rd0 - cc0 * dl) if on[0] else 0.0
                 yv0 = avv[r, 0, 0] * rv0
-                h0 = kap[0, r] * (at0 * yv0)
-                g0 = sinv[0, 0, r] * (kap[0, r] * gw[0, r] + cc0 * vr * gs[0, r]
-                                      + py[0, 0, r] * (ld + h0))
-                f0 = h0 - (1.0 - dm[r, 0, 0]) * g0
+                kr = kap[0, r]
+                h0 = kr * (at0 * yv0)
+                py0 = kr * pyw[r] + cc0 * vr * pys[r]  # P Y (zero off the bridge)
+                e0 = 1.0 - dm[r, 0, 0]
+                g0 = (kr * gw[0, r] + cc0 * vr * gs[0, r] + py0 * (ld + h0)) / (1.0 + py0 * e0)
+                f0 = h0 - e0 * g0
                 load[0, r] = ld + f0 if on[0] else ld
                 x_new = yv0 + zz[r, 0, 0] * g0
                 acc_new = a0r * (x_new - x) - a2r * xd - a3r * xdd
