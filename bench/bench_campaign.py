@@ -3,8 +3,9 @@
 1. A 100-pass campaign of the paper's Case 1 over the paper's bridge (smooth road, a
    200 Hz sensor with 1e-2 m/s^2 rms noise), speeds N(5, 0.5) m/s logged at 0.25 m/s and
    temperatures N(15, 8) deg C logged at 2 deg C (E falling 0.3 % per deg C), against one
-   `simulate` of a pass, in one process (best of 3). The passes' distinct logged conditions
-   are the runs; the target is <= 10 single runs.
+   `simulate` of a pass, in one process (best of 5). The passes' distinct logged conditions
+   are the runs (one `simulate_passes` call); the target is <= 10 single runs. The same
+   campaign on every bridge mode (`bridge_modes="all"`, exact) is timed too.
 2. A minimum-detectable-damage curve: 8 severities x 4 pass counts x REPEATS campaign
    pairs (a 3 m zone at midspan), with its time and peak memory (target: 200 repeats in
    10 minutes on 2 cores, <= 2 GB).
@@ -18,6 +19,7 @@ import resource
 import sys
 import time
 import warnings
+from dataclasses import replace
 
 import driveby as db
 from driveby.campaign import Campaign, Distribution, Temperature, detection_curve, run_campaign
@@ -43,12 +45,17 @@ def main(repeats: int = 200) -> None:
                         temperature=Temperature(-0.003, Distribution.normal(15.0, 8.0)),
                         speed_step=0.25, temperature_step=2.0)
     db.simulate(bridge, car, 5.0)  # compiled
-    single = best(lambda: db.simulate(bridge, car, 5.0))
-    whole = best(lambda: run_campaign(campaign, seed=1))
+    exact = replace(campaign, bridge_modes="all")
+    run_campaign(campaign, seed=1)  # compiled
+    run_campaign(exact, seed=1)
+    single = best(lambda: db.simulate(bridge, car, 5.0), 5)
+    whole = best(lambda: run_campaign(campaign, seed=1), 5)
+    every = best(lambda: run_campaign(exact, seed=1), 5)
     r = run_campaign(campaign, seed=1)
     distinct = len({(s, t) for s, t in zip(r.speed, r.temperature, strict=True)})
-    print(f"single run {single:.4f} s; 100-pass campaign {whole:.3f} s = {whole / single:.1f} "
-          f"single runs ({distinct} distinct logged conditions)")
+    print(f"single run {single:.4f} s; 100-pass campaign {whole:.4f} s = {whole / single:.1f} "
+          f"single runs ({distinct} distinct logged conditions); on every mode {every:.4f} s "
+          f"= {every / single:.1f}")
     t0 = time.perf_counter()
     curve = detection_curve(campaign, lambda s: damaged(bridge, StiffnessLoss(15.0, 3.0, s)),
                             [0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2], [3, 10, 30, 100],
