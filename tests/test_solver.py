@@ -259,10 +259,10 @@ def test_the_kernels_caches_are_not_older_than_their_helpers():
     # after import, no cache file of a kernel predates _steps.py (drop_stale ran)
     from pathlib import Path
 
-    from driveby.solver import _batch_kernel, _kernel, _modal_kernel, _steps
+    from driveby.solver import _batch_kernel, _kernel, _modal_kernel, _passes_kernel, _steps
 
     steps = Path(_steps.__file__).stat().st_mtime
-    for module in (_kernel, _batch_kernel, _modal_kernel):
+    for module in (_kernel, _batch_kernel, _modal_kernel, _passes_kernel):
         here = Path(module.__file__)
         for f in (here.parent / "__pycache__").glob(here.stem + ".*.nb[ic]"):
             assert f.stat().st_mtime >= steps, f

@@ -9,7 +9,8 @@ functions are shared, and so are the rows Phi^T N_j, Phi^T N'_j of the bridge's 
 small: Newmark's constants a0..a7 of its dt_c, its speed, the contact stiffness
 kappa_j = k_j + a1 c_j, the vehicles' A_vv^-1, Z and D, and the modes' diagonal
 stiffness d_i and damping c_i. The step is `_modal_kernel`'s (the same algebra, the same
-order, `driveby.solver._steps`' contact law) with those read per column:
+order; the contact law is `driveby.solver._steps`' `road_load` and `known_contact_load`,
+as in every kernel) with those read per column:
 
     P_j Phi = kappa_j Phi^T N_j + c_j v Phi^T N'_j,  (P Y)_jl = sum_i (P_j Phi)_i (Phi^T N_l)_i / d_i,
     S = I + P Y (I - D)  (its inverse in closed form for one or two contacts).
@@ -24,9 +25,9 @@ from numba import njit, prange
 
 from ._cache import drop_stale
 from ._modal_kernel import FAST
-from ._steps import lu_factor, lu_solve_cols
+from ._steps import known_contact_load, lu_factor, lu_solve_cols, road_load
 
-drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
+drop_stale(__file__, ("_steps", "_modal_kernel"))  # helpers compiled in; FAST
 
 __all__ = ["integrate_chunk", "integrate_passes"]
 
@@ -239,9 +240,9 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                 vr = vel[r]
                 dl = at0 * hcv - (dsum[0, r] if on[0] else 0.0)
                 q = which[lo + r]
-                rd0 = kc0 * rr[m, 0, q] + cc0 * vr * rp[m, 0, q]
+                rd0 = road_load(kc0, cc0, vr, rr[m, 0, q], rp[m, 0, q])
                 rv0 = mv0 * (a0r * x + a2r * xd + a3r * xdd) + cv0 * hcv + at0 * (rd0 + cc0 * dl)
-                ld = (-wc0 - rd0 - cc0 * dl) if on[0] else 0.0
+                ld = known_contact_load(wc0, cc0, rd0, dl) if on[0] else 0.0
                 yv0 = avv[r, 0, 0] * rv0
                 kr = kap[0, r]
                 h0 = kr * (at0 * yv0)
@@ -283,13 +284,13 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                         acc -= dsum[j, r]
                     delta[r] = acc
                     q = which[lo + r]
-                    road[r] = kc * rr[m, j, q] + cc * vel[r] * rp[m, j, q]
+                    road[r] = road_load(kc, cc, vel[r], rr[m, j, q], rp[m, j, q])
                 for k in range(nv):
                     if s.att[j, k] != 0.0:
                         for r in range(nr):
                             rv[k, r] += s.att[j, k] * (road[r] + cc * delta[r])
                 for r in range(nr):
-                    load[j, r] = (-wc - road[r] - cc * delta[r]) if on[j] else 0.0
+                    load[j, r] = known_contact_load(wc, cc, road[r], delta[r]) if on[j] else 0.0
             # yv = A_vv^-1 rv, h_j = kappa_j a_j^T yv
             for k in range(nv):
                 for r in range(nr):
