@@ -34,9 +34,8 @@ from ._steps import (
     coupling_matrix,
     dimensions,
     effective_cols,
+    invert_cols,
     known_contact_load,
-    lu_factor,
-    lu_solve_cols,
     newmark_update_cols,
     record_cols,
     state_cols,
@@ -126,31 +125,7 @@ def _coupling_cols(s, on, nwm, pjm, inv_d, pyc, sinv):
                     e = (1.0 if k == l else 0.0) - s.dmat[k, l]
                     for r in range(nr):
                         sinv[j, l, r] += pyc[j, k, r] * e
-    if nc == 1:
-        for r in range(nr):
-            sinv[0, 0, r] = 1.0 / sinv[0, 0, r]
-    elif nc == 2:
-        for r in range(nr):
-            a, b, c, d = sinv[0, 0, r], sinv[0, 1, r], sinv[1, 0, r], sinv[1, 1, r]
-            inv_det = 1.0 / (a * d - b * c)
-            sinv[0, 0, r] = d * inv_det
-            sinv[0, 1, r] = -b * inv_det
-            sinv[1, 0, r] = -c * inv_det
-            sinv[1, 1, r] = a * inv_det
-    else:
-        smat = np.empty((nc, nc))
-        piv = np.zeros(nc, dtype=np.int64)
-        eye = np.empty((nc, nc))
-        for r in range(nr):
-            for j in range(nc):
-                for l in range(nc):
-                    smat[j, l] = sinv[j, l, r]
-                    eye[j, l] = 1.0 if j == l else 0.0
-            lu_factor(smat, piv)
-            lu_solve_cols(smat, piv, eye)
-            for j in range(nc):
-                for l in range(nc):
-                    sinv[j, l, r] = eye[j, l]
+    invert_cols(sinv)
 
 
 @njit(cache=True, inline="always")

@@ -25,7 +25,7 @@ from numba import njit, prange
 
 from ._cache import drop_stale
 from ._modal_kernel import FAST
-from ._steps import known_contact_load, lu_factor, lu_solve_cols, road_load
+from ._steps import invert_cols, known_contact_load, road_load, state_cols
 
 drop_stale(__file__, ("_steps", "_modal_kernel"))  # helpers compiled in; FAST
 
@@ -82,31 +82,7 @@ def _coupling(s, on, nwm, nsm, inv_d, kap, vel, dm, pyw, pys, py, sinv):
                 if on[k]:
                     for r in range(nr):
                         sinv[j, l, r] += py[j, k, r] * ((1.0 if k == l else 0.0) - dm[r, k, l])
-    if nc == 1:
-        for r in range(nr):
-            sinv[0, 0, r] = 1.0 / sinv[0, 0, r]
-    elif nc == 2:
-        for r in range(nr):
-            a, b, c, d = sinv[0, 0, r], sinv[0, 1, r], sinv[1, 0, r], sinv[1, 1, r]
-            inv_det = 1.0 / (a * d - b * c)
-            sinv[0, 0, r] = d * inv_det
-            sinv[0, 1, r] = -b * inv_det
-            sinv[1, 0, r] = -c * inv_det
-            sinv[1, 1, r] = a * inv_det
-    else:  # LU with partial pivoting, column by column
-        smat = np.empty((nc, nc))
-        piv = np.zeros(nc, dtype=np.int64)
-        eye = np.empty((nc, nc))
-        for r in range(nr):
-            for j in range(nc):
-                for l in range(nc):
-                    smat[j, l] = sinv[j, l, r]
-                    eye[j, l] = 1.0 if j == l else 0.0
-            lu_factor(smat, piv)
-            lu_solve_cols(smat, piv, eye)
-            for j in range(nc):
-                for l in range(nc):
-                    sinv[j, l, r] = eye[j, l]
+    invert_cols(sinv)
 
 
 #: Steps recorded at a time (`_flush`).
@@ -152,14 +128,7 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
     zz = zs[lo:hi]
     dm = dmats[lo:hi]
     ntot = nb + nv
-    u = np.empty((ntot, nr))
-    ud = np.empty((ntot, nr))
-    udd = np.empty((ntot, nr))
-    for r in range(nr):
-        for i in range(ntot):
-            u[i, r] = u0[lo + r, i]
-            ud[i, r] = ud0[lo + r, i]
-            udd[i, r] = udd0[lo + r, i]
+    u, ud, udd = state_cols(lo, hi, u0, ud0, udd0)
     hm = np.empty((nv, nr))
     hc = np.empty((nv, nr))
     rb = np.empty((nb, nr))

@@ -44,6 +44,7 @@ __all__ = [
     "coupling_matrix",
     "dimensions",
     "effective_cols",
+    "invert_cols",
     "known_contact_load",
     "lu_factor",
     "lu_solve_cols",
@@ -254,6 +255,38 @@ def coupling_matrix(s, on, py, smat, piv):
                     acc += py[j, k] * ((1.0 if k == l else 0.0) - s.dmat[k, l])
             smat[j, l] = acc
     lu_factor(smat, piv)
+
+
+@njit(cache=True, inline="always")
+def invert_cols(sinv):
+    """S_r^-1 in place of S_r for every column r of ``sinv`` (nc, nc, nr): closed forms
+    for one and two contacts, LU with partial pivoting (`lu_factor`) for more."""
+    nc, nr = sinv.shape[0], sinv.shape[2]
+    if nc == 1:
+        for r in range(nr):
+            sinv[0, 0, r] = 1.0 / sinv[0, 0, r]
+    elif nc == 2:
+        for r in range(nr):
+            a, b, c, d = sinv[0, 0, r], sinv[0, 1, r], sinv[1, 0, r], sinv[1, 1, r]
+            inv_det = 1.0 / (a * d - b * c)
+            sinv[0, 0, r] = d * inv_det
+            sinv[0, 1, r] = -b * inv_det
+            sinv[1, 0, r] = -c * inv_det
+            sinv[1, 1, r] = a * inv_det
+    else:
+        smat = np.empty((nc, nc))
+        piv = np.zeros(nc, dtype=np.int64)
+        eye = np.empty((nc, nc))
+        for r in range(nr):
+            for j in range(nc):
+                for l in range(nc):
+                    smat[j, l] = sinv[j, l, r]
+                    eye[j, l] = 1.0 if j == l else 0.0
+            lu_factor(smat, piv)
+            lu_solve_cols(smat, piv, eye)
+            for j in range(nc):
+                for l in range(nc):
+                    sinv[j, l, r] = eye[j, l]
 
 
 @njit(cache=True, inline="always")
