@@ -52,7 +52,8 @@ class PassesResult:
     dx : float
         The distance the contacts advance per step (m).
     time_step_rule : TimeStepRule
-        The accuracy rule at the slowest pass (its bridge, vehicle and road limits, s).
+        The accuracy rule's limits (s) for the stiffest bridge and the fastest pass (the
+        road's limit is the fastest pass's); ``dx`` meets it at every pass's speed.
     bridge_length : float
         m.
     contact_vehicle : ndarray
