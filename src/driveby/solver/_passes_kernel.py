@@ -29,7 +29,7 @@ from ._steps import invert_cols, known_contact_load, road_load, state_cols
 
 drop_stale(__file__, ("_steps", "_modal_kernel"))  # helpers compiled in; FAST
 
-__all__ = ["integrate_chunk", "integrate_passes"]
+__all__ = ["integrate_passes"]
 
 
 @njit(cache=True, inline="always")
@@ -336,16 +336,6 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
     for r in range(nr):  # the state reached (the last step's, for checks)
         for i in range(ntot):
             u0[lo + r, i] = u[i, r]
-
-
-@njit(cache=True, nogil=True)
-def integrate_chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
-                    which, u0, ud0, udd0, body, out_acc, out_disp):
-    """Passes lo..hi-1 of `integrate_passes`, without the GIL: the caller's threads split
-    the passes between them (measured steadier on this machine's two cores than numba's
-    OpenMP layer, which sped two chunks up by 1.0-1.8x from call to call)."""
-    _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp, which,
-           u0, ud0, udd0, body, out_acc, out_disp)
 
 
 @njit(cache=True, parallel=True)
