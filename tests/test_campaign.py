@@ -455,3 +455,22 @@ def test_a_campaign_keeps_the_modes_its_sensor_can_see():
                        (True, "`bridge_modes` must be an integer")):
         with pytest.raises(db.InputError, match=match):
             replace(c, bridge_modes=bad)
+
+
+def test_a_pass_step_is_set_by_its_campaign_not_by_its_company():
+    # the spatial step of a pass: the rule at the speed distribution's floor (a normal's
+    # mean - 3 sd, at least a quarter of the mean) or the pass's own speed if slower, on
+    # the bridge stiffened by RULE_FACTOR or its own if stiffer; without a temperature law
+    # the bridge as it is. Then a pass gives the same numbers alone and among others
+    # (round-off; test_campaigns_run_together_equal_campaigns_run_alone)
+    from driveby.campaign._run import RULE_FACTOR, rule_factor, speed_floor, step_speed
+
+    bridge = db.presets.paper_bridge()
+    law = Temperature(-0.003, Distribution.normal(15.0, 8.0, "temperature"))
+    c = replace(_noisy(bridge, 5, temperature=law), speed=Distribution.normal(5.0, 0.5, "speed"))
+    assert speed_floor(c) == pytest.approx(3.5)
+    assert step_speed(c, 6.0) == pytest.approx(3.5) and step_speed(c, 3.0) == 3.0
+    assert speed_floor(replace(c, speed=Distribution.normal(2.0, 1.0, "speed"))) == 0.5
+    assert speed_floor(replace(c, speed=Distribution.uniform(4.0, 6.0, "speed"))) == 4.0
+    assert rule_factor(c, 0.95) == RULE_FACTOR and rule_factor(c, 1.2) == 1.2
+    assert rule_factor(replace(c, temperature=None), 1.0) == 1.0
