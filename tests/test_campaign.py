@@ -437,7 +437,7 @@ def test_a_campaign_keeps_the_modes_its_sensor_can_see():
     # frequencies by the left-out modes' static part only (docs/verification.md "Modal
     # truncation": ~1e-4 Hz at most, 1e-3 of the resolution 1/T = 0.17 Hz; bound 1e-3 Hz)
     # and is not nothing (the check is not vacuous)
-    from driveby.campaign._run import kept_modes
+    from driveby.campaign._runs import kept_modes
 
     bridge = db.presets.paper_bridge()
     c = replace(_noisy(bridge, 12), speed=Distribution.normal(5.0, 0.5, "speed"))
@@ -463,7 +463,7 @@ def test_a_pass_step_is_set_by_its_campaign_not_by_its_company():
     # the bridge stiffened by RULE_FACTOR or its own if stiffer; without a temperature law
     # the bridge as it is. Then a pass gives the same numbers alone and among others
     # (round-off; test_campaigns_run_together_equal_campaigns_run_alone)
-    from driveby.campaign._run import RULE_FACTOR, rule_factor, speed_floor, step_speed
+    from driveby.campaign._runs import RULE_FACTOR, rule_factor, speed_floor, step_speed
 
     bridge = db.presets.paper_bridge()
     law = Temperature(-0.003, Distribution.normal(15.0, 8.0, "temperature"))

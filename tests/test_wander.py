@@ -131,19 +131,20 @@ def test_passes_on_their_own_lines_are_integrated_as_one_batch(paper_bridge, cas
     # same frequencies as one simulate per run, to the kernels' round-off (measured 4e-12
     # Hz; bound 1e-8 Hz, far below the resolution 1/T = 0.33 Hz)
     import driveby.campaign._run as run
+    import driveby.campaign._runs as runs
 
     road = db.RoadProfile.iso8608("A", seed=1, dn=0.01)
     c = Campaign(paper_bridge, case1_vehicle, road, 12, Distribution.fixed(10.0, "speed"),
                  sensor=db.Sensor(200.0, noise_rms=0.01), method="pair", spacing=3.0,
                  wander=Wander(Distribution.normal(0.0, 0.2, "offset"), step=0.1, seed=2))
     calls = []
-    batch = run._run_passes
+    batch = runs._run_passes
 
     def counted(*args, **kw):
         calls.append(len(args[2]))  # the (speed, factor, road) columns
         return batch(*args, **kw)
 
-    monkeypatch.setattr(run, "_run_passes", counted)
+    monkeypatch.setattr(runs, "_run_passes", counted)
     together = run_campaign(c, seed=3)
     assert calls and calls[0] == np.unique(together.offset).size > 1
     monkeypatch.setattr(run, "_batch_runs", lambda *args: None)  # one run each

@@ -1,17 +1,14 @@
 """Running a campaign: each pass simulated over the campaign's road, recorded, identified.
 
-A pass is one `simulate` of its vehicle (or of two, for the "pair" method) over the
-bridge (its stiffness at the pass's temperature) at the pass's speed, through the sensor
-(its noise from the pass's own seed), the method's record made from it (the body, the
-contact point or the pair residual, on the bridge: `driveby.analysis.methods`), then
-`identify` near the bridge's frequencies at the pass's temperature. Passes whose
-conditions coincide (the same logged speed and temperature, vehicle, method) share one
-run and one sensor filtering, their noise drawn apart. The runs that differ only in
-their temperature and wheel path (the same bridge, vehicle, speed, sensor and method)
-are one `simulate_batch` (each column its own stiffness factor and road: the bridge's
-modes are shared), and their passes are identified together, each about its own
-expected frequencies (`identified_frequencies`: one FFT call for the set). With
-background traffic (`Traffic`, drawn per pass) every pass is its own run.
+A pass is a run of its vehicle (or of two, for the "pair" method) over the bridge (its
+stiffness at the pass's temperature) at the pass's speed, through the sensor (its noise
+from the pass's own seed), the method's record made from it (the body, the contact point
+or the pair residual, on the bridge: `driveby.analysis.methods`), then `identify` near
+the bridge's frequencies at the pass's temperature. Passes whose conditions coincide (the
+same logged speed and temperature, vehicle, method) share one run and one sensor
+filtering, their noise drawn apart. How the runs are made — together, on one spatial
+grid — is `driveby.campaign._runs`; the passes of one time base are identified as one
+stack, each about its own expected frequencies (`identified_frequencies`).
 """
 
 from __future__ import annotations
@@ -23,6 +20,7 @@ from functools import cached_property
 import numpy as np
 
 from ..validation import InputError, as_generator
+from ._runs import make_runs, rule_factor, run_set, set_key, step_speed
 from ._spec import Campaign, Fleet
 
 __all__ = ["CampaignResult", "run_campaign", "run_campaigns"]
@@ -134,7 +132,7 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
     _batch_runs(plans, groups, cache)
     sets: dict[tuple, list[tuple]] = {}  # the runs of one time base and record method
     for key, members in groups.items():
-        sets.setdefault(_set_key(key), []).append((key, members))
+        sets.setdefault(set_key(key), []).append((key, members))
     for entries in sets.values():
         _identify_set(entries, plans, cache, results)
     return [CampaignResult(p.speeds, p.temperatures, f, e, p.vehicle_index, p.offsets,
@@ -204,167 +202,26 @@ def _identify(pending: list[tuple], where: tuple, results: list) -> None:
     pending.clear()
 
 
-def _set_key(key: tuple) -> tuple:
-    """All of a run's `_key` but its road (third entry) and stiffness factor (seventh): the
-    runs of one time base (the same speed and `rule_factor`), identified together."""
-    return key[:2] + key[3:6] + key[7:]
-
-
 def _batch_runs(plans, groups: dict, cache: dict) -> None:
     """The runs not yet in ``cache``, made together where they can be: the runs of one
     bridge, vehicle, sensor and method that differ only in speed, temperature (the
     bridge's stiffness factor) and road (passes on their own wheel paths, `Wander`) are
     one `simulate_passes` (each column its own speed and factor, one spatial grid; where
-    it applies: `_passes_apply`); otherwise the runs of one speed are one
+    it applies: `passes_apply`); otherwise the runs of one speed are one
     `simulate_batch`, and a pass with traffic is its own run. Every kernel's numbers equal
     single runs' at the same step to round-off (~1e-10)."""
     sets: dict[tuple, list] = {}
     for key, members in groups.items():
         if (*key, None) not in cache:
             j, i = members[0]
-            sets.setdefault(_run_set(plans[j], key), []).append((key, plans[j], i))
+            sets.setdefault(run_set(plans[j].campaign, key), []).append((key, plans[j], i))
     for items in sets.values():
         _, p, i = items[0]
-        made = _runs(p.campaign, p.vehicles[i], [(float(q.speeds[k]), float(q.factors[k]),
+        made = make_runs(p.campaign, p.vehicles[i], [(float(q.speeds[k]), float(q.factors[k]),
                                                   q.roads[k]) for _, q, k in items],
                      cache, p.traffic[i])
         for (key, q, k), run in zip(items, made, strict=True):
             cache[(*key, None)] = (*run, q.traffic[k])
-
-
-def _run_set(p: _Plan, key: tuple) -> tuple:
-    """The runs made in one call: all of `_key` but road, speed and stiffness factor for
-    `simulate_passes`; but road and factor (one speed) for `simulate_batch`; a pass with
-    traffic alone."""
-    if _passes_apply(p.campaign) and key[-1] is None:
-        return ("passes", *key[:2], *key[3:5], *key[7:])
-    return ("batch", *_set_key(key))
-
-
-def _passes_apply(campaign: Campaign) -> bool:
-    """Whether a campaign's runs can be `simulate_passes`: the modal kernel takes its
-    bridge (flexible, at most MODAL_LIMIT DOFs; no support springs under a temperature law,
-    which would change its modes), no time step of the user's (a spatial grid sets it) and
-    no option `simulate_passes` does not have."""
-    from ..solver._system import MODAL_LIMIT
-
-    b, o = campaign.bridge, campaign.options
-    return (set(o) <= PASS_OPTIONS and not o.get("rigid_bridge", False)
-            and int(b.flexural_dofs.size) <= MODAL_LIMIT
-            and not (b.support_springs and campaign.temperature is not None))
-
-
-#: The `simulate` options a campaign's passes may share with `simulate_passes`.
-PASS_OPTIONS = frozenset({"start", "approach_length", "exit_length", "gravity", "newmark",
-                          "n_modes", "memory_limit", "time_limit"})
-
-
-def speed_floor(campaign: Campaign) -> float:
-    """The slowest speed (m/s) whose accuracy rule sets the spatial step of the campaign's
-    passes: the speed distribution's low end (a normal's mean - 3 sd, at least a quarter
-    of its mean); a slower pass takes its own speed's step."""
-    d = campaign.speed
-    if d.kind == "normal":
-        return float(max(d.a - 3.0 * d.b, 0.25 * d.a))
-    return float(d.a)
-
-
-def step_speed(campaign: Campaign, speed: float) -> float:
-    """The speed whose accuracy rule sets a pass's spatial step (`speed_floor`, or the
-    pass's own where it is slower): so that a pass's numbers do not depend on which others
-    share its call."""
-    floor = speed_floor(campaign)
-    return floor if speed >= floor else float(speed)
-
-
-def _runs(campaign: Campaign, vehicle, columns: list[tuple], cache: dict, traffic: tuple = (),
-          n_connected: int | None = None) -> list[tuple]:
-    """The runs of ``columns`` ((speed, stiffness factor, road) each, one `_run_set`): one
-    `_run` tuple each."""
-    if _passes_apply(campaign) and not traffic:
-        return _run_passes(campaign, vehicle, columns, cache, n_connected)
-    return _run_batch(campaign, vehicle, columns[0][0], [f for _, f, _ in columns], cache,
-                      [r for _, _, r in columns], traffic, n_connected)
-
-
-def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
-                n_connected: int | None) -> list[tuple]:
-    """`_runs` by `simulate_passes` (one `rule_factor` and `step_speed` among the columns):
-    the bridge at the rule factor, each column its own factor relative to it, the spatial
-    step of `pass_step` at the step speed; each speed's columns through the sensor
-    together."""
-    from ..solver import pass_step, simulate_passes
-
-    vehicles, offsets = _convoy(campaign, vehicle, n_connected)
-    n = len(vehicles)
-    speeds = np.array([v for v, _, _ in columns])
-    factors = [f for _, f, _ in columns]
-    top = rule_factor(campaign, max(factors))
-    bridge = _at(campaign.bridge, top, cache)
-    dx = pass_step(bridge, vehicles, step_speed(campaign, float(np.min(speeds))), campaign.road,
-                   n_modes=campaign.options.get("n_modes", 3))
-    res = simulate_passes(bridge, vehicles, speeds, offsets, [r for _, _, r in columns],
-                          stiffness_factors=[f / top for f in factors], dx=dx,
-                          bridge_modes=kept_modes(campaign), **campaign.options)
-    acc = res.vehicle_acceleration
-    if acc is None:  # kept by default: an invariant, not an input
-        raise RuntimeError("simulate_passes kept no vehicle acceleration")
-    x = np.asarray(res.front_contact_x)[:n]
-    out: list = [None] * len(columns)
-
-    def sample(v: float) -> None:  # one time base per speed: its columns sampled together
-        idx = np.flatnonzero(speeds == v)
-        t2, a2, x2 = _sampled(campaign, res.time(int(idx[0])),
-                              acc[idx, :n].reshape(idx.size * n, -1), x)
-        a2 = a2.reshape(idx.size, n, -1)
-        for j, k in enumerate(idx):
-            f, road = columns[k][1], columns[k][2]
-            out[k] = (t2, a2[j], x2, expected_at(campaign, f, cache),
-                      campaign.bridge, vehicle, road, campaign.sensor)
-
-    for v in np.unique(speeds):
-        sample(float(v))
-    return out
-
-
-def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], cache: dict,
-               roads: list, traffic: tuple = (), n_connected: int | None = None) -> list[tuple]:
-    """`_runs` by `simulate_batch` (one speed and `rule_factor` among the columns): the
-    bridge at that factor, each column its own factor relative to it."""
-    from ..solver import simulate_batch
-
-    vehicles, offsets = _convoy(campaign, vehicle, n_connected)
-    n = len(vehicles)
-    top = rule_factor(campaign, max(factors))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the time-step rule's note
-        batch = simulate_batch(_at(campaign.bridge, top, cache), vehicles, speed, offsets, roads,
-                               stiffness_factors=[f / top for f in factors], traffic=traffic,
-                               bridge_modes=kept_modes(campaign), **campaign.options)
-    acc = batch.vehicle_acceleration
-    if acc is None:  # kept by default: an invariant, not an input
-        raise RuntimeError("simulate_batch kept no vehicle acceleration")
-    x = np.asarray(batch.front_contact_x)[:n]
-    return [(*_sampled(campaign, batch.time, np.asarray(acc[k])[:n], x),
-             expected_at(campaign, f, cache), campaign.bridge,
-             vehicle, road, campaign.sensor) for k, (road, f) in enumerate(zip(roads, factors,
-                                                                                  strict=True))]
-
-
-def _convoy(campaign: Campaign, vehicle, n_connected: int | None) -> tuple[list, list | None]:
-    """The vehicles a pass's run drives (one; the pair's two; ``n_connected``) and their
-    offsets, ``spacing`` apart."""
-    n = n_connected or (2 if campaign.method == "pair" else 1)
-    return [vehicle] * n, [k * campaign.spacing for k in range(n)] if n > 1 else None
-
-
-def _sampled(campaign: Campaign, t, a, x) -> tuple:
-    """A run's (time, records, front-contact positions) through the campaign's sensor
-    (filter and sampling, no noise yet), as they are without one."""
-    if campaign.sensor is None:
-        return t, a, x
-    t2, a2 = campaign.sensor.sample(t, a)
-    return t2, a2, np.stack([np.interp(t2, t, row) for row in x])
 
 
 def _key(p: _Plan, i: int) -> tuple:
@@ -375,21 +232,6 @@ def _key(p: _Plan, i: int) -> tuple:
             c.n_modes, c.method, float(c.spacing), rule_factor(c, float(p.factors[i])),
             step_speed(c, float(p.speeds[i])), c.bridge_modes,
             id(p.traffic[i]) if p.traffic[i] else None)
-
-
-#: With a temperature law, every pass of factor <= RULE_FACTOR is integrated at the time
-#: step of the bridge stiffened by RULE_FACTOR (a stiffness 10 % above the reference's:
-#: 5 % more steps than the reference's own), so that a pass's numbers do not depend on
-#: which others share its batch; a stiffer pass takes its own bridge's step.
-RULE_FACTOR = 1.1
-
-
-def rule_factor(campaign: Campaign, factor: float) -> float:
-    """The stiffness factor whose bridge sets the time step of a pass of ``factor``: 1
-    without a temperature law, `RULE_FACTOR` or the pass's own where it is stiffer."""
-    if campaign.temperature is None:
-        return 1.0
-    return max(RULE_FACTOR, factor)
 
 
 def pass_run(p: _Plan, i: int, cache: dict, n_connected: int | None = None) -> tuple:
@@ -518,53 +360,7 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
     names (kept alive, so that their ids stay theirs). ``n_connected``: that many of the
     vehicle ``spacing`` apart instead (the shapes' three connected vehicles). A call of
     one (`_runs`: the step of its `rule_factor` and `step_speed`, as in a call of many)."""
-    return _runs(campaign, vehicle, [(speed, factor, campaign.road if road is None else road)],
+    return make_runs(campaign, vehicle, [(speed, factor, campaign.road if road is None else road)],
                  cache, traffic, n_connected)[0]
 
 
-#: "sensor" truncation: the modes below this many times the sensor's anti-alias cut-off
-#: are integrated (docs/verification.md "Modal truncation").
-CUTOFF_MULTIPLE = 2.0
-
-
-def kept_modes(campaign: Campaign) -> int | None:
-    """The bridge modes a campaign's runs keep (`Campaign.bridge_modes`): None for all
-    (``"all"``; ``"sensor"`` without a sensor, or a bridge the modal kernel does not take),
-    else a count."""
-    from ..solver._system import MODAL_LIMIT
-
-    m = campaign.bridge_modes
-    dofs = int(campaign.bridge.flexural_dofs.size)
-    if m == "all" or dofs > MODAL_LIMIT or campaign.options.get("rigid_bridge", False):
-        return None
-    if not isinstance(m, str):
-        return int(m)
-    sensor = campaign.sensor
-    if sensor is None:
-        return None
-    cutoff = sensor.cutoff if sensor.cutoff is not None else 0.4 * sensor.sampling_rate
-    below = int(np.count_nonzero(campaign.bridge.frequencies(dofs) <= CUTOFF_MULTIPLE * cutoff))
-    return max(below, campaign.n_modes, int(campaign.options.get("n_modes", 3)))
-
-
-def expected_at(campaign: Campaign, factor: float, cache: dict) -> np.ndarray:
-    """The bridge's first ``n_modes`` frequencies at a stiffness ``factor`` (Hz): the
-    reference's times sqrt(factor) (exact for a uniform change of E: K scales, M stays),
-    or the scaled bridge's own modal analysis where support springs do not scale."""
-    bridge = campaign.bridge
-    if bridge.support_springs:
-        return _at(bridge, factor, cache).frequencies(campaign.n_modes)
-    return bridge.frequencies(campaign.n_modes) * np.sqrt(factor)
-
-
-def _at(bridge, factor: float, cache: dict):
-    """The bridge with its E scaled by ``factor`` (EI and EA; a uniform change): one object
-    per (bridge, factor) in ``cache`` (so its modes are computed once), kept with its
-    source so that the id stays its own."""
-    if factor == 1.0:
-        return bridge
-    key = ("bridge", id(bridge), float(factor))
-    if key not in cache:
-        cache[key] = (bridge.with_rigidity(bridge.flexural_rigidity * factor,
-                                           bridge.axial_rigidity * factor), bridge)
-    return cache[key][0]
