@@ -75,8 +75,8 @@ def step_speed(campaign: Campaign, speed: float) -> float:
     return floor if speed >= floor else float(speed)
 
 
-def make_runs(campaign: Campaign, vehicle, columns: list[tuple], cache: dict, traffic: tuple = (),
-          n_connected: int | None = None) -> list[tuple]:
+def make_runs(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
+              traffic: tuple = (), n_connected: int | None = None) -> list[tuple]:
     """The runs of ``columns`` ((speed, stiffness factor, road) each, one `run_set`): one
     `driveby.campaign._run._run` tuple each."""
     if passes_apply(campaign) and not traffic:
@@ -109,19 +109,15 @@ def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
         raise RuntimeError("simulate_passes kept no vehicle acceleration")
     x = np.asarray(res.front_contact_x)[:n]
     out: list = [None] * len(columns)
-
-    def sample(v: float) -> None:  # one time base per speed: its columns sampled together
+    for v in np.unique(speeds):  # one time base per speed: its columns sampled together
         idx = np.flatnonzero(speeds == v)
         t2, a2, x2 = sampled(campaign, res.time(int(idx[0])),
-                              acc[idx, :n].reshape(idx.size * n, -1), x)
+                             acc[idx, :n].reshape(idx.size * n, -1), x)
         a2 = a2.reshape(idx.size, n, -1)
         for j, k in enumerate(idx):
             f, road = columns[k][1], columns[k][2]
             out[k] = (t2, a2[j], x2, expected_at(campaign, f, cache),
                       campaign.bridge, vehicle, road, campaign.sensor)
-
-    for v in np.unique(speeds):
-        sample(float(v))
     return out
 
 

@@ -27,6 +27,7 @@ from numba import njit, prange
 from ._cache import drop_stale
 from ._steps import (
     add_py_cols,
+    add_py_stack,
     contact_forces_cols,
     contact_forces_solved,
     contact_inputs_cols,
@@ -38,6 +39,7 @@ from ._steps import (
     known_contact_load,
     newmark_update_cols,
     record_cols,
+    solve_stack,
     state_cols,
     vehicle_contact_cols,
     vehicle_displacement_cols,
@@ -126,31 +128,6 @@ def _coupling_cols(s, on, nwm, pjm, inv_d, pyc, sinv):
                     for r in range(nr):
                         sinv[j, l, r] += pyc[j, k, r] * e
     invert_cols(sinv)
-
-
-@njit(cache=True, inline="always")
-def _add_py_cols(pyc, h, g):
-    """g[:, r] += (P Y)_r h[:, r] (``pyc`` (nc, nc, nr))."""
-    nc = h.shape[0]
-    for j in range(nc):
-        for l in range(nc):
-            for r in range(h.shape[1]):
-                g[j, r] += pyc[j, l, r] * h[l, r]
-
-
-@njit(cache=True, inline="always")
-def _solve_cols(sinv, g, work):
-    """g[:, r] = S_r^-1 g[:, r] (``sinv`` (nc, nc, nr); ``work`` (nc, nr))."""
-    nc = g.shape[0]
-    for j in range(nc):
-        for r in range(g.shape[1]):
-            work[j, r] = 0.0
-        for l in range(nc):
-            for r in range(g.shape[1]):
-                work[j, r] += sinv[j, l, r] * g[l, r]
-    for j in range(nc):
-        for r in range(g.shape[1]):
-            g[j, r] = work[j, r]
 
 
 @njit(cache=True, inline="always")
@@ -366,9 +343,9 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
             add_py_cols(py, h, g)
             contact_forces_cols(s, smat, piv, g, h)
         else:
-            _add_py_cols(pyc, load, g)
-            _add_py_cols(pyc, h, g)
-            _solve_cols(sinv, g, gw)
+            add_py_stack(pyc, load, g)
+            add_py_stack(pyc, h, g)
+            solve_stack(sinv, g, gw)
             contact_forces_solved(s, g, h)
         for j in range(nc):
             if on[j]:

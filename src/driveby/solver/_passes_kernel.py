@@ -25,7 +25,14 @@ from numba import njit, prange
 
 from ._cache import drop_stale
 from ._modal_kernel import FAST
-from ._steps import invert_cols, known_contact_load, road_load, state_cols
+from ._steps import (
+    add_py_stack,
+    invert_cols,
+    known_contact_load,
+    road_load,
+    solve_stack,
+    state_cols,
+)
 
 drop_stale(__file__, ("_steps", "_modal_kernel"))  # helpers compiled in; FAST
 
@@ -273,20 +280,10 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                     for k in range(nv):
                         acc += s.att[j, k] * yv[k, r]
                     h[j, r] = kap[j, r] * acc
-            # g += P Y (load + h); g = S^-1 g; the contact forces h - (I - D) g
-            for j in range(nc):
-                for l in range(nc):
-                    for r in range(nr):
-                        g[j, r] += py[j, l, r] * (load[l, r] + h[l, r])
-            for j in range(nc):
-                for r in range(nr):
-                    acc = 0.0
-                    for l in range(nc):
-                        acc += sinv[j, l, r] * g[l, r]
-                    gw[j, r] = acc
-            for j in range(nc):
-                for r in range(nr):
-                    g[j, r] = gw[j, r]
+            # g += P Y load + P Y h; g = S^-1 g; the contact forces h - (I - D) g
+            add_py_stack(py, load, g)
+            add_py_stack(py, h, g)
+            solve_stack(sinv, g, gw)
             for j in range(nc):
                 for r in range(nr):
                     acc = h[j, r]

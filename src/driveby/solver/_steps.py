@@ -31,6 +31,7 @@ from numba import njit
 
 __all__ = [
     "add_py_cols",
+    "add_py_stack",
     "band_matvec",
     "band_matvec_cols",
     "chol_solve",
@@ -51,6 +52,7 @@ __all__ = [
     "newmark_update_cols",
     "record_cols",
     "road_load",
+    "solve_stack",
     "state_cols",
     "tyre_force",
     "vehicle_contact_cols",
@@ -287,6 +289,31 @@ def invert_cols(sinv):
             for j in range(nc):
                 for l in range(nc):
                     sinv[j, l, r] = eye[j, l]
+
+
+@njit(cache=True, inline="always")
+def add_py_stack(pyc, h, g):
+    """g[:, r] += (P Y)_r h[:, r] (``pyc`` (nc, nc, nr))."""
+    nc = h.shape[0]
+    for j in range(nc):
+        for l in range(nc):
+            for r in range(h.shape[1]):
+                g[j, r] += pyc[j, l, r] * h[l, r]
+
+
+@njit(cache=True, inline="always")
+def solve_stack(sinv, g, work):
+    """g[:, r] = S_r^-1 g[:, r] (``sinv`` (nc, nc, nr); ``work`` (nc, nr))."""
+    nc = g.shape[0]
+    for j in range(nc):
+        for r in range(g.shape[1]):
+            work[j, r] = 0.0
+        for l in range(nc):
+            for r in range(g.shape[1]):
+                work[j, r] += sinv[j, l, r] * g[l, r]
+    for j in range(nc):
+        for r in range(g.shape[1]):
+            g[j, r] = work[j, r]
 
 
 @njit(cache=True, inline="always")
