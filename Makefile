@@ -1,36 +1,39 @@
 # Two entry points for a fresh machine: `make demo` and `make test`.
-# pyproject.toml declares every dependency: the core library (numpy, scipy, numba,
-# threadpoolctl, xarray), [app] for the command line and reports, [test] for the tests.
+# pyproject.toml declares every dependency with the ranges driveby's users need: the core
+# library (numpy, scipy, numba, threadpoolctl, xarray), [app] for the command line and
+# reports, [test] for the tests. Both targets install through constraints.txt: the exact
+# versions the checks were last green with, so a release elsewhere cannot break them.
+# Nothing outside this directory is changed (the browser test of report.html uses a
+# Chromium that is there, and is skipped with its reason where none is; .ci/run installs
+# one in CI's own machine).
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
+PIP := $(BIN)/python -m pip install --quiet -c constraints.txt
 
-.PHONY: demo test lint bench clean browser
+.PHONY: demo test lint bench clean pins
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(VENV)/.installed: $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e ".[app,test]"
+$(VENV)/.installed: $(BIN)/python pyproject.toml constraints.txt
+	$(PIP) pip setuptools wheel
+	$(PIP) --no-build-isolation -e ".[app,test]"
 	touch $@
 
 demo: $(VENV)/.installed
 	$(BIN)/driveby reproduce --out $(OUT) --force
 
-# report.html is checked in headless Chromium (Debian's package), installed where it can be
-# (as root); otherwise the browser test is skipped with a line saying how to enable it
-browser:
-	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then :; \
-	elif [ "$$(id -u)" = 0 ]; then apt-get update -qq && \
-		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
-	else echo "make test: Chromium is absent and installing it needs root; the browser test of report.html is skipped (sudo apt-get install chromium to run it)."; fi
-
-test: $(VENV)/.installed browser
-	$(BIN)/python -m ruff check src tests bench
+test: $(VENV)/.installed
+	$(BIN)/python tools/pins.py check
+	$(BIN)/python -m ruff check src tests bench tools
 	$(BIN)/python -m mypy
 	$(BIN)/python -m pytest
+
+# constraints.txt from the .venv as it is (run after a green `make test` with new versions)
+pins: $(VENV)/.installed
+	$(BIN)/python tools/pins.py freeze
 
 bench: $(VENV)/.installed
 	$(BIN)/python bench/bench_case1.py

@@ -1,7 +1,8 @@
-"""report.html in headless Chromium (Debian's package; `make test` installs it as root).
+"""report.html in headless Chromium (Debian's package).
 
-Without root, `make test` cannot install Chromium: then, and only then, this test is
-skipped with a line saying how to run it. As root (CI) a missing Chromium fails it.
+`make test` changes nothing outside the clone: it uses a Chromium that is installed and
+otherwise skips this test with a line saying how to run it. CI (.ci/run) installs Chromium
+and sets DRIVEBY_BROWSER=required, under which a missing Chromium fails the test.
 """
 
 import os
@@ -30,11 +31,11 @@ window.addEventListener('load', () => {
 
 def _chromium():
     path = shutil.which("chromium") or shutil.which("chromium-browser")
-    if path is None and os.geteuid() != 0:
-        pytest.skip("Chromium is not installed and installing it needs root: run "
-                    "`sudo apt-get install chromium`, then make test, to check report.html "
-                    "in a browser")
-    assert path, "Debian's chromium is required (make test installs it: apt-get install chromium)"
+    required = os.environ.get("DRIVEBY_BROWSER") == "required"
+    if path is None and not required:
+        pytest.skip("Chromium is not installed: `sudo apt-get install chromium`, then make "
+                    "test, checks report.html in a browser")
+    assert path, "DRIVEBY_BROWSER=required (CI) but no chromium is on PATH"
     return path
 
 

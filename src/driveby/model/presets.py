@@ -29,7 +29,7 @@ Examples
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
@@ -64,10 +64,24 @@ V01_VEHICLE = MappingProxyType(dict(mass=5750.0, stiffness=1.595e6))
 V01_SPEED = 25.0
 
 
-def paper_bridge(n_elements: int = DEFAULT_ELEMENTS, **kw) -> Bridge:
-    """The paper's 30 m bridge with ``n_elements`` elements (keywords of
-    [Bridge.simply_supported][driveby.Bridge.simply_supported] may add damping)."""
-    return Bridge.simply_supported(n_elements=n_elements, **(dict(PAPER_BRIDGE) | kw))
+def _simple_span(params: Mapping[str, float], n_elements: int,
+                 damping_ratio: float | tuple[float, float],
+                 damping_modes: tuple[int, int]) -> Bridge:
+    """A simply supported span of ``params`` (length, E, I, mass_per_length, area)."""
+    return Bridge.simply_supported(params["length"], params["E"], params["I"],
+                                   params["mass_per_length"], params["area"], n_elements,
+                                   damping_ratio=damping_ratio, damping_modes=damping_modes)
+
+
+def paper_bridge(n_elements: int = DEFAULT_ELEMENTS, *,
+                 damping_ratio: float | tuple[float, float] = 0.0,
+                 damping_modes: tuple[int, int] = (1, 2)) -> Bridge:
+    """The paper's 30 m bridge with ``n_elements`` elements.
+
+    ``damping_ratio`` and ``damping_modes`` are those of
+    [Bridge.simply_supported][driveby.Bridge.simply_supported] (Rayleigh damping; the
+    paper's bridge is undamped)."""
+    return _simple_span(PAPER_BRIDGE, n_elements, damping_ratio, damping_modes)
 
 
 def case1_vehicle(damping: float = 0.0) -> SprungMass:
@@ -80,9 +94,13 @@ def case2_vehicle(damping: float = 0.0) -> SprungMass:
     return SprungMass(damping=damping, **CASE2_VEHICLE)
 
 
-def v01_bridge(n_elements: int = 60, **kw) -> Bridge:
-    """VBI-2D's V01 beam with ``n_elements`` elements (60 in VBI-2D's own FE model)."""
-    return Bridge.simply_supported(n_elements=n_elements, **(dict(V01_BRIDGE) | kw))
+def v01_bridge(n_elements: int = 60, *,
+               damping_ratio: float | tuple[float, float] = 0.0,
+               damping_modes: tuple[int, int] = (1, 2)) -> Bridge:
+    """VBI-2D's V01 beam with ``n_elements`` elements (60 in VBI-2D's own FE model);
+    ``damping_ratio`` and ``damping_modes`` as in
+    [Bridge.simply_supported][driveby.Bridge.simply_supported] (V01 is undamped)."""
+    return _simple_span(V01_BRIDGE, n_elements, damping_ratio, damping_modes)
 
 
 def v01_vehicle(damping: float = 0.0) -> SprungMass:
