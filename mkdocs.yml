@@ -9,6 +9,7 @@ nav:
   - Theory (equations to functions): theory.md
   - Identification and the two-vehicle method: identification.md
   - Sweeps and Monte Carlo: sweeps.md
+  - Campaigns and damage detection: campaigns.md
   - Verification: verification.md
   - Command line, outputs and bad input: command-line.md
   - Architecture (where a change goes): architecture.md

@@ -158,8 +158,8 @@ def test_temperature_is_compensated_by_the_baseline_regression():
 
 
 def test_the_minimum_detectable_damage_is_the_smallest_severity_reaching_the_target():
-    def rate(p):
-        return DetectionRate(p, p, p, 0, 1, 0)
+    def rate(p):  # on 20 trials: enough to be read (MIN_TRIALS)
+        return DetectionRate(p, p, p, round(20 * p), 20, 0)
 
     s = [0.02, 0.05, 0.1, 0.2]
     assert minimum_detectable_damage(s, [rate(0.1), rate(0.5), rate(0.95), rate(1.0)]) == 0.1
@@ -474,3 +474,66 @@ def test_a_pass_step_is_set_by_its_campaign_not_by_its_company():
     assert speed_floor(replace(c, speed=Distribution.uniform(4.0, 6.0, "speed"))) == 4.0
     assert rule_factor(c, 0.95) == RULE_FACTOR and rule_factor(c, 1.2) == 1.2
     assert rule_factor(replace(c, temperature=None), 1.0) == 1.0
+
+
+def test_a_rate_on_too_few_trials_is_shown_as_such_and_not_read():
+    # MIN_TRIALS (10): 9 trials is too few, 10 is enough; the minimum detectable damage
+    # skips a too-few cell even when its rate reaches the target
+    from driveby.campaign import MIN_TRIALS
+
+    few = DetectionRate.counted(1, 1, 19)
+    assert few.pairs == 20 and not few.enough()
+    assert few.shown() == "too few identified passes (1 of 20 pairs)"
+    assert not DetectionRate.counted(9, 9, 0).enough() and DetectionRate.counted(0, 10, 2).enough()
+    assert DetectionRate.counted(17, 20, 0).shown() == "0.85 [0.64, 0.95] (20 of 20 pairs)"
+    good = DetectionRate.counted(20, 20, 0)
+    assert minimum_detectable_damage([0.1, 0.2], [few, good]) == 0.2
+    assert np.isnan(minimum_detectable_damage([0.1, 0.2], [good, few]))
+    assert minimum_detectable_damage([0.1, 0.2], [few, good], min_trials=1) == 0.1
+    assert MIN_TRIALS == 10
+
+
+def test_campaign_outputs_carry_trials_and_hide_too_few(tmp_path, capsys, monkeypatch):
+    # a curve whose 3-pass cells rest on one pair of 20 (the others had no statistic):
+    # stdout, summary.json, report.html and curve.csv give the counts and no number for
+    # them, and no minimum detectable damage is read from them
+    import json
+
+    from driveby.app import campaign as app_campaign
+    from driveby.app import cli
+    from driveby.campaign import DetectionCurve
+
+    few, zero = DetectionRate.counted(0, 1, 19), DetectionRate.counted(0, 20, 0)
+    full = DetectionRate.counted(20, 20, 0)
+    curve = DetectionCurve(np.array([0.005, 0.3]), np.array([3, 10]),
+                           ((few, few), (zero, full)), (few, zero), np.array([np.nan, 0.3]),
+                           0.9, np.zeros((2, 3, 20)), np.zeros((2, 3, 20)))
+    def fake(spec, progress=None):  # the curve, its two pass counts reported as done
+        for k in (1, 2):
+            progress(k, 2)
+        return curve
+
+    monkeypatch.setattr(app_campaign, "_curve", fake)
+    f = tmp_path / "c.toml"
+    f.write_text(SMALL.replace("passes = [4]", "passes = [3, 10]"))
+    calls = []
+    app_campaign.run_campaign_file(app_campaign.load_campaign(f), tmp_path,
+                                   progress=lambda *a: calls.append(a))
+    assert calls == [(0, 2), (1, 2), (2, 2)]
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert ("3 passes: minimum detectable damage not determined: too few identified passes "
+            "at severity 0.005, 0.3; false alarms too few identified passes (1 of 20 pairs)") in out
+    assert "10 passes: minimum detectable damage 0.3; false alarms 0.00 (20 of 20 pairs)" in out
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["p_detect"] == [[None, None], [0.0, 1.0]]
+    assert summary["p_detect_counts"][0] == {"trials": [1, 1], "unavailable": [19, 19]}
+    assert summary["false_alarms"] == [None, 0.0] and summary["min_trials"] == 10
+    assert summary["minimum_detectable_damage"] == [None, 0.3]
+    rows = (tmp_path / "o" / "curve.csv").read_text().splitlines()
+    assert rows[0] == "passes,severity,p_alarm,low,high,alarms,trials,unavailable,note"
+    assert rows[2] == "3,0.005,,,,0,1,19,too few identified passes (1 of 20 pairs)"
+    assert rows[6].startswith("10,0.3,1.0,") and rows[6].endswith(",20,20,0,")
+    page = (tmp_path / "o" / "report.html").read_text()
+    assert "too few identified passes (1 of 20 pairs)" in page
+    assert "1.00 [0.84, 1.00] (20 of 20 pairs)" in page

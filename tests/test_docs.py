@@ -17,6 +17,20 @@ def test_docs_build_strictly(tmp_path):
     assert "Simulate vehicles crossing a bridge" in api and "simulate_batch" in api
 
 
+def test_every_page_of_the_site_is_in_its_navigation():
+    # mkdocs builds every .md under docs/ (but the excluded folders) whether or not the nav
+    # lists it; a page outside the nav is one a reader cannot reach
+    import yaml
+
+    config = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
+    listed = {page for item in config["nav"] for page in item.values()}
+    excluded = [line.strip().rstrip("/") for line in config["exclude_docs"].splitlines()
+                if line.strip()]
+    pages = {str(p.relative_to(ROOT / "docs")) for p in (ROOT / "docs").rglob("*.md")
+             if not any(p.relative_to(ROOT / "docs").parts[0] == e for e in excluded)}
+    assert pages - listed == set()
+
+
 def test_docstrings_use_the_sites_cross_reference_syntax():
     # Sphinx roles (:meth:`x`) are printed literally by mkdocstrings; cross-references are
     # written [text][driveby.name], which the strict build resolves (or fails on).

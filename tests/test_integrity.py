@@ -279,7 +279,8 @@ def test_a_part_that_is_not_this_sweeps_is_never_read(tmp_path, capsys, make):
 
 
 @pytest.mark.slow
-def test_a_resume_sets_bad_parts_aside_and_records_every_point_once(tmp_path, monkeypatch):
+def test_a_resume_sets_bad_parts_aside_and_records_every_point_once(tmp_path, monkeypatch,
+                                                                     capsys):
     monkeypatch.setattr(sweep_run, "SEEDS_PER_TASK", 1)  # one point per task and part
     spec = sweep.parse_spec(SPEC6)
     d = tmp_path / "runs"
@@ -301,6 +302,12 @@ def test_a_resume_sets_bad_parts_aside_and_records_every_point_once(tmp_path, mo
     f.write_text(SWEEP)
     assert cli.main(["sweep", str(f), "--out", str(d), "--quiet"]) == 0
     assert (d / "sweep.json").is_file() and len(sweep.read_rows(d)) == 6
+    # a finished sweep run again says so: its bar starts at what it holds, nothing runs
+    capsys.readouterr()
+    assert cli.main(["sweep", str(f), "--out", str(d), "--workers", "1"]) == 0
+    shown = capsys.readouterr().out
+    assert f"the sweep in {d}/ is complete: 6 of 6 points recorded" in shown
+    assert "6/6" in shown and "0/6" not in shown and "ran 0" not in shown
 
 
 # ------------------------------------------------- 6. keys accepted and then ignored

@@ -72,6 +72,22 @@ def test_a_decaying_carrier_gives_its_damping_and_its_shape():
     assert mac(ms.shapes[0], expected) > 0.995
 
 
+@pytest.mark.parametrize("sigma, reason", [
+    # the grid spans [-0.1, 1] x ln(1e6) / 15 s = [-0.092, 0.921] 1/s: a carrier decaying
+    # at 3 x the top or growing at half the bottom's rate pins the search to an edge,
+    # which is a bound (the edge's reason); 0.46 1/s lies inside but leaves
+    # exp(-0.46 x 15) = 1e-3 < 0.01 of the amplitude at the exit (the floor's reason)
+    (2.76, "outside the searched range [-0.0921, 0.921] 1/s (at or above its top"),
+    (-0.2, "outside the searched range [-0.0921, 0.921] 1/s (at or below its bottom"),
+    (0.46, "decays below 0.01 of its initial amplitude"),
+])
+def test_a_damping_refusal_gives_its_true_reason(sigma, reason):
+    t = np.arange(0.0, 15.0, 1e-3)
+    a = np.sin(np.pi * 2.0 * t / L) * np.exp(-sigma * t) * np.cos(2 * np.pi * 3.9 * t)
+    d = db.damping_ratios(t, a, 2.0, L, [3.8])
+    assert np.isnan(d.ratio[0]) and reason in d.reason[0], d.reason[0]
+
+
 @pytest.mark.parametrize("v, record, mode, floor", [
     (2.0, "contact", 0, 0.999), (2.0, "contact", 1, 0.999), (2.0, "body", 0, 0.999),
     (10.0, "contact", 0, 0.999), (10.0, "body", 0, 0.999),

@@ -31,7 +31,7 @@ seed = [1, 2]
 
 
 @pytest.mark.slow
-def test_killed_sweep_resumes_and_records_every_point_once(tmp_path):
+def test_killed_sweep_resumes_and_records_every_point_once(tmp_path, capsys):
     spec_file = tmp_path / "s.toml"
     spec_file.write_text(SPEC)
     out = tmp_path / "run"
@@ -57,6 +57,18 @@ def test_killed_sweep_resumes_and_records_every_point_once(tmp_path):
     assert cli.main(["report", str(out)]) == 0 and page.is_file()
     # 2 maps, each with its map of misidentifications, and 1 curve set
     assert page.read_text().count("data:image/png;base64,") == 5
+    # run again, it says what it replaces; --out FILE elsewhere is replaced only with --force
+    capsys.readouterr()
+    assert cli.main(["report", str(out)]) == 0
+    assert "(replacing the report that was there)" in capsys.readouterr().out
+    other = tmp_path / "maps.html"
+    other.write_text("mine")
+    assert cli.main(["report", str(out), "--out", str(other)]) == 2
+    assert "exists; use --force" in capsys.readouterr().err and other.read_text() == "mine"
+    assert cli.main(["report", str(out), "--out", str(other), "--force", "--quiet"]) == 0
+    assert capsys.readouterr().out == "" and "driveby sweep report" in other.read_text()
+    assert cli.main(["report", str(out), "--out", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
 
 
 def test_wilson_interval_known_values():

@@ -525,13 +525,16 @@ def damping_ratios(time, acceleration, speed, bridge_length, frequencies, *, pos
         sig = np.linspace(-0.1 * top, top, 331)
         rss = band_profile(band, sines(band.x, length, ks), f_c, sig)
         best, j = grid_minimum(sig, rss)
+        if j in (0, sig.size - 1):  # an edge of the grid is a bound, not an estimate
+            edge = ("at or above its top, a decay to 1e-6 over the record" if j
+                    else "at or below its bottom, a growing carrier")
+            reasons.append(f"mode {n}: the decay rate lies outside the searched range "
+                           f"[{sig[0]:.3g}, {sig[-1]:.3g}] 1/s ({edge})")
+            continue
         if np.exp(-best * duration) < floor:
             reasons.append(f"mode {n}: the free vibration decays below {floor:g} of its "
                            f"initial amplitude before the vehicle leaves (sigma = {best:.3g} "
                            "1/s): too much damping for this speed")
-            continue
-        if j in (0, sig.size - 1):
-            reasons.append(f"mode {n}: the decay rate lies outside the searched range")
             continue
         # a 95 % interval from the profile: (RSS - RSS_min) / s^2 <= 3.84
         # (real degrees of freedom: two a complex sample, those the filter leaves)

@@ -291,12 +291,15 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
                         (p, *inputs), shape_repeats=shape_repeats)
 
 
-def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None) -> dict:
+def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None,
+                      progress=None) -> dict:
     """Run the file's detection curve (one per ``[grid]`` point) and write its outputs
     into ``out_dir``: ``curve.csv`` (the grid's keys as leading columns), ``summary.json``
     (with a grid: the points' values and summaries, under ``"points"``), ``report.html``.
     With a Dask ``client`` (`driveby.app.sweep.connect`) each point's curves run as one
-    task; the numbers are the same (every seed derives from the file's)."""
+    task; the numbers are the same (every seed derives from the file's).
+    ``progress(done, total)`` counts the points' pass counts (and shape detections) done:
+    each as it ends in this process, a point's all at once when it ends as a task."""
     import json
 
     import numpy as np
@@ -307,11 +310,24 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None) -> dict
     points = spec.points or (({}, spec),)
     keys = list(points[0][0])
     rows, summaries, sections = [], [], []
+    units = [len(one.passes) + bool(one.shape_repeats) for _, one in points]
+    done = [0]
+
+    def advance(n: int) -> None:
+        done[0] += n
+        if progress is not None:
+            progress(done[0], sum(units))
+
+    advance(0)
     if client is not None:
+        from distributed import as_completed
+
         futures = [client.submit(_point, one, pure=False) for _, one in points]
+        for fut in as_completed(futures):
+            advance(units[futures.index(fut)])
         computed = [f.result() for f in futures]
     else:
-        computed = [_point(one) for _, one in points]
+        computed = [_point(one, advance) for _, one in points]
     for (values, one), (curve, shapes) in zip(points, computed, strict=True):
         for r in _curve_rows(curve):
             rows.append([*values.values(), *r])
@@ -321,15 +337,16 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None) -> dict
         if shapes is not None:
             summary["shapes"] = {
                 "passes": shapes.passes, "repeats": one.shape_repeats,
-                "false_alarm_rate": shapes.false_alarms.rate,
-                "p_detect": [r.rate for r in shapes.rates],
+                "false_alarm_rate": _rate_json(shapes.false_alarms),
+                "false_alarm_counts": _counts_json([shapes.false_alarms]),
+                "p_detect": [_rate_json(r) for r in shapes.rates],
+                "p_detect_counts": _counts_json(shapes.rates),
                 "located_median_m": [None if not np.isfinite(row).any()
                                      else float(np.nanmedian(row)) for row in shapes.located],
                 "true_zone_m": [one.location - one.length / 2, one.location + one.length / 2]}
             sections += _shape_report(one, shapes)
         summaries.append({"point": values, **summary} if keys else summary)
-    write_csv(out_dir / "curve.csv", [*keys, "passes", "severity", "p_alarm", "low", "high",
-                                      "alarms", "trials", "unavailable"], rows)
+    write_csv(out_dir / "curve.csv", [*keys, *CURVE_COLUMNS], rows)
     out = summaries[0] if not keys else {"grid": keys, "points": summaries}
     write_text(out_dir / "summary.json", json.dumps(out, indent=2, default=str))
     if keys:  # the grid at a glance, before each point's section
@@ -349,19 +366,26 @@ def _overview(keys: list, summaries: list) -> str:
     for s in summaries:
         shown = [str(v) if not isinstance(v, dict) else v.get("type", "vehicle")
                  for v in s["point"].values()]
-        fa = "/".join("-" if x is None or x != x else f"{x:.2f}" for x in s["false_alarms"])
-        mdd = "/".join("> tried" if m is None else f"{m:g}"
-                       for m in s["minimum_detectable_damage"])
+        counts = s["false_alarm_counts"]
+        fa = "/".join("too few" if x is None else f"{x:.2f}"
+                      for x in s["false_alarms"]) + " (trials " + "/".join(
+                          map(str, counts["trials"])) + ")"
+        mdd = "/".join(s["minimum_detectable_damage_shown"])
         rows.append([*shown, fa, mdd])
     return "<h1>driveby campaign: the grid</h1>" + table(head, rows)
 
 
-def _point(spec: CampaignFile) -> tuple:
-    """One point's detection curve and, if asked, its shape detection (a task)."""
-    return _curve(spec), (_shapes(spec) if spec.shape_repeats else None)
+def _point(spec: CampaignFile, advance=None) -> tuple:
+    """One point's detection curve and, if asked, its shape detection (a task);
+    ``advance(1)`` after each pass count and the shapes."""
+    curve = _curve(spec, None if advance is None else lambda done, total: advance(1))
+    shapes = _shapes(spec) if spec.shape_repeats else None
+    if shapes is not None and advance is not None:
+        advance(1)
+    return curve, shapes
 
 
-def _curve(spec: CampaignFile):
+def _curve(spec: CampaignFile, progress=None):
     from ..campaign import detection_curve
     from ..model._damage import StiffnessLoss, damaged
 
@@ -369,7 +393,8 @@ def _curve(spec: CampaignFile):
     return detection_curve(
         spec.campaign, lambda s: damaged(bridge, StiffnessLoss(spec.location, spec.length, s)),
         spec.severities, spec.passes, spec.repeats, false_alarm=spec.false_alarm,
-        target=spec.target, seed=spec.seed, baseline_passes=spec.baseline_passes)
+        target=spec.target, seed=spec.seed, baseline_passes=spec.baseline_passes,
+        progress=progress)
 
 
 def _shapes(spec: CampaignFile):
@@ -409,10 +434,10 @@ def _shape_report(spec: CampaignFile, shapes) -> list:
     head = ["severity", "shape detector P(alarm)", "located zone: median (m)",
             "within the zone"]
     lo, hi = spec.location - spec.length / 2, spec.location + spec.length / 2
-    rows = [["0 (healthy)", f"{shapes.false_alarms.rate:.2f}", "", ""]]
+    rows = [["0 (healthy)", shapes.false_alarms.shown(), "", ""]]
     for s, r, row in zip(shapes.severities, shapes.rates, shapes.located, strict=True):
         ok = row[np.isfinite(row)]
-        rows.append([f"{s:g}", f"{r.rate:.2f} [{r.low:.2f}, {r.high:.2f}]",
+        rows.append([f"{s:g}", r.shown(),
                      f"{np.median(ok):.1f}" if ok.size else "",
                      f"{np.mean((ok >= lo) & (ok <= hi)):.2f}" if ok.size else ""])
     return [f"<h2>Mode shapes over the passes ({shapes.passes} passes, "
@@ -422,25 +447,50 @@ def _shape_report(spec: CampaignFile, shapes) -> list:
             table(head, rows), figure(fig, "the located zone against the true one")]
 
 
+#: curve.csv's columns after the grid's keys: a rate below MIN_TRIALS trials has its
+#: p_alarm, low and high empty and the reason in ``note``.
+CURVE_COLUMNS = ["passes", "severity", "p_alarm", "low", "high", "alarms", "trials",
+                 "unavailable", "note"]
+
+
+def _rate_row(r) -> list:
+    """A rate's columns of curve.csv (CURVE_COLUMNS from p_alarm on)."""
+    shown = [r.rate, r.low, r.high] if r.enough() else ["", "", ""]
+    return [*shown, r.alarms, r.trials, r.unavailable, "" if r.enough() else r.shown()]
+
+
+def _rate_json(r) -> float | None:
+    """A rate for summary.json: null below MIN_TRIALS trials (its counts stand beside it)."""
+    return float(r.rate) if r.enough() else None
+
+
+def _counts_json(rates) -> dict:
+    """The trials and unavailable pairs of ``rates`` (a sequence), for summary.json."""
+    return {"trials": [r.trials for r in rates], "unavailable": [r.unavailable for r in rates]}
+
+
 def _curve_rows(curve) -> list:
     rows = []
     for i, n in enumerate(curve.passes):
-        fa = curve.false_alarms[i]
-        rows.append([int(n), 0.0, fa.rate, fa.low, fa.high, fa.alarms, fa.trials,
-                     fa.unavailable])
-        for j, s in enumerate(curve.severities):
-            r = curve.rates[i][j]
-            rows.append([int(n), float(s), r.rate, r.low, r.high, r.alarms, r.trials,
-                         r.unavailable])
+        rows.append([int(n), 0.0, *_rate_row(curve.false_alarms[i])])
+        rows += [[int(n), float(s), *_rate_row(r)]
+                 for s, r in zip(curve.severities, curve.rates[i], strict=True)]
     return rows
 
 
 def _summary(spec: CampaignFile, curve) -> dict:
+    from ..campaign import MIN_TRIALS
+
     return {"passes": curve.passes.tolist(), "severities": curve.severities.tolist(),
-            "p_detect": curve.probability.tolist(),
-            "false_alarms": [r.rate for r in curve.false_alarms],
+            "p_detect": [[_rate_json(r) for r in row] for row in curve.rates],
+            "p_detect_counts": [_counts_json(row) for row in curve.rates],
+            "false_alarms": [_rate_json(r) for r in curve.false_alarms],
+            "false_alarm_counts": _counts_json(curve.false_alarms),
+            "min_trials": MIN_TRIALS,
             "minimum_detectable_damage": [None if m != m else float(m)
                                           for m in curve.minimum],
+            "minimum_detectable_damage_shown": [curve.minimum_shown(i)
+                                                for i in range(curve.passes.size)],
             "target": curve.target, "false_alarm": spec.false_alarm,
             "repeats": spec.repeats, "zone_m": [spec.location - spec.length / 2,
                                                 spec.location + spec.length / 2]}
@@ -458,21 +508,21 @@ def _report(spec: CampaignFile, curve, heading: str = "") -> list:
     from .html_page import figure, table
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
-    for i, n in enumerate(curve.passes):
+    for i, n in enumerate(curve.passes):  # rates on too few trials are not drawn
         rates = curve.rates[i]
-        p = [r.rate for r in rates]
+        p, low, high = (np.array([[r.rate, r.low, r.high] if r.enough() else [np.nan] * 3
+                                  for r in rates]).T)
         line, = a.plot(curve.severities, p, "o-", ms=3, label=f"{n} passes")
-        a.fill_between(curve.severities, [r.low for r in rates], [r.high for r in rates],
-                       alpha=0.15, lw=0, color=line.get_color())
+        a.fill_between(curve.severities, low, high, alpha=0.15, lw=0, color=line.get_color())
     a.axhline(curve.target, color="k", lw=0.8, ls="--", label=f"target {curve.target:g}")
     a.set_xlabel("severity (fraction of EI lost in the zone)")
     a.set_ylabel("P(detect)")
     a.set_ylim(0, 1.02)
     a.grid(alpha=0.3)
     a.legend(fontsize=7)
-    mdd = np.where(np.isnan(curve.minimum), np.nan, curve.minimum)
-    b.plot(curve.passes, mdd, "o-")
+    b.plot(curve.passes, curve.minimum, "o-")
     b.set_xscale("log")
+    b.set_ylim(0.0, 1.05 * float(curve.severities[-1]))  # the severities tried, from none
     b.set_xlabel("passes per campaign")
     b.set_ylabel(f"minimum detectable severity (P >= {curve.target:g})")
     b.grid(alpha=0.3)
@@ -498,10 +548,8 @@ def _report(spec: CampaignFile, curve, heading: str = "") -> list:
     stats = figure(fig2, "the detector's statistic, healthy and damaged")
     head = ["passes", "false alarms", *[f"{s:g}" for s in curve.severities],
             "minimum detectable"]
-    rows = [[str(n), f"{curve.false_alarms[i].rate:.3f}",
-             *[f"{r.rate:.2f} [{r.low:.2f}, {r.high:.2f}]" for r in curve.rates[i]],
-             "> tried" if np.isnan(curve.minimum[i]) else f"{curve.minimum[i]:g}"]
-            for i, n in enumerate(curve.passes)]
+    rows = [[str(n), curve.false_alarms[i].shown(), *[r.shown() for r in curve.rates[i]],
+             curve.minimum_shown(i)] for i, n in enumerate(curve.passes)]
     c = spec.campaign
     title = "driveby campaign" + (f": {html.escape(heading)}" if heading else "")
     return [f"<h1>{title}</h1><p>{html.escape(str(spec.inputs[0]))}: "

@@ -15,19 +15,45 @@ from pathlib import Path
 
 __all__ = ["EXAMPLES", "main"]
 
-EXAMPLES = """examples:
-  driveby demo --out out                    # the paper's Case 1 on classes A, B, C into ./out
-  driveby reproduce --out out               # every figure and table of the paper, report.html
-  driveby example-sweep > sweep.toml        # a sweep file to start from
-  driveby sweep sweep.toml --out runs/s1    # run (or resume) it on a local Dask cluster
-  driveby report runs/s1                    # identifiability maps -> runs/s1/report.html
-  driveby example-scenario > case.toml      # a scenario file to start from
-  driveby simulate case.toml --out runs/c1  # one simulation: NetCDF, plots, summary
-  driveby identify rec.csv --bridge-length 30 --speed 2 --expected 3.83,15.3,34.5
-  driveby example-campaign > campaign.toml  # a campaign file to start from
-  driveby campaign campaign.toml --out c1   # P(detect) of a damage, passes needed
-"""
+#: Each command's examples (its --help ends with them; driveby --help with all).
+COMMAND_EXAMPLES = {
+    "demo": ["driveby demo --out out                    # the paper's Case 1 on classes A, B, C "
+             "into ./out"],
+    "reproduce": ["driveby reproduce --out out               # every figure and table of the "
+                  "paper, report.html",
+                  "driveby reproduce --out out --force       # replace an earlier reproduction"],
+    "example-sweep": ["driveby example-sweep > sweep.toml        # a sweep file to start from"],
+    "sweep": ["driveby sweep sweep.toml --out runs/s1    # run (or resume) it on a local Dask "
+              "cluster",
+              "driveby sweep sweep.toml --out runs/s1 --workers 1   # in one worker process"],
+    "report": ["driveby report runs/s1                    # identifiability maps -> "
+               "runs/s1/report.html",
+               "driveby report runs/s1 --x speed --y road_class --out maps.html"],
+    "example-scenario": ["driveby example-scenario > case.toml      # a scenario file to "
+                         "start from"],
+    "simulate": ["driveby simulate case.toml --out runs/c1  # one simulation: NetCDF, plots, "
+                 "summary"],
+    "identify": ["driveby identify rec.csv --bridge-length 30 --speed 2 --expected 3.83,15.3,34.5",
+                 "driveby identify rec.csv --bridge-length 30 --speed 2 --expected 3.83 "
+                 "--shapes --damping"],
+    "example-campaign": ["driveby example-campaign > campaign.toml  # a campaign file to "
+                         "start from"],
+    "campaign": ["driveby campaign campaign.toml --out c1   # P(detect) of a damage, passes "
+                 "needed"],
+}
+EXAMPLES = "examples:\n" + "".join(f"  {line}\n" for lines in COMMAND_EXAMPLES.values()
+                                   for line in lines)
 
+
+def _command(sub, name: str, help: str) -> argparse.ArgumentParser:
+    """A subcommand whose --help ends with its own examples."""
+    return sub.add_parser(name, help=help, formatter_class=argparse.RawDescriptionHelpFormatter,
+                          epilog="examples:\n" + "".join(f"  {line}\n"
+                                                          for line in COMMAND_EXAMPLES[name]))
+
+
+#: --quiet's one meaning, in every command that has it.
+QUIET = "print nothing on success (no progress bar); errors still print"
 
 _APP_PACKAGES = {"matplotlib", "dask", "distributed", "rich", "pandas"}
 #: File-system failures reported in one line (a full disk, a read-only or locked place).
@@ -58,22 +84,19 @@ def _parser() -> argparse.ArgumentParser:
 
     p.add_argument("--version", action="version", version=f"driveby {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="run the paper's Case 1 on classes A, B and C",
-                          epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    demo = _command(sub, "demo", "run the paper's Case 1 on classes A, B and C")
     demo.add_argument("--out", type=_dir, default=Path("out"), help="output directory")
     demo.add_argument("--force", action="store_true", help="replace an existing directory")
-    demo.add_argument("--quiet", action="store_true", help="print nothing on success")
-    sw = sub.add_parser("sweep", help="simulate and identify every point of a sweep file",
-                        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    demo.add_argument("--quiet", action="store_true", help=QUIET)
+    sw = _command(sub, "sweep", "simulate and identify every point of a sweep file")
     sw.add_argument("spec", type=Path, help="sweep file (TOML)")
     sw.add_argument("--out", type=_dir, required=True, help="output directory (resumed if it "
                     "holds the same sweep)")
     sw.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     sw.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     sw.add_argument("--force", action="store_true", help="discard an existing different sweep")
-    sw.add_argument("--quiet", action="store_true", help="no progress bar")
-    rp = sub.add_parser("report", help="render a sweep's identifiability maps as HTML",
-                        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sw.add_argument("--quiet", action="store_true", help=QUIET)
+    rp = _command(sub, "report", "render a sweep's identifiability maps as HTML")
     rp.add_argument("sweep_dir", type=Path, help="directory written by driveby sweep")
     rp.add_argument("--x", default=None, help="grid key across a map (with --y)")
     rp.add_argument("--y", default=None, help="grid key up a map (with --x)")
@@ -81,36 +104,34 @@ def _parser() -> argparse.ArgumentParser:
                     "(default speed)")
     rp.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
                     help="keep only rows with KEY = VALUE (repeatable)")
-    sub.add_parser("example-sweep", help="print a commented sweep file", epilog=EXAMPLES,
-                   formatter_class=argparse.RawDescriptionHelpFormatter)
-    rep = sub.add_parser("reproduce", help="the paper's figures and tables, beside the paper",
-                         epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    rp.add_argument("--out", type=_dir, default=None, metavar="FILE", help="write the page "
+                    "here (default: SWEEP_DIR/report.html, replacing the report driveby "
+                    "wrote there)")
+    rp.add_argument("--force", action="store_true", help="replace an existing --out FILE")
+    rp.add_argument("--quiet", action="store_true", help=QUIET)
+    _command(sub, "example-sweep", "print a commented sweep file")
+    rep = _command(sub, "reproduce", "the paper's figures and tables, beside the paper")
     rep.add_argument("--out", type=_dir, default=Path("out"), help="output directory")
     rep.add_argument("--force", action="store_true", help="replace an existing directory")
-    rep.add_argument("--quiet", action="store_true", help="print nothing on success")
-    sub.add_parser("example-scenario", help="print a commented scenario file", epilog=EXAMPLES,
-                   formatter_class=argparse.RawDescriptionHelpFormatter)
-    si = sub.add_parser("simulate", help="run one scenario file", epilog=EXAMPLES,
-                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    rep.add_argument("--quiet", action="store_true", help=QUIET)
+    _command(sub, "example-scenario", "print a commented scenario file")
+    si = _command(sub, "simulate", "run one scenario file")
     si.add_argument("scenario", type=Path, help="scenario file (TOML)")
     si.add_argument("--out", type=_dir, required=True, help="output directory")
     si.add_argument("--force", action="store_true", help="replace an existing directory")
-    si.add_argument("--quiet", action="store_true", help="print nothing on success")
-    ca = sub.add_parser("campaign", help="a campaign design's detection of damage (P(detect), "
-                        "minimum detectable damage)", epilog=EXAMPLES,
-                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    si.add_argument("--quiet", action="store_true", help=QUIET)
+    ca = _command(sub, "campaign", "a campaign design's detection of damage (P(detect), "
+                        "minimum detectable damage)")
     ca.add_argument("campaign", type=Path, help="campaign file (TOML; driveby example-campaign)")
     ca.add_argument("--out", type=_dir, required=True, help="output directory")
     ca.add_argument("--force", action="store_true", help="replace an existing directory")
-    ca.add_argument("--quiet", action="store_true", help="print nothing on success")
+    ca.add_argument("--quiet", action="store_true", help=QUIET)
     ca.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler "
                     "(a [grid]'s points run as its tasks)")
     ca.add_argument("--workers", type=int, default=None, help="local workers for a [grid]'s "
                     "points (default: one per point, at most the cores; 1: in this process)")
-    sub.add_parser("example-campaign", help="print a commented campaign file", epilog=EXAMPLES,
-                   formatter_class=argparse.RawDescriptionHelpFormatter)
-    ide = sub.add_parser("identify", help="identify bridge frequencies in a record (CSV/NetCDF)",
-                         epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    _command(sub, "example-campaign", "print a commented campaign file")
+    ide = _command(sub, "identify", "identify bridge frequencies in a record (CSV/NetCDF)")
     ide.add_argument("record", type=Path, help="CSV (time, acceleration[, position] or "
                      "acceleration_0/1, position_0/1) or NetCDF")
     ide.add_argument("--column", default=None, help="identify this column/variable (e.g. a "
@@ -189,7 +210,13 @@ def _main(argv: list[str] | None) -> int:
                 if not sep or not key:
                     raise InputError(f"--where takes KEY=VALUE, got {item!r}.")
                 where[key.strip()] = value.strip()
-            print(f"wrote {write_report(args.sweep_dir, x=args.x, y=args.y, curve=args.curve, where=where)}")
+            default = args.sweep_dir / "report.html"
+            replaced = (args.out or default).exists()
+            written = write_report(args.sweep_dir, args.out, x=args.x, y=args.y,
+                                   curve=args.curve, where=where, force=args.force)
+            if not args.quiet:
+                print(f"wrote {written}" + (" (replacing the report that was there)"
+                                            if replaced else ""))
             return 0
         if args.command == "example-scenario":
             from .scenario import EXAMPLE as SCENARIO
@@ -258,10 +285,11 @@ def _reproduce(args) -> int:
 
             with Progress("[progress.description]{task.description}", BarColumn(),
                           MofNCompleteColumn(), TimeElapsedColumn()) as bar:
-                task = bar.add_task("reproducing", total=11)
+                task = bar.add_task("reproducing", total=None)
 
-                def say(label):
-                    bar.update(task, description=f"reproducing {label}", advance=1)
+                def say(label, done, total):
+                    bar.update(task, description=f"reproducing {label}", completed=done,
+                               total=total)
 
                 summary = reproduce.write(reproduce.build(progress=say), tmp)
     if not args.quiet:
@@ -324,14 +352,29 @@ def _campaign(args) -> int:
             client = stack.enter_context(connect(args.scheduler, workers))
         tmp = stack.enter_context(output_dir(args.out, force=args.force, command="campaign",
                                              inputs=spec.inputs))
-        summary = run_campaign_file(spec, tmp, client=client)
+        progress = None
+        if not args.quiet:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+            bar = stack.enter_context(Progress("[progress.description]{task.description}",
+                                               BarColumn(), MofNCompleteColumn(),
+                                               TimeElapsedColumn(), transient=True))
+            task = bar.add_task("campaign: pass counts", total=None)
+
+            def progress(done, total):
+                bar.update(task, completed=done, total=total)
+        summary = run_campaign_file(spec, tmp, client=client, progress=progress)
     if not args.quiet:
         for one in summary.get("points", [summary]):
-            mdd = ", ".join(f"{n}: " + ("> tried" if m is None else f"{m:g}") for n, m in
-                            zip(one["passes"], one["minimum_detectable_damage"],
-                                strict=True))
             where = "".join(f"{k} = {v!r}; " for k, v in one.get("point", {}).items())
-            print(f"{where}minimum detectable damage (passes: severity) {mdd}")
+            counts = one["false_alarm_counts"]
+            for i, n in enumerate(one["passes"]):
+                fa = one["false_alarms"][i]
+                pairs = counts["trials"][i] + counts["unavailable"][i]
+                fa_text = ("too few identified passes" if fa is None else f"{fa:.2f}") + \
+                    f" ({counts['trials'][i]} of {pairs} pairs)"
+                print(f"{where}{n} passes: minimum detectable damage "
+                      f"{one['minimum_detectable_damage_shown'][i]}; false alarms {fa_text}")
         print(f"wrote {args.out}/")
     return 0
 
@@ -401,8 +444,12 @@ def _run_sweep(args, spec, out: Path, client, workers: int) -> int:
                 bar.update(task, completed=done, total=total)
 
             ran = sweep.run_sweep(spec, out, progress=progress, **kw)
-        print(f"ran {ran} points; {len(sweep.read_rows(out))} of {len(spec.points())} recorded "
-              f"in {args.out}/")
+        recorded, total = len(sweep.read_rows(out)), len(spec.points())
+        if ran == 0 and recorded == total:
+            print(f"the sweep in {args.out}/ is complete: {recorded} of {total} points "
+                  "recorded, nothing to run")
+        else:
+            print(f"ran {ran} points; {recorded} of {total} recorded in {args.out}/")
     return 0
 
 

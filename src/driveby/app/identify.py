@@ -19,6 +19,7 @@ def run_identify(args) -> int:
     from ..analysis._identification import identify
     from ..io._records import read_record
     from ..validation import InputError
+    from .words import value
 
     if args.out is not None:  # refuse a bad --out before any work or output
         from .outputs import check_output_dir
@@ -78,7 +79,7 @@ def run_identify(args) -> int:
     print(f"{label}: {t.size} samples, {t[-1] - t[0]:.3g} s, resolution {idn.resolution:.3g} Hz")
     print(f"{'mode':>4} {'expected':>9} {'found':>9} {'vis dB':>7} {'thr dB':>7}  detected")
     for r in rows:
-        print(f"{r['mode']:>4} {r['expected_hz']:9.3f} {r['frequency_hz']:9.3f} "
+        print(f"{r['mode']:>4} {r['expected_hz']:9.3f} {value(r['frequency_hz']):>9} "
               f"{r['visibility_db']:7.1f} {r['threshold_db']:7.1f}  {'yes' if r['identified'] else 'no'}")
     if np.isfinite(idn.vehicle_frequency):
         print(f"vehicle frequency: {idn.vehicle_frequency:.3f} Hz")
@@ -157,6 +158,7 @@ def _print_modal_state(modal: dict) -> dict:
     import numpy as np
 
     from ..analysis._modal_state import mac
+    from .words import interval
 
     summary: dict = {}
     ms, d, fe = modal["shapes"], modal["damping"], modal["reference"]
@@ -181,7 +183,7 @@ def _print_modal_state(modal: dict) -> dict:
         for k in range(d.ratio.size):
             if np.isfinite(d.ratio[k]):
                 print(f"{k + 1:>4} {d.frequencies[k]:8.3f} Hz  {100 * d.ratio[k]:.3f} % "
-                      f"(95 %: {100 * d.low[k]:.3f}-{100 * d.high[k]:.3f} %)")
+                      f"(95 %: {interval(100 * d.low[k], 100 * d.high[k])} %)")
             else:
                 print(f"{k + 1:>4} {d.frequencies[k]:8.3f} Hz  none: {d.reason[k]}")
             rows.append({"mode": k + 1, "carrier_hz": float(d.frequencies[k]),

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..analysis._spectra import ExpectedFrequencies, Spectrum
 from ..solver._response import SimulationResult
+from .words import interval
 
 __all__ = ["modal_state_table", "png_base64", "response_figure", "save", "shapes_figure",
            "spectrum_axes"]
@@ -37,6 +38,11 @@ def response_figure(result: SimulationResult, spectrum: Spectrum,
     return fig
 
 
+#: Lines nearer than this fraction of a spectrum's axis have their labels on either side
+#: (a rotated 8-point label is ~0.15 in wide: 4 % of a 4 in axis, with room to spare).
+LABEL_GAP = 0.06
+
+
 def spectrum_axes(ax, spectrum: Spectrum, lines=(), *, fmax: float = 40.0, title: str = "",
                   log: bool = True) -> None:
     """The one spectrum-with-lines plot: ``spectrum`` on ``ax`` up to ``fmax`` (Hz), on a
@@ -49,11 +55,15 @@ def spectrum_axes(ax, spectrum: Spectrum, lines=(), *, fmax: float = 40.0, title
     if log and np.any(sel):
         ax.set_ylim(top * 1e-5, top * 3)
     ax.set_xlim(0, fmax)
-    for f, label, color in lines:
-        if f <= fmax:
-            ax.axvline(f, color=color, ls="--", lw=0.8)
-            ax.annotate(label, (f, top), xytext=(3, 0), textcoords="offset points",
-                        rotation=90, va="top", fontsize=8, color=color)
+    shown = sorted((f, label, color) for f, label, color in lines if f <= fmax)
+    for i, (f, label, color) in enumerate(shown):
+        ax.axvline(f, color=color, ls="--", lw=0.8)
+        # a label beside its line, to the right; to the left where the next line is so
+        # close (within LABEL_GAP of the axis) that the two labels would overlap
+        close = i + 1 < len(shown) and shown[i + 1][0] - f < LABEL_GAP * fmax
+        ax.annotate(label, (f, top), xytext=(-3 if close else 3, 0),
+                    textcoords="offset points", rotation=90, va="top",
+                    ha="right" if close else "left", fontsize=8, color=color)
     ax.set_xlabel("frequency f (Hz)")
     ax.set_ylabel("amplitude (m/s²)")
     if title:
@@ -93,7 +103,7 @@ def shapes_figure(ms, reference=None, reference_label: str = "FE"):
     import matplotlib.pyplot as plt
 
     n = ms.shapes.shape[0]
-    fig, axes = plt.subplots(n, 1, figsize=(7, 2.2 * n), sharex=True, squeeze=False,
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.2 * n), sharex=True, squeeze=False,
                              constrained_layout=True)
     for k, ax in enumerate(axes[:, 0]):
         ax.plot(ms.x, ms.shapes[k], "C0", label=f"identified ({ms.method}), "
@@ -104,7 +114,8 @@ def shapes_figure(ms, reference=None, reference_label: str = "FE"):
         ax.plot(ms.x, env, "C1", lw=0.8, alpha=0.7, label="carrier envelope (scaled)")
         ax.axhline(0.0, color="0.7", lw=0.5)
         ax.set_ylabel(f"mode {k + 1}")
-        ax.legend(fontsize=7, loc="lower right")
+        # beside the axes, not over the curves
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     axes[-1, 0].set_xlabel("x along the bridge (m)")
     return fig
 
@@ -126,7 +137,7 @@ def modal_state_table(ms, damping, reference=None) -> tuple[list[str], list[list
         if damping is not None:
             if np.isfinite(damping.ratio[k]):
                 row += [f"{100 * damping.ratio[k]:.3f}",
-                        f"{100 * damping.low[k]:.3f}-{100 * damping.high[k]:.3f}"]
+                        interval(100 * damping.low[k], 100 * damping.high[k])]
             else:
                 row += ["none", damping.reason[k]]
         rows.append(row)

@@ -277,12 +277,22 @@ def _accuracy_html(rows, by: tuple[str, str], n_modes: int) -> str:
 
 
 def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | None = None,
-                 curve: str | None = None, where: dict | None = None) -> Path:
+                 curve: str | None = None, where: dict | None = None,
+                 force: bool = False) -> Path:
     """Render ``sweep_dir``'s rows as ``report.html`` (figures embedded); returns its path.
 
     ``x`` and ``y`` (together) draw that map instead of the default layouts; ``curve``
     draws P(identified) against one key (default: speed); ``where`` fixes keys to values
-    before anything is drawn (the other keys are aggregated)."""
+    before anything is drawn (the other keys are aggregated). By default the page is
+    ``sweep_dir/report.html`` (replacing only a report driveby wrote there); an
+    ``out_file`` that exists is replaced only with ``force``."""
+    if out_file is not None:
+        out = Path(out_file)
+        if out.is_dir():
+            raise InputError(f"--out {str(out)!r} is a directory; name the report's file "
+                             "(e.g. report.html).")
+        if out.exists() and not force:
+            raise InputError(f"--out {str(out)!r} exists; use --force to replace it.")
     import matplotlib
 
     matplotlib.use("Agg")

@@ -151,6 +151,10 @@ def fig2() -> Section:
     return sec
 
 
+#: Decades shown below the bridge-only spectrum's peak in Fig. 5.
+FIG5_DECADES = 4
+
+
 def fig5(bridge) -> Section:
     import matplotlib.pyplot as plt
 
@@ -158,17 +162,23 @@ def fig5(bridge) -> Section:
                   "The vehicle is excited much more by the roughness than by the bridge.")
     car = SprungMass(**CASE1_VEHICLE)
     sep = separate_sources(bridge, car, V, _road("C"))
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.5), constrained_layout=True)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    peaks = []
     for res, spec, label in ((sep.road_only, sep.road_spectrum, "rough road, rigid bridge"),
                              (sep.bridge_only, sep.bridge_spectrum, "smooth road, bridge")):
         a1.plot(res.time, res.vehicle_acceleration[0], lw=0.5, label=label)
         sel = spec.frequency <= 40
         a2.semilogy(spec.frequency[sel], spec.amplitude[sel], lw=0.7, label=label)
+        peaks.append(float(np.max(spec.amplitude[sel])))
+    # the data's dynamic range: each curve's peak and the FIG5_DECADES below the smaller
+    # (the smooth road's spectrum falls to round-off, 1e-21, far above 40 Hz's band)
+    a2.set_ylim(min(peaks) * 10.0 ** -FIG5_DECADES, max(peaks) * 3)
     for a, xl, yl in ((a1, "time t (s)", "acceleration (m/s²)"),
                       (a2, "frequency f (Hz)", "amplitude (m/s²)")):
         a.set_xlabel(xl)
         a.set_ylabel(yl)
-        a.legend(fontsize=7)
+    fig.legend(*a1.get_legend_handles_labels(), loc="outside upper center", ncols=2,
+               fontsize=8)  # above the plots, covering neither
     ratio = float(np.max(np.abs(sep.road_only.vehicle_acceleration))
                   / np.max(np.abs(sep.bridge_only.vehicle_acceleration)))
     sec.numbers = {"peak_ratio_road_over_bridge": round(ratio, 2)}
@@ -501,7 +511,9 @@ def modes() -> Section:
 
 
 def build(progress=None) -> list[Section]:
-    """Every section of the report (runs the simulations)."""
+    """Every section of the report (runs the simulations); ``progress(label, done,
+    total)`` is called before each section with the sections done so far, and once at the
+    end with ``done == total``."""
     bridge = paper_bridge()  # the paper's mesh, 20 elements
     steps = [
         ("Fig. 2", fig2),
@@ -529,10 +541,12 @@ def build(progress=None) -> list[Section]:
         ("the bridge's modes", modes),
     ]
     out = []
-    for label, make in steps:
+    for done, (label, make) in enumerate(steps):
         if progress:
-            progress(label)
+            progress(label, done, len(steps))
         out.append(make())
+    if progress:
+        progress("done", len(steps), len(steps))
     _case_verdicts(out)
     return out
 

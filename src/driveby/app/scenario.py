@@ -327,6 +327,7 @@ def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
     from ..analysis._methods import accepted, outcome
     from ..analysis._spectra import expected_frequencies
     from .html_page import figure_png, page, table
+    from .words import interval, value
 
     n = 3
     fb = sc.bridge.frequencies(n)
@@ -341,7 +342,7 @@ def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
     mean = expected_identified_frequencies(sc.bridge, vehicles, offsets, n)
     low, high = coupled_frequency_band(sc.bridge, vehicles, offsets, n)
     parts.append("<p>Coupled bridge-like frequencies with every vehicle on its path: "
-                 + ", ".join(f"{m:.3f} Hz (band {lo:.3f}-{hi:.3f})"
+                 + ", ".join(f"{m:.3f} Hz (band {interval(lo, hi)})"
                              for m, lo, hi in zip(mean, low, high, strict=True))
                  + ". A mode is <b>identified</b> when a peak is detected above the threshold "
                  "inside its band widened by 1/T each side, <b>misidentified</b> when detected "
@@ -369,7 +370,7 @@ def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
             parts.append(f"<p>Identification unavailable: {html.escape(str(exc))}</p>")
             continue
         lo, hi = accepted(t[-1] - t[0], low, high)
-        rows = [[r["mode"], f"{r['expected_hz']:.3f}", f"{r['frequency_hz']:.3f}",
+        rows = [[r["mode"], f"{r['expected_hz']:.3f}", value(r["frequency_hz"]),
                  f"{r['visibility_db']:.1f}", f"{r['threshold_db']:.1f}",
                  outcome(True, r["identified"], r["frequency_hz"], lo[k], hi[k])]
                 for k, r in enumerate(idn.mode_rows())]

@@ -2,6 +2,7 @@
 
 from ._average import AveragedSpectrum, averaged_spectrum
 from ._detect import (
+    MIN_TRIALS,
     Detection,
     DetectionCurve,
     DetectionRate,
@@ -22,6 +23,7 @@ from ._shapes import (
 from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic, Wander
 
 __all__ = [
+    "MIN_TRIALS",
     "AveragedSpectrum",
     "Campaign",
     "CampaignResult",

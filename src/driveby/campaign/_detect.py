@@ -24,8 +24,15 @@ import numpy as np
 from ..validation import InputError, positive, positive_int
 from ._run import CampaignResult
 
-__all__ = ["Detection", "DetectionCurve", "DetectionRate", "detect", "detection_curve",
-           "detection_rate", "detector_arguments", "minimum_detectable_damage"]
+__all__ = ["MIN_TRIALS", "Detection", "DetectionCurve", "DetectionRate", "detect",
+           "detection_curve", "detection_rate", "detector_arguments",
+           "minimum_detectable_damage"]
+
+#: A rate resting on fewer trials (pairs whose statistic could be formed) is not shown as
+#: a number and no minimum detectable damage is read from it: with 10 trials the 95 %
+#: Wilson interval of a rate is at least 0.28 wide (0.72-1.00 for 10 of 10), with 1 trial
+#: it spans 0.79 whatever the outcome.
+MIN_TRIALS = 10
 
 
 @dataclass(frozen=True)
@@ -164,6 +171,23 @@ class DetectionRate:
     trials: int
     unavailable: int
 
+    @property
+    def pairs(self) -> int:
+        """The campaign pairs tried: trials plus the unavailable ones."""
+        return self.trials + self.unavailable
+
+    def enough(self, min_trials: int = MIN_TRIALS) -> bool:
+        """Whether the rate rests on at least ``min_trials`` trials."""
+        return self.trials >= min_trials
+
+    def shown(self, min_trials: int = MIN_TRIALS) -> str:
+        """The rate as a reader should see it: ``"0.85 [0.64, 0.95] (20 of 20 pairs)"``, or
+        ``"too few identified passes (1 of 20 pairs)"`` below ``min_trials`` trials."""
+        counted = f"{self.trials} of {self.pairs} pairs"
+        if not self.enough(min_trials):
+            return f"too few identified passes ({counted})"
+        return f"{self.rate:.2f} [{self.low:.2f}, {self.high:.2f}] ({counted})"
+
     @classmethod
     def counted(cls, alarms: int, trials: int, unavailable: int) -> DetectionRate:
         """The rate and its Wilson interval from the counts (NaN without a trial)."""
@@ -194,13 +218,14 @@ def detection_rate(make_baseline: Callable[[int], CampaignResult],
 
 
 def minimum_detectable_damage(severities: Sequence[float], rates: Sequence[DetectionRate], *,
-                              target: float = 0.9) -> float:
+                              target: float = 0.9, min_trials: int = MIN_TRIALS) -> float:
     """The smallest severity whose detection rate reaches ``target`` (and every larger one
-    does), NaN if none: from rates measured at increasing ``severities``."""
+    does), NaN if none: from rates measured at increasing ``severities``. A rate on fewer
+    than ``min_trials`` trials is not read: it never counts as reaching the target."""
     s = np.asarray(severities, dtype=float)
     if s.size != len(rates) or np.any(np.diff(s) <= 0):
         raise InputError("`severities` must increase and pair with `rates`.")
-    hit = np.array([r.rate >= target for r in rates])
+    hit = np.array([r.enough(min_trials) and r.rate >= target for r in rates])
     for i in range(s.size):
         if hit[i:].all():
             return float(s[i])
@@ -244,14 +269,26 @@ class DetectionCurve:
 
     @property
     def probability(self) -> np.ndarray:
-        """(n_p, n_s) the detection rates."""
+        """(n_p, n_s) the detection rates (whatever their trials: see `DetectionRate.shown`)."""
         return np.array([[r.rate for r in row] for row in self.rates])
+
+    def minimum_shown(self, i: int) -> str:
+        """The minimum detectable damage of ``passes[i]`` as a reader should see it: the
+        severity, "> tried" (no severity reached the target), or why none could be read."""
+        if np.isfinite(self.minimum[i]):
+            return f"{self.minimum[i]:g}"
+        few = [f"{s:g}" for s, r in zip(self.severities, self.rates[i], strict=True)
+               if not r.enough()]
+        if few:
+            return "not determined: too few identified passes at severity " + ", ".join(few)
+        return "> tried"
 
 
 def detection_curve(campaign, damage: Callable[[float], object], severities: Sequence[float],
                     passes: Sequence[int], repeats: int, *, mode: int = 1,
                     false_alarm: float = 0.05, target: float = 0.9, seed: int = 0,
-                    baseline_passes: int | None = None) -> DetectionCurve:
+                    baseline_passes: int | None = None,
+                    progress: Callable[[int, int], None] | None = None) -> DetectionCurve:
     """The detection rate of a campaign design against damage severity and pass count.
 
     For each pass count N and repeat r, one healthy baseline campaign (``baseline_passes``
@@ -281,6 +318,8 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
         Every campaign's seed derives from it, its pass count, repeat and severity.
     baseline_passes : int, optional
         Passes of the baseline campaign (default: as the test's).
+    progress : callable, optional
+        ``progress(done, total)`` after each pass count (``total = len(passes)``).
 
     Returns
     -------
@@ -328,5 +367,7 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
         row = tuple(rate(*tallies[j + 1]) for j in range(sev.size))
         rows.append(row)
         minimum.append(minimum_detectable_damage(sev.tolist(), row, target=target))
+        if progress is not None:
+            progress(k + 1, len(counts))
     return DetectionCurve(sev, np.array(counts), tuple(rows), tuple(fas), np.array(minimum),
                           float(target), stats, limits)

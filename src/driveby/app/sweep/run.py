@@ -582,6 +582,8 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler: str | None = None, n_worke
                 notice(f"sweep part {part.path.name} {part.reason}; set aside as {dest.name}, "
                        "its points run again.")
         done = set(done_rows["point"].astype(int)) if len(done_rows) else set()
+        if progress:  # a resumed sweep starts from what it holds
+            progress(len(done), len(points))
         todo = [p for p in points if p["point"] not in done]
         if limit is not None:
             todo = todo[:limit]
