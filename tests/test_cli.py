@@ -50,3 +50,20 @@ def test_console_script_bad_usage_exits_2_without_traceback():
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and "--bogus" in proc.stderr
+
+
+def test_each_commands_help_gives_its_own_examples_and_one_quiet(capsys):
+    # a subcommand's --help ends with its examples only (driveby --help with all of them),
+    # and --quiet reads the same wherever it is
+    from driveby.app.cli import COMMAND_EXAMPLES, QUIET
+
+    assert cli.main(["--help"]) == 0
+    everything = capsys.readouterr().out
+    for command, lines in COMMAND_EXAMPLES.items():
+        assert cli.main([command, "--help"]) == 0
+        shown = capsys.readouterr().out
+        assert all(line in shown and line in everything for line in lines)
+        others = [line for c, ls in COMMAND_EXAMPLES.items() if c != command for line in ls]
+        assert not any(line in shown for line in others), command
+        if "--quiet" in shown:
+            assert " ".join(QUIET.split()) in " ".join(shown.split()), command

@@ -12,11 +12,36 @@ from driveby.app import cli
 EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "docs" / "examples").glob("*.toml"))
 
 
+def _strict_json(path):
+    """A summary.json read as strict JSON: a NaN or Infinity literal fails."""
+    def refuse(name):
+        raise AssertionError(f"{path.name} holds the non-JSON literal {name}")
+
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+def test_the_example_scenarios_outputs_are_strict_json_with_true_reasons(tmp_path, capsys):
+    # `driveby example-scenario` (an undamped bridge): its damping cannot be had, and the
+    # reasons given are the search's edge (a bound), not "too much damping"; no NaN
+    # literal in summary.json (null instead), and the report's found frequencies and
+    # intervals are written for a reader ("none", "[low, high]")
+    assert cli.main(["example-scenario"]) == 0
+    f = tmp_path / "case.toml"
+    f.write_text(capsys.readouterr().out)
+    assert cli.main(["simulate", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    summary = _strict_json(tmp_path / "o" / "summary.json")
+    reasons = [m["damping_reason"] for v in summary["modal_state"] for m in v["modes"]]
+    assert not any("too much damping" in r for r in reasons)
+    assert any("outside the searched range" in r for r in reasons)
+    page = (tmp_path / "o" / "report.html").read_text()
+    assert "<td>nan</td>" not in page and "nan-nan" not in page
+
+
 @pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
 def test_documented_scenarios_run(example, tmp_path):
     out = tmp_path / "out"
     assert cli.main(["simulate", str(example), "--out", str(out), "--quiet"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
+    summary = _strict_json(out / "summary.json")
     assert summary["n_steps"] > 100
     assert (out / "result.nc").is_file() and (out / "vehicle_0.png").is_file()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]

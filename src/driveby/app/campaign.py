@@ -300,11 +300,10 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None,
     task; the numbers are the same (every seed derives from the file's).
     ``progress(done, total)`` counts the points' pass counts (and shape detections) done:
     each as it ends in this process, a point's all at once when it ends as a task."""
-    import json
 
     import numpy as np
 
-    from ..io._files import write_csv, write_text
+    from ..io._files import write_csv, write_json, write_text
     from .html_page import page
 
     points = spec.points or (({}, spec),)
@@ -348,7 +347,7 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None,
         summaries.append({"point": values, **summary} if keys else summary)
     write_csv(out_dir / "curve.csv", [*keys, *CURVE_COLUMNS], rows)
     out = summaries[0] if not keys else {"grid": keys, "points": summaries}
-    write_text(out_dir / "summary.json", json.dumps(out, indent=2, default=str))
+    write_json(out_dir / "summary.json", out, default=str)
     if keys:  # the grid at a glance, before each point's section
         sections = [_overview(keys, summaries), *sections]
     write_text(out_dir / "report.html", page("driveby campaign", sections))

@@ -13,13 +13,12 @@ visibility and detection threshold.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from ..analysis._spectra import Spectrum, expected_frequencies
-from ..io._files import write_text
+from ..io._files import write_json, write_text
 from ..model._road import RoadProfile
 from ..model.presets import PAPER_SPEED, case1_vehicle, paper_bridge
 from ..solver import simulate
@@ -87,7 +86,7 @@ def run(out_dir: Path, *, progress=None) -> dict:
                               "(paper preset, literal reading), v = 2 m/s")
         save(fig, out_dir / f"case1_class_{road_class}.png")
         res.to_netcdf(out_dir / f"case1_class_{road_class}.nc")
-    write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     write_text(out_dir / "summary.txt", _summary_text(summary))
     return summary
 

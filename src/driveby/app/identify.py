@@ -12,7 +12,6 @@ __all__ = ["run_identify"]
 def run_identify(args) -> int:
     """``driveby identify``: the frequencies of a record, and with ``--shapes`` /
     ``--damping`` the modal state of the expected modes; ``args`` the parsed command line."""
-    import json
 
     import numpy as np
 
@@ -86,7 +85,7 @@ def run_identify(args) -> int:
     print("blind candidates (Hz): " + (", ".join(f"{f:.3f}" for f in idn.candidates[:8]) or "none"))
     modal_summary = _print_modal_state(modal)
     if args.out is not None:
-        from ..io._files import write_csv, write_text
+        from ..io._files import write_csv, write_json
         from .outputs import output_dir
 
         with output_dir(args.out, force=args.force, command="identify",
@@ -96,7 +95,7 @@ def run_identify(args) -> int:
                        "candidates_hz": idn.candidates.tolist(),
                        "false_alarm": idn.false_alarm, "resolution_hz": idn.resolution}
             summary |= modal_summary
-            write_text(tmp / "summary.json", json.dumps(summary, indent=2))
+            write_json(tmp / "summary.json", summary)
             if modal["shapes"] is not None:
                 _write_shapes(modal, tmp)
             head = list(rows[0]) if rows else ["mode"]

@@ -9,7 +9,6 @@ identification at a false-alarm probability of 0.01 per mode.
 from __future__ import annotations
 
 import html
-import json
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -585,12 +584,12 @@ def _case_verdicts(sections: list[Section]) -> None:
 
 def write(sections: list[Section], out_dir: Path) -> dict:
     """report.html, summary.json and table2.csv into ``out_dir``."""
-    from ..io._files import write_csv, write_text
+    from ..io._files import write_csv, write_json, write_text
 
     summary = {s.key: {"title": s.title, "numbers": s.numbers,
                        "verdicts": [{"claim": c, "verdict": v, "numbers": w}
                                     for c, v, w in s.verdicts]} for s in sections}
-    write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     table = next(s.table for s in sections if s.key == "fig11") or []
     write_csv(out_dir / "table2.csv", table[0] if table else [], table[1:])
     parts = ["<h1>driveby: the paper reproduced</h1><h2>Conventions</h2><ul>"

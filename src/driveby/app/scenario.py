@@ -197,9 +197,8 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
     """Simulate a scenario and write its outputs into ``out_dir``; returns a summary.
 
     ``progress(fraction)`` is called as the integration proceeds."""
-    import json
 
-    from ..io._files import write_csv, write_text
+    from ..io._files import write_csv, write_json, write_text
     from ..solver import RunOptions, assemble, run
     from ..solver._system import check_memory
     from ..solver._threads import single_threaded_blas
@@ -258,7 +257,7 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
             "moment": amp.moment.tolist(), "max_abs_moment_N_m": amp.max_moment.tolist()}
         summary["max_abs_support_reaction_N"] = np.max(np.abs(res.support_reactions),
                                                        axis=1).tolist()
-    write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     write_text(out_dir / "report.html", _report(sc, res, out_dir, modal))
     return summary
 

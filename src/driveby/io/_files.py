@@ -8,7 +8,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "make_public_dir", "read_toml", "write_csv", "write_text"]
+__all__ = ["atomic_path", "json_safe", "make_public_dir", "read_toml", "write_csv", "write_json",
+           "write_text"]
 
 
 def _umask() -> int:
@@ -41,6 +42,35 @@ def write_text(target: str | os.PathLike, text: str) -> None:
     """Write ``text`` to ``target`` atomically."""
     with atomic_path(target) as tmp:
         tmp.write_text(text)
+
+
+def json_safe(value):
+    """``value`` with every non-finite float (NaN, inf) as None and numpy scalars and
+    arrays as Python numbers and lists: what strict JSON can hold."""
+    import math
+
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def write_json(target: str | os.PathLike, data, *, default=None) -> None:
+    """Write ``data`` as strict JSON (no NaN literals: a value that is not a finite number
+    is ``null``), indented, atomically; ``default`` as for `json.dumps`."""
+    import json
+
+    write_text(target, json.dumps(json_safe(data), indent=2, allow_nan=False,
+                                  default=default) + "\n")
 
 
 def write_csv(target: str | os.PathLike, header, rows, fmt=str) -> None:
