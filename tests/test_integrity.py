@@ -10,9 +10,11 @@ renaming are patched to raise.
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
@@ -363,6 +365,77 @@ def test_sweep_force_reaches_the_scheduler_before_removing_the_old(workdir, monk
                      "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "no Dask scheduler answered" in _one_line(capsys)
     assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+OLD_SWEEP = "[bridge]\nlength = 10.0\nn_elements = 10\n[grid]\nspeed = [5.0, 6.0]\n"
+
+
+def _sweep_files(d: Path) -> dict:
+    return {p.name: p.read_bytes() for p in d.iterdir()}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("text, match", [
+    # each refused only when its point runs (a task on a worker), after the replace
+    ("[bridge]\nlength = 10.0\nn_elements = 10\n[grid]\nspeed = [0.002]\n",
+     "more than memory_limit"),
+    ("[bridge]\nlength = 10.0\nn_elements = 10\n[run]\ndt = 1e-9\n[grid]\nspeed = [5.0]\n",
+     "this run needs about"),
+])
+def test_sweep_force_keeps_the_old_sweep_through_a_refusal_at_run_time(workdir, capsys, text,
+                                                                      match):
+    # the old sweep is set aside, not deleted, until the new one records a part: a
+    # refusal before that puts it back whole (its parts, sweep.json and manifest), with
+    # nothing left beside it
+    (workdir / "a.toml").write_text(OLD_SWEEP)
+    assert cli.main(["sweep", "a.toml", "--out", "s", "--quiet", "--workers", "1"]) == 0
+    before = _sweep_files(workdir / "s")
+    assert sum(n.startswith("part-") for n in before) >= 1
+    (workdir / "b.toml").write_text(text)
+    assert cli.main(["sweep", "b.toml", "--out", "s", "--force", "--quiet",
+                     "--workers", "1"]) == 2
+    assert match in _one_line(capsys)
+    assert _sweep_files(workdir / "s") == before
+    assert outputs.written_by_driveby(workdir / "s") and _leftovers(workdir) == []
+    assert len(sweep.read_rows(workdir / "s")) == 2
+    # and a replacing run that records its parts removes the old sweep
+    (workdir / "c.toml").write_text(OLD_SWEEP.replace("[5.0, 6.0]", "[7.0]"))
+    assert cli.main(["sweep", "c.toml", "--out", "s", "--force", "--quiet",
+                     "--workers", "1"]) == 0
+    assert sorted(sweep.read_rows(workdir / "s")["speed"]) == [7.0]
+    assert _leftovers(workdir) == [] and outputs.written_by_driveby(workdir / "s")
+
+
+SLOW_SWEEP = "[bridge]\nlength = 10.0\nn_elements = 40\n[grid]\nspeed = [0.05]\n"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGKILL])
+def test_sweep_force_keeps_the_old_sweep_through_a_signal(workdir, how):
+    # a replacing sweep stopped before its first part: SIGTERM puts the old sweep back
+    # at once; after SIGKILL the next sweep into the directory does
+    (workdir / "a.toml").write_text(OLD_SWEEP)
+    assert cli.main(["sweep", "a.toml", "--out", "s", "--quiet", "--workers", "1"]) == 0
+    before = _sweep_files(workdir / "s")
+    (workdir / "b.toml").write_text(SLOW_SWEEP)
+    proc = subprocess.Popen([sys.executable, "-m", "driveby.app.cli", "sweep", "b.toml",
+                             "--out", "s", "--force", "--quiet", "--workers", "1"],
+                            cwd=workdir, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not _leftovers(workdir):
+        time.sleep(0.05)  # until the old sweep is aside and the new one running
+    assert _leftovers(workdir) and not list((workdir / "s").glob("part-*"))
+    if how == signal.SIGTERM:
+        proc.send_signal(how)
+        assert proc.wait(timeout=120) == 143, proc.stderr.read()
+    else:
+        os.killpg(proc.pid, how)  # the command and its Dask workers
+        proc.wait(timeout=120)
+        assert _leftovers(workdir)  # the old sweep still aside
+        assert cli.main(["sweep", "a.toml", "--out", "s", "--quiet", "--workers", "1"]) == 0
+    assert _sweep_files(workdir / "s") == before and _leftovers(workdir) == []
+    assert outputs.written_by_driveby(workdir / "s")
 
 
 # --------------------------------------- 12. a kill during the swap is finished next time

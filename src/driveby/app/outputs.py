@@ -652,6 +652,47 @@ def output_dir(out: str | os.PathLike, *, force: bool, command: str,
         raise
 
 
+def _has_parts(directory: Path) -> bool:
+    """Whether a sweep directory's manifest lists a part (its run has recorded rows)."""
+    return any(name.startswith("part-") for name in listed_sha256(directory))
+
+
+def _put_back(aside: Path, target: Path) -> None:
+    """The old sweep set aside by a replacing run that recorded nothing: the new
+    directory (driveby's own: its manifest and sweep.json) is removed and the old one
+    renamed back into place, its manifest as it was."""
+    remove_tree(target)
+    os.rename(aside, target)
+    data = read_manifest(target) or {}
+    data.pop("target", None)
+    _write_manifest_data(target, data)
+
+
+def _recover_sweep(parent: Path, name: str) -> None:
+    """Finish what a killed replacing sweep left beside ``parent / name`` (under the
+    parent's lock): an old sweep set aside (``.driveby-old-*``, bound, made for this
+    target, its run gone) is removed if the sweep that replaced it recorded a part, and
+    otherwise put back. Anything else is left alone."""
+    target = parent / name
+    for e in sorted(parent.iterdir()):
+        if not (e.name.startswith(_OLD) and e.is_dir() and not e.is_symlink()):
+            continue
+        data = read_manifest(e)
+        if data is None or data.get("target") != name or not _bound(e, data) \
+                or data.get("command") != "sweep" or not _unlocked(e):
+            continue
+        if not target.exists():
+            os.rename(e, target)
+            continue
+        new = read_manifest(target) or {}
+        if new.get("aside") != e.name or not _bound(target, new) or not _unlocked(target):
+            continue
+        if _has_parts(target):
+            remove_tree(e)
+        elif written_by_driveby(target):
+            _put_back(e, target)
+
+
 @contextmanager
 def sweep_dir(out: str | os.PathLike, *, same_sweep: Callable[[Path], bool], force: bool,
               inputs: Iterable[os.PathLike] = (),
@@ -661,16 +702,23 @@ def sweep_dir(out: str | os.PathLike, *, same_sweep: Callable[[Path], bool], for
     ``same_sweep(path)`` tells whether an existing directory holds this very sweep (it is
     then resumed). Another sweep, or other files, are replaced only with ``force`` and only
     if driveby can prove it wrote all of it; ``before_replace()`` runs first, so that a
-    check that can fail (a scheduler to reach) fails before anything is removed. A
-    directory another run holds is refused. Yields the resolved directory, marked with the
-    manifest.
+    check that can fail (a scheduler to reach) fails before anything is moved. The sweep
+    replaced is set aside beside the directory (``.driveby-old-*``, still locked), not
+    deleted: it is removed when the block ends with a part of the new sweep recorded, and
+    put back in place when it ends with none, whatever ended it (a refusal at run time, an
+    interrupt, SIGTERM); a run killed in between is finished by the next sweep into the
+    same directory. A directory another run holds is refused. Yields the resolved
+    directory, marked with the manifest.
     """
     target = check_output_dir(out, force=force, inputs=inputs, replace=False)
     fresh = not target.exists()
     target.mkdir(parents=True, exist_ok=True)
+    with _parent_lock(target.parent, "--out", out):
+        _recover_sweep(target.parent, target.name)
     if not _hold(target):
         raise InputError(f"--out {str(out)!r} is in use by another driveby sweep (it holds the "
                          "directory's lock); wait for it to finish or name another directory.")
+    aside: Path | None = None
     try:
         if not any(target.iterdir()):
             write_manifest(target, "sweep")
@@ -682,15 +730,59 @@ def sweep_dir(out: str | os.PathLike, *, same_sweep: Callable[[Path], bool], for
             _refuse_undeletable("--out", out, target)
             if before_replace is not None:
                 before_replace()
-            _delete_listed(target, read_manifest(target) or {}, keep_dir=True)
-            _refuse_foreign("--out", out, target)  # something appeared meanwhile
-            write_manifest(target, "sweep")
+            aside = _set_aside(target, out)
         yield target
     except BaseException:
-        if fresh and written_by_driveby(target) and not any(
-                n.startswith("part-") for n in listed_sha256(target)):
+        if aside is None and fresh and written_by_driveby(target) and not _has_parts(target):
             _release(target)
             remove_tree(target)  # nothing recorded: leave nothing
         raise
     finally:
+        if aside is not None:
+            _settle(aside, target, out)
         _release(target)
+
+
+def _set_aside(target: Path, out) -> Path:
+    """Rename the sweep in ``target`` aside (it stays locked by this process) and make
+    ``target`` a new, empty, locked sweep directory that names it; returns where it went."""
+    with _parent_lock(target.parent, "--out", out):
+        _refuse_foreign("--out", out, target)  # something appeared meanwhile
+        aside = Path(tempfile.mkdtemp(prefix=_OLD, dir=target.parent))
+        os.rmdir(aside)  # a free name beside the target; rename() takes it
+        mode = stat.S_IMODE(os.stat(target).st_mode)
+        old = read_manifest(target) or {}
+        _write_manifest_data(target, old | {"target": target.name})
+        os.rename(target, aside)
+        try:
+            target.mkdir(mode=mode)
+            _hold(target)
+            _write_manifest_data(target, _new_manifest(target, "sweep", aside=aside.name))
+        except BaseException:  # the old sweep back as it was, the new directory gone
+            _release(target)
+            shutil.rmtree(target, ignore_errors=True)
+            os.rename(aside, target)
+            _write_manifest_data(target, old)
+            raise
+    return aside
+
+
+def _settle(aside: Path, target: Path, out) -> None:
+    """The end of a replacing run: the old sweep removed if the new one recorded a part,
+    else put back; one that cannot be (something foreign appeared) is kept, with a
+    warning naming where."""
+    import warnings
+
+    with _parent_lock(target.parent, "--out", out):
+        recorded = target.is_dir() and _has_parts(target)
+        try:
+            if recorded:
+                _release(aside)
+                remove_tree(aside)
+            else:
+                _release(target)  # the new directory's lock; the old one's is kept
+                _put_back(aside, target)
+        except (RuntimeError, OSError) as exc:
+            _release(aside)
+            warnings.warn(f"the sweep that was in {str(target)!r} is kept as {str(aside)!r}: "
+                          f"{exc}", OutputWarning, stacklevel=3)
