@@ -176,6 +176,45 @@ def test_detect_names_what_it_cannot_do():
         detect(r, r, false_alarm=0.7)
 
 
+@pytest.mark.parametrize("value", [1e-300, 1e-239, 0.0, 0.5, float("nan"), True, "0.05"])
+def test_a_false_alarm_rate_that_cannot_be_honoured_is_refused(value):
+    # below MIN_FALSE_ALARM (1e-12) Student's t quantile is +inf for some degrees of freedom
+    # (1e-300 at 5): an alarm on every pair; refused in detect, detection_curve (before
+    # any campaign runs) and a campaign file, naming the range
+    from driveby.campaign import MIN_FALSE_ALARM, detection_curve
+    from driveby.campaign._detect import false_alarm_rate
+
+    bridge = db.presets.paper_bridge()
+    r = run_campaign(_noisy(bridge, 3), seed=1)
+    with pytest.raises(db.InputError, match=r"`false_alarm` must lie in \[1e-12, 0.5\)"):
+        detect(r, r, false_alarm=value)
+    with pytest.raises(db.InputError, match=r"`false_alarm` must lie in \[1e-12, 0.5\)"):
+        detection_curve(_noisy(bridge, 3), lambda s: 1 / 0, [0.1], [3], 2, false_alarm=value)
+    assert false_alarm_rate(MIN_FALSE_ALARM) == 1e-12
+
+
+def test_the_threshold_is_finite_down_to_the_floor():
+    # the t quantile at the floor is finite for every degree of freedom a campaign can have
+    from scipy.stats import t as student
+
+    from driveby.campaign import MIN_FALSE_ALARM
+
+    dof = np.unique(np.r_[np.arange(1, 200), np.logspace(2, 7, 100).astype(int)])
+    assert np.all(np.isfinite(student.ppf(MIN_FALSE_ALARM, dof)))
+
+
+@pytest.mark.parametrize("value", [0.0, 1.0, 2.0, -1.0, float("nan")])
+def test_a_target_outside_0_1_is_refused(value):
+    from driveby.campaign import detection_curve
+
+    good = DetectionRate.counted(20, 20, 0)
+    with pytest.raises(db.InputError, match=r"`target` must lie in \(0, 1\)"):
+        minimum_detectable_damage([0.1], [good], target=value)
+    with pytest.raises(db.InputError, match=r"`target` must lie in \(0, 1\)"):
+        detection_curve(_noisy(db.presets.paper_bridge(), 3), lambda s: 1 / 0, [0.1], [3], 2,
+                        target=value)
+
+
 def test_campaigns_run_together_equal_campaigns_run_alone():
     # run_campaigns batches the runs of every campaign that differ only in temperature
     # and road (one simulate_batch, columns of their own stiffness) and identifies their
@@ -388,6 +427,23 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("[damage]", "[traffic]\nflow = 100.0\n[damage]"), r"\[traffic\] mass_min: missing"),
     (("[damage]", "[wander]\nsd = 0.2\nstep = -0.1\n[damage]"), r"\[wander\].*wander step"),
     (("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true"), "spacing must exceed"),
+    # a grid whose keys set one field twice, whose lists repeat a value, or whose product is
+    # too large (refused before a point is made: 465^3 = 1.0e8 points)
+    (("[damage]", '[grid]\n"vehicles.mass" = [2000.0, 3000.0]\nvehicles = [{type = '
+                  '"sprung_mass", mass = 1000.0, stiffness = 170e3}]\n[damage]'),
+     r"\[grid\] vehicles and vehicles.mass both set the vehicle's fields"),
+    (("[damage]", '[grid]\n"campaign.seed" = [1, 1]\n[damage]'),
+     r"\[grid\] campaign.seed: 1 is listed twice"),
+    (("[damage]", '[grid]\n"campaign.speed_mean" = [5, 5.0]\n[damage]'), "listed twice"),
+    (("[damage]", '[grid]\nvehicles = [{type = "sprung_mass", mass = 1.0e3, stiffness = 1.7e5},'
+                  ' {type = "sprung_mass", mass = 1000.0, stiffness = 170e3}]\n[damage]'),
+     "listed twice"),
+    (("passes = [4]", "passes = [4]\nfalse_alarm = 1e-300"),
+     r"\[campaign\] false_alarm must lie in \[1e-12, 0.5\)"),
+    (("passes = [4]", "passes = [4]\ntarget = 1.0"), r"\[campaign\] target must lie in"),
+    (("[damage]", "[grid]\n" + "".join(f'"campaign.{k}" = {list(range(1, 466))}\n'
+                                        for k in ("seed", "repeats", "baseline_passes"))
+      + "[damage]"), "makes 100544625 points, more than 64"),
 ])
 def test_bad_campaign_files_are_one_line_errors(tmp_path, capsys, edit, message):
     from driveby.app import cli

@@ -133,6 +133,7 @@ def load_campaign(path) -> CampaignFile:
     """
     import copy
     import itertools
+    import math
 
     from ..io._files import read_toml
 
@@ -158,10 +159,22 @@ def load_campaign(path) -> CampaignFile:
         if not isinstance(values, list) or not values:
             raise InputError(f"[grid] {key}: must be a non-empty list of values.")
     keys = list(grid)
-    combos = list(itertools.product(*(grid[k] for k in keys)))
-    if len(combos) > MAX_GRID_POINTS:
-        raise InputError(f"[grid] makes {len(combos)} points, more than {MAX_GRID_POINTS} (each "
+    for key in keys:
+        twice = [v for i, v in enumerate(grid[key]) if v in grid[key][:i]]
+        if twice:
+            raise InputError(f"[grid] {key}: {twice[0]!r} is listed twice (each value once: a "
+                             "point would run twice).")
+    if "vehicles" in grid:
+        also = [k for k in keys if k.startswith("vehicles.")]
+        if also:
+            raise InputError(f"[grid] vehicles and {also[0]} both set the vehicle's fields "
+                             f"(the whole table would override {also[0]}): grid one or the "
+                             "other.")
+    count = math.prod(len(grid[k]) for k in keys)  # before any point is made
+    if count > MAX_GRID_POINTS:
+        raise InputError(f"[grid] makes {count} points, more than {MAX_GRID_POINTS} (each "
                          "runs a whole detection curve): split the study into several files.")
+    combos = itertools.product(*(grid[k] for k in keys))
     points = []
     for combo in combos:
         point = copy.deepcopy(data)
@@ -184,7 +197,15 @@ def load_campaign(path) -> CampaignFile:
 
 def _from_data(data: dict, p: Path) -> CampaignFile:
     """A campaign file's tables (without ``[grid]``) checked into a `CampaignFile`."""
-    from ..campaign import Campaign, Distribution, Temperature, Traffic, Wander
+    from ..campaign import (
+        Campaign,
+        Distribution,
+        Temperature,
+        Traffic,
+        Wander,
+        false_alarm_rate,
+        target_probability,
+    )
     from ..model._damage import StiffnessLoss, damaged
     from ..model._sensor import Sensor
 
@@ -268,12 +289,8 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         temperature_step=table("temperature").get("step") if law else None,
         method=c.get("method", "single"), spacing=c.get("spacing", 0.0), traffic=traffic,
         wander=wander, bridge_modes=c.get("bridge_modes", "sensor")))
-    fa = c.get("false_alarm", 0.05)
-    if not 0.0 < fa < 0.5:
-        raise InputError(f"[campaign] false_alarm must lie in (0, 0.5), got {fa!r}.")
-    target = c.get("target", 0.9)
-    if not 0.0 < target < 1.0:
-        raise InputError(f"[campaign] target must lie in (0, 1), got {target!r}.")
+    fa = false_alarm_rate(c.get("false_alarm", 0.05), "[campaign] false_alarm")
+    target = target_probability(c.get("target", 0.9), "[campaign] target")
     repeats = c.get("repeats", 50)
     if repeats < 1:
         raise InputError(f"[campaign] repeats must be >= 1, got {repeats!r}.")

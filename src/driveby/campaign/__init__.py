@@ -2,6 +2,7 @@
 
 from ._average import AveragedSpectrum, averaged_spectrum
 from ._detect import (
+    MIN_FALSE_ALARM,
     MIN_TRIALS,
     Detection,
     DetectionCurve,
@@ -9,7 +10,9 @@ from ._detect import (
     detect,
     detection_curve,
     detection_rate,
+    false_alarm_rate,
     minimum_detectable_damage,
+    target_probability,
 )
 from ._run import CampaignResult, run_campaign, run_campaigns
 from ._shapes import (
@@ -23,6 +26,7 @@ from ._shapes import (
 from ._spec import Campaign, Distribution, Fleet, Temperature, Traffic, Wander
 
 __all__ = [
+    "MIN_FALSE_ALARM",
     "MIN_TRIALS",
     "AveragedSpectrum",
     "Campaign",
@@ -43,9 +47,11 @@ __all__ = [
     "detect_shape",
     "detection_curve",
     "detection_rate",
+    "false_alarm_rate",
     "locate_change",
     "minimum_detectable_damage",
     "run_campaign",
     "run_campaigns",
     "shape_detection",
+    "target_probability",
 ]

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import InputError, positive, positive_int
+from ..validation import InputError, positive_int
 from ._run import CampaignResult
 
-__all__ = ["MIN_TRIALS", "Detection", "DetectionCurve", "DetectionRate", "detect",
+__all__ = ["MIN_FALSE_ALARM", "MIN_TRIALS", "Detection", "DetectionCurve", "DetectionRate", "detect",
            "detection_curve", "detection_rate", "detector_arguments",
            "minimum_detectable_damage"]
 
@@ -33,6 +33,10 @@ __all__ = ["MIN_TRIALS", "Detection", "DetectionCurve", "DetectionRate", "detect
 #: Wilson interval of a rate is at least 0.28 wide (0.72-1.00 for 10 of 10), with 1 trial
 #: it spans 0.79 whatever the outcome.
 MIN_TRIALS = 10
+#: The smallest false-alarm probability a detector takes: below it no campaign could check
+#: the rate (1e12 healthy pairs), and scipy's Student's t quantile returns +inf for some
+#: degrees of freedom from ~1e-300 (5 of them at 1e-300), which would alarm on every pair.
+MIN_FALSE_ALARM = 1e-12
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,7 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
     mode : int
         The bridge mode (1-based).
     false_alarm : float
-        The probability of an alarm when nothing changed, in (0, 0.5).
+        The probability of an alarm when nothing changed, in [MIN_FALSE_ALARM, 0.5).
     covariates : sequence of {"temperature", "speed", "traffic"}, optional
         What the baseline's frequencies are regressed on: the passes' temperature (the
         environment), speed (the identified frequency moves with it: the coupled
@@ -136,13 +140,33 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
     return Detection(float(stat), threshold, bool(stat < threshold), shift)
 
 
+def false_alarm_rate(value, name: str = "`false_alarm`") -> float:
+    """A detector's false-alarm probability checked: a number in [MIN_FALSE_ALARM, 0.5)."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not MIN_FALSE_ALARM <= float(value) < 0.5:
+        raise InputError(f"{name} must lie in [{MIN_FALSE_ALARM:g}, 0.5), got {value!r} (below "
+                         f"{MIN_FALSE_ALARM:g} no campaign could check the rate and Student's "
+                         "t quantile is not computed reliably).")
+    return float(value)
+
+
+def target_probability(value, name: str = "`target`") -> float:
+    """The P(detect) a minimum detectable damage is defined by: a number in (0, 1)."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not 0.0 < float(value) < 1.0:
+        raise InputError(f"{name} must lie in (0, 1), got {value!r}.")
+    return float(value)
+
+
 def detector_arguments(false_alarm, mode, available: int, what: str) -> tuple[float, int]:
-    """A detector's ``false_alarm`` (in (0, 0.5)) and ``mode`` (1-based, among the
+    """A detector's ``false_alarm`` (`false_alarm_rate`) and ``mode`` (1-based, among the
     ``available`` modes the campaigns ``what``: "identified", "have") checked; returns the
     rate and the mode's 0-based index."""
-    p = positive("false_alarm", false_alarm)
-    if not p < 0.5:
-        raise InputError(f"`false_alarm` must lie in (0, 0.5), got {false_alarm!r}.")
+    p = false_alarm_rate(false_alarm)
     m = positive_int("mode", mode) - 1
     if m >= available:
         raise InputError(f"`mode` {mode}: the campaigns {what} {available} modes.")
@@ -225,6 +249,7 @@ def minimum_detectable_damage(severities: Sequence[float], rates: Sequence[Detec
     s = np.asarray(severities, dtype=float)
     if s.size != len(rates) or np.any(np.diff(s) <= 0):
         raise InputError("`severities` must increase and pair with `rates`.")
+    target = target_probability(target)
     hit = np.array([r.enough(min_trials) and r.rate >= target for r in rates])
     for i in range(s.size):
         if hit[i:].all():
@@ -329,6 +354,8 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
 
     from ._run import run_campaigns
 
+    false_alarm_rate(false_alarm)  # every check before any campaign runs
+    target = target_probability(target)
     sev = np.asarray(severities, dtype=float)
     if sev.ndim != 1 or sev.size == 0 or np.any(np.diff(sev) <= 0):
         raise InputError(f"`severities` must increase, got {list(severities)}.")
