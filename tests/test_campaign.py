@@ -576,8 +576,18 @@ def test_campaign_outputs_carry_trials_and_hide_too_few(tmp_path, capsys, monkey
     app_campaign.run_campaign_file(app_campaign.load_campaign(f), tmp_path,
                                    progress=lambda *a: calls.append(a))
     assert calls == [(0, 2), (1, 2), (2, 2)]
+    from driveby.app import html_page
+
+    drawn = []
+    real_figure = html_page.figure
+    monkeypatch.setattr(html_page, "figure",
+                        lambda fig, alt: drawn.append((alt, fig.axes[:])) or real_figure(fig, alt))
     assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
+    # the minimum detectable damage's axis spans the severities tried from none (one point
+    # at 0.3 would otherwise autoscale to 0.29-0.31)
+    mdd = next(axes for alt, axes in drawn if alt.startswith("P(detect)"))[1]
+    assert mdd.get_ylim() == pytest.approx((0.0, 1.05 * 0.3))
     assert ("3 passes: minimum detectable damage not determined: too few identified passes "
             "at severity 0.005, 0.3; false alarms too few identified passes (1 of 20 pairs)") in out
     assert "10 passes: minimum detectable damage 0.3; false alarms 0.00 (20 of 20 pairs)" in out

@@ -329,6 +329,10 @@ def test_identify_gives_shapes_and_damping_on_the_command_line(crossings, tmp_pa
     assert cli.main(args) == 0
     printed = capsys.readouterr().out
     assert "mode shapes (demodulation)" in printed and "damping ratios" in printed
+    import re
+
+    # each interval written [low, high] (a dash would read as a minus sign)
+    assert re.search(r"\(95 %: \[-?\d+\.\d{3}, -?\d+\.\d{3}\] %\)", printed), printed
     import json
 
     summary = json.loads((out / "summary.json").read_text())
