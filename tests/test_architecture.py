@@ -91,6 +91,21 @@ def test_no_private_names_imported_across_modules():
     assert not bad, bad
 
 
+def _package(module: str) -> str:
+    """The package a module belongs to: driveby.<layer> (its subpackages included)."""
+    parts = module.split(".")
+    return ".".join(parts[:2]) if len(parts) > 1 and f"driveby.{parts[1]}" in LAYERS else module
+
+
+def test_other_packages_are_reached_through_their_init_only():
+    # what a package offers another is exported by its __init__; its private modules
+    # (driveby.<package>._module) are its own
+    bad = sorted({(src, dst) for src, dst, _ in _edges()
+                  if any(p.startswith("_") for p in dst.split(".")[2:])
+                  and _package(src) != _package(dst)})
+    assert not bad, bad
+
+
 def test_physics_never_imports_the_application_layer():
     bad = [(src, dst) for src, dst, _ in _edges()
            if not src.startswith("driveby.app") and dst.startswith("driveby.app")]

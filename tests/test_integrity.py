@@ -619,7 +619,10 @@ def test_report_one_liners(tmp_path, monkeypatch, capsys):
     def read_only(*a, **k):
         raise PermissionError(13, "Permission denied")
 
+    import driveby.io
+
     monkeypatch.setattr(files, "write_text", read_only)
+    monkeypatch.setattr(driveby.io, "write_text", read_only)  # as other packages reach it
     assert cli.main(["report", str(d)]) == 2
     assert "Permission denied" in _one_line(capsys)
     assert not (d / "report.html").exists()

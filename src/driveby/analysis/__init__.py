@@ -20,6 +20,7 @@ from ._coupled import (
     coupled_frequency_band,
     expected_identified_frequencies,
 )
+from ._detection import FALSE_ALARM
 from ._estimators import (
     EstimateInput,
     Estimator,
@@ -27,11 +28,25 @@ from ._estimators import (
     register_estimator,
     unregister_estimator,
 )
-from ._identification import Identification, Peak, identify, identify_batch
-from ._internal_forces import Amplification, deflection_at, dynamic_amplification
+from ._identification import (
+    Identification,
+    Peak,
+    identified_frequencies,
+    identify,
+    identify_batch,
+    records_per_stack,
+)
+from ._internal_forces import (
+    Amplification,
+    deflection_at,
+    dynamic_amplification,
+    section_forces,
+    support_reactions,
+)
 from ._methods import (
     MODE_QUANTITIES,
     OUTCOMES,
+    TOLERANCE_CELLS,
     Column,
     Measurement,
     Method,
@@ -61,10 +76,13 @@ from ._spectra import (
     expected_frequencies,
     stacked_spectra,
 )
+from ._statistics import wilson_interval
 
 __all__ = [
+    "FALSE_ALARM",
     "MODE_QUANTITIES",
     "OUTCOMES",
+    "TOLERANCE_CELLS",
     "Amplification",
     "Column",
     "ConnectedResiduals",
@@ -96,6 +114,7 @@ __all__ = [
     "estimators",
     "expected_frequencies",
     "expected_identified_frequencies",
+    "identified_frequencies",
     "identify",
     "identify_batch",
     "mac",
@@ -103,14 +122,18 @@ __all__ = [
     "mode_shapes",
     "outcome",
     "recommend_spacings",
+    "records_per_stack",
     "register",
     "register_estimator",
     "residual_sensors",
+    "section_forces",
     "spacing_factor",
     "stacked_spectra",
     "subtract_axles",
     "subtract_pair",
     "subtract_records",
+    "support_reactions",
     "unregister",
     "unregister_estimator",
+    "wilson_interval",
 ]

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model._vehicles import QuarterCar, SprungMass, Vehicle
+from ..model import QuarterCar, SprungMass, Vehicle
 from ..validation import InputError, finite_array, positive, uniform_step
 
 __all__ = ["DEFAULT_CUTOFF", "contact_point_acceleration", "lowpass_taper"]

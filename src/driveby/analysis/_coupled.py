@@ -26,8 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model._bridge import DENSE_EIGEN_LIMIT, Bridge
-from ..model._vehicles import Vehicle, convoy
+from ..model import DENSE_EIGEN_LIMIT, Bridge, Vehicle, convoy
 from ..validation import InputError, finite_array, positive_int
 
 __all__ = ["CoupledCrossing", "coupled_crossing", "coupled_damping", "coupled_frequencies",

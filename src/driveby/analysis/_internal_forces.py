@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from ..model._bridge import Bridge, hermite
+from ..model import Bridge, hermite
 from ..validation import InputError, finite_array
 
 __all__ = ["Amplification", "deflection_at", "dynamic_amplification", "section_forces",

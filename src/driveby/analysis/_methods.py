@@ -111,7 +111,7 @@ class Measurement:
 
 
 def _on_bridge(crossing: Measurement, t, a, x):
-    from ..model._bridge import vehicle_on_bridge
+    from ..model import vehicle_on_bridge
 
     # the contacts follow one path: the rear one is the vehicle's length behind the front
     on = vehicle_on_bridge(x, x - crossing.vehicle.length, crossing.bridge_length)

@@ -242,7 +242,7 @@ def expected_frequencies(bridge, vehicles, speed: float, road=None, *,
     """
     v = positive("speed", speed)
     n = positive_int("n_modes", n_modes)
-    from ..model._vehicles import convoy
+    from ..model import convoy
 
     fleet = convoy(vehicles)
     fv = np.unique(np.concatenate([veh.frequencies() for veh in fleet]))

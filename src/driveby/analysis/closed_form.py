@@ -34,9 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model._bridge import Bridge
-from ..model._road import RoadProfile
-from ..model._vehicles import GRAVITY, SprungMass, convoy
+from ..model import GRAVITY, Bridge, RoadProfile, SprungMass, convoy
 from ..validation import InputError, finite_array, positive, positive_int
 
 __all__ = [

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..io._schema import (
+from ..io import (
     CAMPAIGN_SCHEMA,
     SCHEMA,
     bridge_from_table,
@@ -135,7 +135,7 @@ def load_campaign(path) -> CampaignFile:
     import itertools
     import math
 
-    from ..io._files import read_toml
+    from ..io import read_toml
 
     p = Path(path)
     data = read_toml(p, "campaign file")
@@ -206,8 +206,7 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         false_alarm_rate,
         target_probability,
     )
-    from ..model._damage import StiffnessLoss, damaged
-    from ..model._sensor import Sensor
+    from ..model import Sensor, StiffnessLoss, damaged
 
     known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
     for key in data:
@@ -320,7 +319,7 @@ def run_campaign_file(spec: CampaignFile, out_dir: Path, *, client=None,
 
     import numpy as np
 
-    from ..io._files import write_csv, write_json, write_text
+    from ..io import write_csv, write_json, write_text
     from .html_page import page
 
     points = spec.points or (({}, spec),)
@@ -403,7 +402,7 @@ def _point(spec: CampaignFile, advance=None) -> tuple:
 
 def _curve(spec: CampaignFile, progress=None):
     from ..campaign import detection_curve
-    from ..model._damage import StiffnessLoss, damaged
+    from ..model import StiffnessLoss, damaged
 
     bridge = spec.campaign.bridge
     return detection_curve(
@@ -415,7 +414,7 @@ def _curve(spec: CampaignFile, progress=None):
 
 def _shapes(spec: CampaignFile):
     from ..campaign import shape_detection
-    from ..model._damage import StiffnessLoss, damaged
+    from ..model import StiffnessLoss, damaged
 
     bridge = spec.campaign.bridge
     return shape_detection(

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis._spectra import Spectrum, expected_frequencies
-from ..io._files import write_json, write_text
-from ..model._road import RoadProfile
+from ..analysis import Spectrum, expected_frequencies
+from ..io import write_json, write_text
+from ..model import RoadProfile
 from ..model.presets import PAPER_SPEED, case1_vehicle, paper_bridge
 from ..solver import simulate
 

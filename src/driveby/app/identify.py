@@ -15,8 +15,8 @@ def run_identify(args) -> int:
 
     import numpy as np
 
-    from ..analysis._identification import identify
-    from ..io._records import read_record
+    from ..analysis import identify
+    from ..io import read_record
     from ..validation import InputError
     from .words import value
 
@@ -31,7 +31,7 @@ def run_identify(args) -> int:
             expected = [float(x) for x in args.expected.split(",")]
         except ValueError:
             raise InputError(f"--expected must be comma-separated numbers, got {args.expected!r}.") from None
-    from ..analysis._methods import methods
+    from ..analysis import methods
 
     # without a bridge and vehicle model there is no coupled prediction to judge the
     # frequencies against: "identified" here is the detection (Identification.identified)
@@ -47,7 +47,7 @@ def run_identify(args) -> int:
                          "vehicle of a pair).")
     label = declared["single"].title
     if acc.shape[0] == 2:
-        from ..analysis._pair import subtract_records
+        from ..analysis import subtract_records
 
         if rec.position is not None:
             xr, xf = rec.position
@@ -62,8 +62,8 @@ def run_identify(args) -> int:
     if args.mass is not None or args.stiffness is not None:
         if args.mass is None or args.stiffness is None:
             raise InputError("the contact-point response needs both --mass and --stiffness.")
-        from ..analysis._contact_point import contact_point_acceleration
-        from ..io._schema import vehicle_from_table
+        from ..analysis import contact_point_acceleration
+        from ..io import vehicle_from_table
 
         # the flags are a vehicle table of the model vocabulary (errors name the flag)
         car = vehicle_from_table("--mass/--stiffness/--vehicle-damping", {
@@ -85,7 +85,7 @@ def run_identify(args) -> int:
     print("blind candidates (Hz): " + (", ".join(f"{f:.3f}" for f in idn.candidates[:8]) or "none"))
     modal_summary = _print_modal_state(modal)
     if args.out is not None:
-        from ..io._files import write_csv, write_json
+        from ..io import write_csv, write_json
         from .outputs import output_dir
 
         with output_dir(args.out, force=args.force, command="identify",
@@ -119,7 +119,7 @@ def _modal_state(args, t, a, rec, expected) -> dict:
     if not expected:
         raise InputError("--shapes/--damping need --expected: the bridge frequencies (Hz) "
                          "whose carriers are followed.")
-    from ..analysis._modal_state import damping_ratios, mode_shapes
+    from ..analysis import damping_ratios, mode_shapes
 
     # positions along the bridge: the record's (its front contact) where it has them, else
     # v t from its first sample (the vehicle's entry), as mode_shapes takes them
@@ -135,8 +135,7 @@ def _modal_state(args, t, a, rec, expected) -> dict:
         out["shapes"] = mode_shapes(t, a, args.speed, args.bridge_length, expected, **kw,
                                     **decay)
     if args.bridge is not None:
-        from ..io._files import read_toml
-        from ..io._schema import bridge_from_table, check_table
+        from ..io import bridge_from_table, check_table, read_toml
 
         data = read_toml(args.bridge, "--bridge file")
         bridge = bridge_from_table(check_table("bridge", data.get("bridge", {})),
@@ -156,7 +155,7 @@ def _print_modal_state(modal: dict) -> dict:
     """Print the shapes (at tenths of the path) and damping ratios; their summary entries."""
     import numpy as np
 
-    from ..analysis._modal_state import mac
+    from ..analysis import mac
     from .words import interval
 
     summary: dict = {}
@@ -200,7 +199,7 @@ def _write_shapes(modal: dict, out: Path) -> None:
     matplotlib.use("Agg")
     import numpy as np
 
-    from ..io._files import write_csv
+    from ..io import write_csv
     from .plotting import save, shapes_figure
 
     ms, fe = modal["shapes"], modal["reference"]

@@ -187,7 +187,7 @@ def _bound(directory: Path, data: dict) -> bool:
 
 
 def _write_manifest_data(directory: Path, data: dict) -> None:
-    from ..io._files import write_text
+    from ..io import write_text
 
     write_text(Path(directory) / MANIFEST, json.dumps(data, indent=1) + "\n")
 
@@ -620,7 +620,7 @@ def output_dir(out: str | os.PathLike, *, force: bool, command: str,
     target again. On any exception (KeyboardInterrupt and `Terminated` included) the
     temporary directory is removed and ``out`` is as it was.
     """
-    from ..io._files import make_public_dir
+    from ..io import make_public_dir
 
     inputs = list(inputs)
     target = check_output_dir(out, force=force, inputs=inputs, option=option)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis._spectra import ExpectedFrequencies, Spectrum
-from ..solver._response import SimulationResult
+from ..analysis import ExpectedFrequencies, Spectrum
+from ..solver import SimulationResult
 from .words import interval
 
 __all__ = ["modal_state_table", "png_base64", "response_figure", "save", "shapes_figure",
@@ -75,7 +75,7 @@ def save(fig, path) -> None:
     """Save a figure atomically (temporary file, then rename) and close it."""
     import matplotlib.pyplot as plt
 
-    from ..io._files import atomic_path
+    from ..io import atomic_path
 
     try:
         with atomic_path(path) as tmp:
@@ -124,7 +124,7 @@ def modal_state_table(ms, damping, reference=None) -> tuple[list[str], list[list
     """Header and rows of a table of identified shapes (carrier, quality, MAC against
     ``reference`` where given) and damping ratios (with their interval or the reason there
     is none), one row per mode."""
-    from ..analysis._modal_state import mac
+    from ..analysis import mac
 
     head = ["mode", "carrier (Hz)", "shape quality"]
     head += ["MAC against FE"] if reference is not None else []

@@ -14,8 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis._estimators import estimators
-from ..analysis._methods import TOLERANCE_CELLS, methods
+from ..analysis import TOLERANCE_CELLS, estimators, methods
 from ..validation import InputError
 from .html_page import figure, page
 from .sweep import error_table, identification_table, read_rows
@@ -296,7 +295,7 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
     import matplotlib
 
     matplotlib.use("Agg")
-    from ..io._files import write_text
+    from ..io import write_text
 
     rows = read_rows(sweep_dir)
     if len(rows) == 0:
@@ -367,7 +366,7 @@ def _write_in_sweep(sweep_dir: Path, target: Path, page: str) -> None:
     """Write the report into its sweep's directory and list it in the manifest; a
     ``report.html`` driveby did not write there is never overwritten, and a sweep that
     another run is writing is left alone."""
-    from ..io._files import write_text
+    from ..io import write_text
     from .outputs import listed_unchanged, locked, record_files
 
     with locked(sweep_dir, "sweep directory"):

@@ -16,19 +16,15 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis._identification import identify
-from ..analysis._pair import PairWarning, spacing_factor, subtract_pair
-from ..model._bridge import vehicle_on_bridge
-from ..model._road import RoadProfile
-from ..model._vehicles import SprungMass
+from ..analysis import PairWarning, identify, spacing_factor, subtract_pair
+from ..model import RoadProfile, SprungMass, vehicle_on_bridge
 from ..model.presets import (
     CASE1_VEHICLE,
     CASE2_VEHICLE,
     EXAMPLE3_LIGHT_VEHICLE,
     paper_bridge,
 )
-from ..solver import simulate
-from ..solver._sources import separate_sources
+from ..solver import separate_sources, simulate
 
 __all__ = [
     "AMBIGUITIES", "CONVENTIONS", "READINGS", "SEED", "TABLE2",
@@ -316,8 +312,8 @@ def readings(bridge, seeds=range(1, 6)) -> Section:
 def realistic(bridge, seeds=range(1, 6)) -> Section:
     """Examples 1-2 off the idealisation: approach start, with and without suspension
     damping, sensor noise."""
-    from ..analysis._pair import subtract_records
-    from ..model._sensor import Sensor
+    from ..analysis import subtract_records
+    from ..model import Sensor
 
     sec = Section("realistic", "Examples 1-2, realistic variant",
                   "Not in the paper: approach start (10 m), suspension damping 0 or 5 kN s/m "
@@ -385,7 +381,7 @@ SWEEP_288_HIGH, SWEEP_288_LOW = "0.44", "0.06"
 
 def identifiability(seeds=range(1, 5)) -> Section:
     """A small study: single / pair / contact over classes, vehicle frequency and seeds."""
-    from ..analysis._methods import methods
+    from ..analysis import methods
     from .report import map_figure
     from .sweep import evaluate_point, parse_spec
 
@@ -436,10 +432,14 @@ def modes() -> Section:
     """Beyond the paper: the bridge's mode shapes and damping from the vehicle (the
     authors' 2014 follow-up), from the paper's Case 1 on its bridge with 1 % Rayleigh
     damping, smooth road and the paper's class A preset, 2 and 10 m/s."""
-    from ..analysis._contact_point import contact_point_acceleration
-    from ..analysis._coupled import coupled_damping
-    from ..analysis._modal_state import damping_ratios, mac, mode_shapes
-    from ..analysis._pair import connected_residuals
+    from ..analysis import (
+        connected_residuals,
+        contact_point_acceleration,
+        coupled_damping,
+        damping_ratios,
+        mac,
+        mode_shapes,
+    )
     from .plotting import shapes_figure
 
     sec = Section("modes", "Beyond the paper: the bridge's modes from the vehicle",
@@ -584,7 +584,7 @@ def _case_verdicts(sections: list[Section]) -> None:
 
 def write(sections: list[Section], out_dir: Path) -> dict:
     """report.html, summary.json and table2.csv into ``out_dir``."""
-    from ..io._files import write_csv, write_json, write_text
+    from ..io import write_csv, write_json, write_text
 
     summary = {s.key: {"title": s.title, "numbers": s.numbers,
                        "verdicts": [{"claim": c, "verdict": v, "numbers": w}

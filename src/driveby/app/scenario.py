@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..io._schema import (
+from ..io import (
     SCHEMA,
     TRUCK_PARTS,
     VEHICLE_SCHEMA,
@@ -27,7 +27,7 @@ from ..io._schema import (
     vehicle_from_table,
     wrap,
 )
-from ..model._bridge import DEFAULT_ELEMENTS
+from ..model import DEFAULT_ELEMENTS
 from ..model.presets import CASE1_VEHICLE, PAPER_SPEED
 from ..validation import InputError
 
@@ -129,7 +129,7 @@ class Scenario:
 
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario file."""
-    from ..io._files import read_toml
+    from ..io import read_toml
 
     p = Path(path)
     data = read_toml(p, "scenario file")
@@ -172,7 +172,7 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
 def _traffic(raw) -> tuple:
     """The [[traffic]] tables: each a vehicle table plus ``entry_time`` (s, when its front
     contact reaches the end it enters from), ``speed`` (m/s) and ``direction`` (1 or -1)."""
-    from ..model._traffic import TrafficVehicle
+    from ..model import TrafficVehicle
 
     if not isinstance(raw, list):
         raise InputError("[[traffic]] must be one or more tables.")
@@ -198,10 +198,8 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
 
     ``progress(fraction)`` is called as the integration proceeds."""
 
-    from ..io._files import write_csv, write_json, write_text
-    from ..solver import RunOptions, assemble, run
-    from ..solver._system import check_memory
-    from ..solver._threads import single_threaded_blas
+    from ..io import write_csv, write_json, write_text
+    from ..solver import RunOptions, assemble, check_memory, run, single_threaded_blas
 
     with single_threaded_blas():
         system = assemble(sc.bridge, list(sc.vehicles), sc.speed, list(sc.offsets), [sc.road],
@@ -272,8 +270,7 @@ def _modal_states(sc: Scenario, res) -> list[dict]:
     the vehicle's model gives it (else the body's), the damping, then the shapes with the
     decay modelled; the FE shapes along the path for reference; or the reason there is
     none."""
-    from ..analysis._contact_point import contact_point_acceleration
-    from ..analysis._modal_state import damping_ratios, mode_shapes
+    from ..analysis import contact_point_acceleration, damping_ratios, mode_shapes
 
     out: list[dict] = []
     if res.rigid_bridge:
@@ -302,7 +299,7 @@ def _modal_states(sc: Scenario, res) -> list[dict]:
 
 def _modal_summary(m: dict) -> dict:
     """A vehicle's modal state for summary.json."""
-    from ..analysis._modal_state import mac
+    from ..analysis import mac
 
     if "reason" in m:
         return {"reason": m["reason"]}
@@ -321,10 +318,14 @@ def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
     import base64
     import html
 
-    from ..analysis._coupled import coupled_frequency_band, expected_identified_frequencies
-    from ..analysis._identification import identify
-    from ..analysis._methods import accepted, outcome
-    from ..analysis._spectra import expected_frequencies
+    from ..analysis import (
+        accepted,
+        coupled_frequency_band,
+        expected_frequencies,
+        expected_identified_frequencies,
+        identify,
+        outcome,
+    )
     from .html_page import figure_png, page, table
     from .words import interval, value
 
@@ -406,7 +407,7 @@ def _modal_html(m: dict, png: Path) -> str:
 def _plots(res, out_dir: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from ..analysis._spectra import expected_frequencies
+    from ..analysis import expected_frequencies
     from .plotting import response_figure, save
 
     v = float(res.speed.speed(0.0))

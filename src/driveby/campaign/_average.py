@@ -83,7 +83,7 @@ def averaged_spectrum(campaign: Campaign, seed=None, *, by: str = "frequency",
     -------
     AveragedSpectrum
     """
-    from ..analysis._spectra import stacked_spectra
+    from ..analysis import stacked_spectra
     from ._run import declared_method, pass_record, pass_run, plan_passes
 
     choice("by", by, ("frequency", "position"))

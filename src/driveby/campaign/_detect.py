@@ -215,7 +215,7 @@ class DetectionRate:
     @classmethod
     def counted(cls, alarms: int, trials: int, unavailable: int) -> DetectionRate:
         """The rate and its Wilson interval from the counts (NaN without a trial)."""
-        from ..analysis._statistics import wilson_interval
+        from ..analysis import wilson_interval
 
         low, high = wilson_interval(alarms, trials) if trials else (np.nan, np.nan)
         return cls(alarms / trials if trials else np.nan, low, high, int(alarms), int(trials),

@@ -141,8 +141,7 @@ def run_campaigns(jobs, *, runs: dict | None = None) -> list[CampaignResult]:
 
 def _loads(p: _Plan, cache: dict) -> np.ndarray:
     """Each pass's traffic mass on the bridge while its vehicle is on it (`traffic_load`)."""
-    from ..model._bridge import vehicle_on_bridge
-    from ..model._traffic import traffic_load
+    from ..model import traffic_load, vehicle_on_bridge
 
     out = np.zeros(p.n)
     if not any(p.traffic):
@@ -165,7 +164,7 @@ def _loads(p: _Plan, cache: dict) -> np.ndarray:
 def _identify_set(entries: list, plans: list, cache: dict, results: list) -> None:
     """The passes of one time base (``entries``: (key, members) of one `_set_key`) recorded
     with their noise and identified in stacks, each about its own expected frequencies."""
-    from ..analysis._identification import records_per_stack
+    from ..analysis import records_per_stack
 
     first = plans[entries[0][1][0][0]]
     c, vehicle = first.campaign, first.vehicles[entries[0][1][0][1]]
@@ -189,7 +188,7 @@ def _identify_set(entries: list, plans: list, cache: dict, results: list) -> Non
 def _identify(pending: list[tuple], where: tuple, results: list) -> None:
     """Identify the ``pending`` passes' records ((j, i, (time, record), expected) on one time
     base) together, each about its own expected frequencies, into ``results``; empty it."""
-    from ..analysis._identification import identified_frequencies
+    from ..analysis import identified_frequencies
 
     if not pending:
         return
@@ -311,7 +310,7 @@ def plan_passes(campaign: Campaign, rng: np.random.Generator, cache: dict) -> _P
 def _paths(road, wander, cache: dict) -> dict:
     """The wheel paths of ``wander``'s grid beside ``road``, by grid index (one set per
     (road, wander) in ``cache``, kept with its sources so that the ids stay theirs)."""
-    from ..model._wander import wheel_paths
+    from ..model import wheel_paths
 
     key = ("paths", id(road), id(wander))
     if key not in cache:
@@ -329,7 +328,7 @@ def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
 
 
 def declared_method(name: str):
-    from ..analysis._methods import methods
+    from ..analysis import methods
 
     return next(m for m in methods() if m.name == name)
 
@@ -338,7 +337,7 @@ def pass_record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tup
     """A pass's record of ``method`` (time, acceleration on the bridge): the run's sampled
     histories ``a`` (one row per vehicle, positions ``x``) with the pass's sensor noise,
     drawn vehicle by vehicle from ``noise_seed``."""
-    from ..analysis._methods import Measurement
+    from ..analysis import Measurement
 
     rng = np.random.default_rng(noise_seed)
     noisy = [row + campaign.sensor.noise(t.size, rng) if campaign.sensor is not None

@@ -44,7 +44,7 @@ def passes_apply(campaign: Campaign) -> bool:
     bridge (flexible, at most MODAL_LIMIT DOFs; no support springs under a temperature law,
     which would change its modes), no time step of the user's (a spatial grid sets it) and
     no option `simulate_passes` does not have."""
-    from ..solver._system import MODAL_LIMIT
+    from ..solver import MODAL_LIMIT
 
     b, o = campaign.bridge, campaign.options
     return (set(o) <= PASS_OPTIONS and not o.get("rigid_bridge", False)
@@ -185,7 +185,7 @@ def kept_modes(campaign: Campaign) -> int | None:
     """The bridge modes a campaign's runs keep (`Campaign.bridge_modes`): None for all
     (``"all"``; ``"sensor"`` without a sensor, or a bridge the modal kernel does not take),
     else a count."""
-    from ..solver._system import MODAL_LIMIT
+    from ..solver import MODAL_LIMIT
 
     m = campaign.bridge_modes
     dofs = int(campaign.bridge.flexural_dofs.size)

@@ -92,9 +92,7 @@ def campaign_shapes(campaign: Campaign, seed=None, *, runs: dict | None = None,
     -------
     CampaignShapes
     """
-    from ..analysis._contact_point import contact_point_acceleration
-    from ..analysis._modal_state import mode_shapes
-    from ..analysis._pair import residual_sensors
+    from ..analysis import contact_point_acceleration, mode_shapes, residual_sensors
     from ._run import pass_run, plan_passes
 
     n_x = positive_int("n_x", n_x)

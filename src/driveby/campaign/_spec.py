@@ -391,7 +391,7 @@ class Campaign:
         for name in ("speed_step", "temperature_step"):
             if getattr(self, name) is not None:
                 positive(name, getattr(self, name))
-        from ..analysis._methods import methods
+        from ..analysis import methods
 
         choice("method", self.method, [m.name for m in methods()])
         if self.wander is not None and not isinstance(self.wander, Wander):

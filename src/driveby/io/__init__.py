@@ -7,9 +7,51 @@ checked (`read_record`). The physics never writes files: the result objects writ
 here, and the application layer (`driveby.app`) builds on it.
 """
 
-from ._files import atomic_path, make_public_dir, read_toml, write_csv, write_text
+from ._files import atomic_path, make_public_dir, read_toml, write_csv, write_json, write_text
 from ._netcdf import result_dataset, write_dataset
 from ._records import Record, read_record
+from ._schema import (
+    CAMPAIGN_SCHEMA,
+    SCHEMA,
+    TRUCK_PARTS,
+    VEHICLE_SCHEMA,
+    bridge_from_table,
+    check_table,
+    read_csv_columns,
+    road_from_table,
+    run_options_from_tables,
+    sensor_from_table,
+    set_field,
+    speed_from_table,
+    typed,
+    vehicle_from_table,
+    wrap,
+)
 
-__all__ = ["Record", "atomic_path", "make_public_dir", "read_record", "read_toml",
-           "result_dataset", "write_csv", "write_dataset", "write_text"]
+__all__ = [
+    "CAMPAIGN_SCHEMA",
+    "SCHEMA",
+    "TRUCK_PARTS",
+    "VEHICLE_SCHEMA",
+    "Record",
+    "atomic_path",
+    "bridge_from_table",
+    "check_table",
+    "make_public_dir",
+    "read_csv_columns",
+    "read_record",
+    "read_toml",
+    "result_dataset",
+    "road_from_table",
+    "run_options_from_tables",
+    "sensor_from_table",
+    "set_field",
+    "speed_from_table",
+    "typed",
+    "vehicle_from_table",
+    "wrap",
+    "write_csv",
+    "write_dataset",
+    "write_json",
+    "write_text",
+]

@@ -26,7 +26,7 @@ import inspect
 from pathlib import Path
 from typing import Any
 
-from ..model._bridge import DEFAULT_ELEMENTS
+from ..model import DEFAULT_ELEMENTS
 from ..model.presets import PAPER_BRIDGE, PAPER_SPEED
 from ..validation import InputError
 
@@ -134,7 +134,7 @@ def wrap(where: str, make):
 
 def bridge_from_table(b: dict, where: str = "[bridge]"):
     """A Bridge from a checked ``[bridge]`` table (the paper's bridge where a key is left out)."""
-    from ..model._bridge import Bridge
+    from ..model import Bridge
 
     b = dict(b)
     if "type" in b:
@@ -179,7 +179,7 @@ def vehicle_from_table(where: str, v, extra: tuple[str, ...] = ()):
     caller. Errors name ``where`` and the key."""
     import math
 
-    from ..model._vehicles import HalfCar, QuarterCar, SprungMass
+    from ..model import HalfCar, QuarterCar, SprungMass
 
     if not isinstance(v, dict):
         raise InputError(f"{where} must be a table.")
@@ -214,7 +214,7 @@ def vehicle_from_table(where: str, v, extra: tuple[str, ...] = ()):
 def _truck(where: str, v: dict):
     """A truck from a vehicle table: ``preset = "name"``, or its parts as arrays of tables
     (``bodies``, ``axles``, ``groups``, ``hinges``)."""
-    from ..model._trucks import Axle, AxleGroup, Body, Hinge, Truck
+    from ..model import Axle, AxleGroup, Body, Hinge, Truck
 
     allowed = {"type", "offset", "preset", "name", *TRUCK_PARTS}
     for key in v:
@@ -264,7 +264,7 @@ def read_csv_columns(path, names) -> tuple:
 def road_from_table(r: dict, base: Path = Path(".")) -> tuple[Any, list[Path]]:
     """A RoadProfile from a checked ``[road]`` table, and the files it read (a profile's
     samples, relative to ``base``)."""
-    from ..model._road import RoadProfile
+    from ..model import RoadProfile
 
     inputs: list[Path] = []
     iso_keys = {"class", "seed", "convention", "reading"} & set(r)
@@ -305,7 +305,7 @@ def road_from_table(r: dict, base: Path = Path(".")) -> tuple[Any, list[Path]]:
 def speed_from_table(m: dict):
     """The speed profile of a checked ``[motion]`` table: constant, or constant
     acceleration from ``speed`` at t = 0."""
-    from ..model._kinematics import ConstantAcceleration, ConstantSpeed
+    from ..model import ConstantAcceleration, ConstantSpeed
 
     v0, acc = m.get("speed", PAPER_SPEED), m.get("acceleration", 0.0)
     return wrap("[motion]", lambda: ConstantSpeed(v0) if acc == 0.0
@@ -315,7 +315,7 @@ def speed_from_table(m: dict):
 def run_options_from_tables(m: dict, s: dict) -> dict:
     """The run's keyword arguments from checked ``[motion]`` and ``[solver]`` tables,
     validated now (as a RunOptions) so that a bad one is refused before any work."""
-    from ..model._run import RunOptions
+    from ..model import RunOptions
 
     options = {"start": m.get("start", "on-bridge"),
                "approach_length": m.get("approach_length", 0.0),
@@ -330,7 +330,7 @@ def sensor_from_table(s: dict, dt: float, where: str = "[sensor]"):
     None where it changes nothing (no noise, no resampling). ``sampling_rate`` 0 or left out
     is the run's own rate 1/dt (a rate above it is the run's: nothing to resample);
     ``cutoff`` and ``filter_order`` as [Sensor][driveby.Sensor] takes them."""
-    from ..model._sensor import Sensor
+    from ..model import Sensor
 
     rate, noise = s.get("sampling_rate", 0.0), s.get("noise_rms", 0.0)
     if rate < 0:

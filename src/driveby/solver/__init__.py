@@ -14,16 +14,38 @@
   control (``_threads.py``).
 """
 
-from ..model._run import RunOptions, Start
+from ..model import RunOptions, Start
 from ._batch import KEEPABLE, simulate_batch
 from ._passes import PassesResult, pass_step, simulate_passes
 from ._response import BatchResult, Crossing, SimulationResult, VehicleResponse
 from ._simulate import run, simulate
 from ._sources import SourceSeparation, separate_sources
-from ._system import StepMatrices, VBISystem, assemble
+from ._system import MODAL_LIMIT, StepMatrices, VBISystem, assemble, check_memory
+from ._threads import single_threaded_blas
 from ._time_step import TimeStepRule, time_step_rule
 
-__all__ = ["KEEPABLE", "BatchResult", "Crossing", "PassesResult", "RunOptions",
-           "SimulationResult", "SourceSeparation", "Start", "StepMatrices", "TimeStepRule",
-           "VBISystem", "VehicleResponse", "assemble", "pass_step", "run", "separate_sources",
-           "simulate", "simulate_batch", "simulate_passes", "time_step_rule"]
+__all__ = [
+    "KEEPABLE",
+    "MODAL_LIMIT",
+    "BatchResult",
+    "Crossing",
+    "PassesResult",
+    "RunOptions",
+    "SimulationResult",
+    "SourceSeparation",
+    "Start",
+    "StepMatrices",
+    "TimeStepRule",
+    "VBISystem",
+    "VehicleResponse",
+    "assemble",
+    "check_memory",
+    "pass_step",
+    "run",
+    "separate_sources",
+    "simulate",
+    "simulate_batch",
+    "simulate_passes",
+    "single_threaded_blas",
+    "time_step_rule",
+]

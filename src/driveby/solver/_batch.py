@@ -23,12 +23,17 @@ from typing import Any
 
 import numpy as np
 
-from ..model._bridge import Bridge
-from ..model._kinematics import SpeedProfile
-from ..model._newmark import AVERAGE_ACCELERATION, Newmark
-from ..model._road import RoadProfile
-from ..model._traffic import TrafficVehicle
-from ..model._vehicles import GRAVITY, Vehicle, convoy
+from ..model import (
+    AVERAGE_ACCELERATION,
+    GRAVITY,
+    Bridge,
+    Newmark,
+    RoadProfile,
+    SpeedProfile,
+    TrafficVehicle,
+    Vehicle,
+    convoy,
+)
 from ..validation import InputError, positive_int
 from ._response import BatchResult
 from ._system import (

@@ -17,11 +17,17 @@ from typing import Any
 
 import numpy as np
 
-from ..model._bridge import Bridge
-from ..model._newmark import AVERAGE_ACCELERATION, Newmark
-from ..model._road import RoadProfile
-from ..model._run import RunOptions, Start
-from ..model._vehicles import GRAVITY, Vehicle, convoy
+from ..model import (
+    AVERAGE_ACCELERATION,
+    GRAVITY,
+    Bridge,
+    Newmark,
+    RoadProfile,
+    RunOptions,
+    Start,
+    Vehicle,
+    convoy,
+)
 from ..validation import InputError, positive, positive_int
 from ._system import (
     DEFAULT_MEMORY_LIMIT,

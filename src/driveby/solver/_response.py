@@ -25,11 +25,16 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis._spectra import Spectrum, amplitude_spectrum
-from ..model._bridge import ON_BRIDGE_TOLERANCE, Bridge, vehicle_on_bridge
-from ..model._kinematics import SpeedProfile
-from ..model._road import RoadProfile
-from ..model._vehicles import GRAVITY, Vehicle
+from ..analysis import Spectrum, amplitude_spectrum
+from ..model import (
+    GRAVITY,
+    ON_BRIDGE_TOLERANCE,
+    Bridge,
+    RoadProfile,
+    SpeedProfile,
+    Vehicle,
+    vehicle_on_bridge,
+)
 from ..validation import InputError
 from ._time_step import TimeStepRule
 
@@ -304,7 +309,7 @@ class SimulationResult(Crossing):
             return np.zeros((np.size(x), self.time.size)).squeeze()
         if history is None:
             raise InputError(f"`{name}` needs the bridge history: simulate(..., store_bridge=True).")
-        from ..analysis._internal_forces import deflection_at
+        from ..analysis import deflection_at
 
         return deflection_at(self.bridge, x, history)
 
@@ -330,14 +335,14 @@ class SimulationResult(Crossing):
     def bending_moment(self, x: float) -> np.ndarray:
         """(nt,) bending moment (N m, sagging positive) at the section x (m), by equilibrium
         with the elements' consistent loads (see [driveby.analysis._internal_forces][])."""
-        from ..analysis._internal_forces import section_forces
+        from ..analysis import section_forces
 
         u, ud, udd = self._histories("bending_moment")
         return section_forces(self.bridge, x, u, ud, udd, self.contact_x, self.contact_force)[0]
 
     def shear_force(self, x: float) -> np.ndarray:
         """(nt,) shear force V = dM/dx (N) at the section x (m)."""
-        from ..analysis._internal_forces import section_forces
+        from ..analysis import section_forces
 
         u, ud, udd = self._histories("shear_force")
         return section_forces(self.bridge, x, u, ud, udd, self.contact_x, self.contact_force)[1]
@@ -346,7 +351,7 @@ class SimulationResult(Crossing):
     def support_reactions(self) -> np.ndarray:
         """(n_supports, nt) force of each support on the bridge (N, upward positive),
         supports in the order of ``bridge.support_positions``."""
-        from ..analysis._internal_forces import support_reactions
+        from ..analysis import support_reactions
 
         u, ud, udd = self._histories("support_reactions")
         return support_reactions(self.bridge, u, ud, udd, self.contact_x, self.contact_force)
@@ -365,7 +370,7 @@ class SimulationResult(Crossing):
         Amplification
             See [driveby.analysis.dynamic_amplification][].
         """
-        from ..analysis._internal_forces import dynamic_amplification
+        from ..analysis import dynamic_amplification
 
         self._histories("dynamic_amplification")
         return dynamic_amplification(self, x)
@@ -396,14 +401,14 @@ class SimulationResult(Crossing):
     def to_dataset(self):
         """An `xarray.Dataset` with every history, units in the attributes
         (`driveby.io` writes it)."""
-        from ..io._netcdf import result_dataset
+        from ..io import result_dataset
 
         return result_dataset(self)
 
     def to_netcdf(self, path) -> None:
         """Write [to_dataset][driveby.SimulationResult.to_dataset] to a NetCDF file
         (atomically: temporary file, rename)."""
-        from ..io._netcdf import write_dataset
+        from ..io import write_dataset
 
         write_dataset(self.to_dataset(), path)
 

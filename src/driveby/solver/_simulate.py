@@ -17,11 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..model._kinematics import SpeedProfile
-from ..model._newmark import AVERAGE_ACCELERATION, Newmark
-from ..model._road import RoadProfile
-from ..model._traffic import TrafficVehicle
-from ..model._vehicles import GRAVITY, Vehicle
+from ..model import AVERAGE_ACCELERATION, GRAVITY, Newmark, RoadProfile, SpeedProfile, TrafficVehicle, Vehicle
 from ..validation import InputError
 from ._response import BridgeDofs, SimulationResult, VehicleResponse
 from ._system import (

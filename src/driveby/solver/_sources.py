@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..analysis._spectra import Spectrum
-from ..model._road import RoadProfile
+from ..analysis import Spectrum
+from ..model import RoadProfile
 from ._response import SimulationResult
 from ._simulate import simulate
 

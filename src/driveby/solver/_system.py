@@ -37,12 +37,21 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model._bridge import Bridge
-from ..model._kinematics import SpeedProfile, as_speed_profile
-from ..model._road import RoadProfile, derivatives_of_many
-from ..model._run import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start
-from ..model._traffic import TrafficVehicle, as_traffic
-from ..model._vehicles import Vehicle, convoy
+from ..model import (
+    DEFAULT_MEMORY_LIMIT,
+    DEFAULT_TIME_LIMIT,
+    Bridge,
+    RoadProfile,
+    RunOptions,
+    SpeedProfile,
+    Start,
+    TrafficVehicle,
+    Vehicle,
+    as_speed_profile,
+    as_traffic,
+    convoy,
+    derivatives_of_many,
+)
 from ..validation import (
     InputError,
     TimeStepWarning,

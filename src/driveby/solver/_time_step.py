@@ -13,10 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model._bridge import Bridge
-from ..model._newmark import max_omega_dt
-from ..model._road import RoadProfile
-from ..model._vehicles import Vehicle
+from ..model import Bridge, RoadProfile, Vehicle, max_omega_dt
 
 __all__ = ["PERIOD_ERROR_TOLERANCE", "STEPS_PER_PERIOD", "TimeStepRule", "time_step_rule"]
 

@@ -26,7 +26,7 @@ SCHEDULER_TIMEOUT = 10
 
 
 def _road(point: dict, road_class: str, seed: int):
-    from ...model._road import RoadProfile
+    from ...model import RoadProfile
 
     return RoadProfile.iso8608(road_class, seed=seed, convention=point["convention"],
                                reading=point["reading"])
@@ -34,7 +34,7 @@ def _road(point: dict, road_class: str, seed: int):
 
 def _speed(point: dict):
     """The point's speed (m/s), or a constant acceleration from it."""
-    from ...model._kinematics import ConstantAcceleration
+    from ...model import ConstantAcceleration
 
     if point.get("acceleration", 0.0):
         return ConstantAcceleration(point["speed"], point["acceleration"])
@@ -100,7 +100,7 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
     """
     import numba
 
-    from ...model._road import ISO_GEOMETRIC_MEAN, PAPER_GD0, RoadProfile
+    from ...model import ISO_GEOMETRIC_MEAN, PAPER_GD0, RoadProfile
     from ...solver import simulate_batch
 
     groups: dict[tuple, list[dict]] = {}
@@ -160,7 +160,7 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
 
 @functools.lru_cache(maxsize=64)
 def _coupled_cached(bridge, vehicles: tuple, offsets: tuple, n: int) -> tuple:
-    from ...analysis._coupled import coupled_crossing
+    from ...analysis import coupled_crossing
 
     along = coupled_crossing(bridge, list(vehicles), list(offsets), n)
     return tuple(along.mean), tuple(along.low), tuple(along.high)
@@ -194,8 +194,7 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
     point's sensor filter and sampling already (its noise not yet added); ``trio``: three
     connected vehicles' (for the ``"residuals"`` record; their noise drawn after the
     others')."""
-    from ...analysis._methods import Measurement, methods
-    from ...analysis._pair import spacing_factor
+    from ...analysis import Measurement, methods, spacing_factor
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
@@ -250,13 +249,12 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
     records on one time base at one speed stacked into one ``identify_batch`` call; returns
     the finished rows. A batch that cannot be identified (an ``InputError``) is identified
     record by record, so each row carries its own reason."""
-    from ...analysis._identification import identify, identify_batch, records_per_stack
-    from ...analysis._methods import accepted, methods, outcome
+    from ...analysis import accepted, identify, identify_batch, methods, outcome, records_per_stack
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
     f_v = float(car.frequencies()[0])
-    from ...analysis._detection import FALSE_ALARM
+    from ...analysis import FALSE_ALARM
 
     fp = float(spec.run.get("false_alarm", FALSE_ALARM))
     stacks: dict[tuple, list[tuple[int, str]]] = {}
@@ -324,7 +322,7 @@ def _identify_rows(spec: SweepSpec, bridge, car, measured: list[_Measured]) -> l
 
 def _estimator_records(spec: SweepSpec) -> set[str]:
     """The records the sweep's estimators use."""
-    from ...analysis._estimators import estimators
+    from ...analysis import estimators
 
     wanted = spec.run.get("estimators", [])
     return {e.record for e in estimators() if e.name in wanted}
@@ -334,7 +332,7 @@ def _sensors(crossing, length: float):
     """The pair's two contact-point records at one instant, each at its own x: (time,
     (2, nt) acceleration, (2, nt) positions) while either is on the bridge, or the reason
     there is none."""
-    from ...analysis._contact_point import contact_point_acceleration
+    from ...analysis import contact_point_acceleration
 
     (tr, ar, xr), (tf, af, xf) = crossing.pair
     if tr.size != tf.size or not np.array_equal(tr, tf):
@@ -351,8 +349,7 @@ def _sensors(crossing, length: float):
 def _residuals(records, vehicle, length: float):
     """Three connected vehicles' contact-point residuals at one instant (time, (2, nt)
     acceleration, (2, nt) positions; `residual_sensors`), or the reason there are none."""
-    from ...analysis._contact_point import contact_point_acceleration
-    from ...analysis._pair import residual_sensors
+    from ...analysis import contact_point_acceleration, residual_sensors
 
     t = records[0][0]
     if any(r[0].size != t.size or not np.array_equal(r[0], t) for r in records):
@@ -369,7 +366,7 @@ def _estimate(spec: SweepSpec, bridge, car, m: _Measured, row: dict) -> None:
     """The columns of the estimators the sweep runs (``[run] estimators``), each on its
     method's record; a record that is missing or an estimate that cannot be made leaves
     NaN and the reason in ``{name}_status``."""
-    from ...analysis._estimators import EstimateInput, estimators
+    from ...analysis import EstimateInput, estimators
 
     wanted = spec.run.get("estimators", [])
     n = spec.n_modes

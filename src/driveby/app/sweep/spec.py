@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from ...analysis._detection import FALSE_ALARM
-from ...io._schema import (
+from ...analysis import FALSE_ALARM
+from ...io import (
     SCHEMA,
     TRUCK_PARTS,
     VEHICLE_SCHEMA,
@@ -20,7 +20,7 @@ from ...io._schema import (
     set_field,
     vehicle_from_table,
 )
-from ...model._bridge import DEFAULT_ELEMENTS
+from ...model import DEFAULT_ELEMENTS
 from ...model.presets import CASE1_VEHICLE, PAPER_BRIDGE, PAPER_SPEED
 from ...validation import InputError
 
@@ -155,7 +155,7 @@ def _check_section(name: str, table: Any, allowed: set[str]) -> dict:
 
 def load_spec(path) -> SweepSpec:
     """Read and validate a sweep file (errors name the key and what is expected)."""
-    from ...io._files import read_toml
+    from ...io import read_toml
 
     p = Path(path)
     data = read_toml(p, "sweep file")
@@ -279,8 +279,8 @@ def _check_sensors(spec: SweepSpec) -> None:
 
 def check_values(spec: SweepSpec) -> None:
     """Every value of every point, checked before any work starts (errors name the key)."""
-    from ...analysis._estimators import estimators
-    from ...model._road import ISO_CLASSES
+    from ...analysis import estimators
+    from ...model import ISO_CLASSES
     from ...validation import choice, non_negative, positive, positive_int, real
 
     def at(where: str, check) -> Any:
@@ -387,8 +387,8 @@ def _check_dt(spec: SweepSpec, bridge, dt: float) -> None:
     """A sweep's fixed ``dt`` may not be coarser than the accuracy rule's step for any of
     its vehicles at its highest speed on its roughest road (a single run warns; a sweep,
     whose runs are not watched, refuses)."""
-    from ...model._road import RoadProfile
-    from ...solver._time_step import time_step_rule
+    from ...model import RoadProfile
+    from ...solver import time_step_rule
 
     v_max = max(spec.grid.get("speed", [spec.defaults["speed"]]))
     v_max += max(0.0, *spec.grid.get("acceleration", [0.0])) * 10.0  # a few s of speeding up

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 
-from ...analysis._statistics import wilson_interval
+from ...analysis import wilson_interval
 
 __all__ = ["error_table", "identification_table", "wilson_interval"]
 
 
 def _method(name: str):
-    from ...analysis._methods import methods
+    from ...analysis import methods
 
     for m in methods():
         if m.name == name:

@@ -47,7 +47,7 @@ def mark_sweep(out_dir, spec) -> str:
     """Make ``out_dir`` (existing) this sweep's: its manifest (if it has none) and
     ``sweep.json`` (written atomically and listed, when missing or different); returns the
     sweep's id."""
-    from ...io._files import write_text
+    from ...io import write_text
     from ..outputs import read_manifest, record_files, write_manifest
     from .spec import spec_json
 
@@ -184,7 +184,7 @@ def write_part(out_dir: Path, rows: list[dict], index: int, *, sweep: str = "") 
     import pandas as pd
     import xarray as xr
 
-    from ...io._files import atomic_path
+    from ...io import atomic_path
     from ..outputs import forget_files, read_manifest, record_files, write_manifest
 
     out = Path(out_dir)
