@@ -176,6 +176,34 @@ def test_detect_names_what_it_cannot_do():
         detect(r, r, false_alarm=0.7)
 
 
+def test_campaign_api_misuse_is_named():
+    # each a bare TypeError, ValueError or MemoryError before
+    from driveby.campaign import Campaign, detection_curve
+
+    bridge = db.presets.paper_bridge()
+    good = _noisy(bridge, 3)
+    for kw, match in [({"bridge": "x"}, "`bridge` must be a driveby.Bridge"),
+                      ({"options": {"speed": 3}}, "`options` must be a dict of simulate"),
+                      ({"vehicle": 3}, "`vehicle` must be a driveby vehicle"),
+                      ({"n_passes": 10**9}, "more than 10000 passes")]:
+        with pytest.raises(db.InputError, match=match):
+            replace(good, **kw)
+    with pytest.raises(db.InputError, match="`season` must be a Distribution"):
+        Temperature(-0.003, 15.0)
+    r = run_campaign(good, seed=1)
+    with pytest.raises(db.InputError, match="`baseline` must be a CampaignResult"):
+        detect("x", r)
+    with pytest.raises(db.InputError, match="`seed` must be >= 0"):
+        detection_curve(good, lambda s: bridge, [0.1], [3], 2, seed=-1)
+    with pytest.raises(db.InputError, match=r"`damage\(0.1\)` must return the damaged"):
+        detection_curve(good, lambda s: 0.5, [0.1], [3], 2)
+    with pytest.raises(db.InputError, match=r"`campaign` must be a driveby\.campaign\.Campaign"):
+        detection_curve("x", lambda s: bridge, [0.1], [3], 2)
+    with pytest.raises(db.InputError, match="non-empty list of pass counts"):
+        detection_curve(good, lambda s: bridge, [0.1], [], 2)
+    assert Campaign is type(good)
+
+
 @pytest.mark.parametrize("value", [1e-300, 1e-239, 0.0, 0.5, float("nan"), True, "0.05"])
 def test_a_false_alarm_rate_that_cannot_be_honoured_is_refused(value):
     # below MIN_FALSE_ALARM (1e-12) Student's t quantile is +inf for some degrees of freedom
@@ -438,6 +466,22 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("[damage]", '[grid]\nvehicles = [{type = "sprung_mass", mass = 1.0e3, stiffness = 1.7e5},'
                   ' {type = "sprung_mass", mass = 1000.0, stiffness = 170e3}]\n[damage]'),
      "listed twice"),
+    # sizes and seeds refused before any run (each a traceback or a 3-8 GB allocation before)
+    (("passes = [4]", "passes = [4]\nseed = -1"), "`seed` must be >= 0"),
+    (("repeats = 12", "repeats = 9223372036854775807"), "more than 1000000"),
+    (("repeats = 12", "repeats = 1000000000"), "more than 1000000"),
+    (("passes = [4]", "passes = [9223372036854775807]"), "more than 10000 passes"),
+    (("passes = [4]", "passes = [4]\nbaseline_passes = 1000000000"), "more than 10000 passes"),
+    (("passes = [4]", "passes = []"), "passes must be pass counts >= 1"),
+    (("passes = [4]", "passes = 4"), "passes must be a list"),
+    (("passes = [4]", "passes = [1]"), "needs >= 2 passes for its scatter"),
+    (("passes = [4]", "passes = [4]\nbaseline_passes = 1"), "needs >= 2 passes"),
+    (("passes = [4]", "passes = [4]\nshape_repeats = 3"), "shape_repeats: has no effect"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true\nspacing = 5.0\n"
+                          "shape_repeats = 1000000000"), "shape_repeats must be an integer in"),
+    (("[damage]", "[wander]\nsd = 1e300\n[damage]"), r"\[wander\].*wheel paths lie within"),
+    (("[damage]", "[wander]\nsd = 1000.0\n[damage]"), "wheel paths lie within 2 m"),
+    (("[damage]", "[wander]\nsd = 0.2\nstep = 1e-9\n[damage]"), "lines across the lane"),
     (("passes = [4]", "passes = [4]\nfalse_alarm = 1e-300"),
      r"\[campaign\] false_alarm must lie in \[1e-12, 0.5\)"),
     (("passes = [4]", "passes = [4]\ntarget = 1.0"), r"\[campaign\] target must lie in"),

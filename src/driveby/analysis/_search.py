@@ -86,6 +86,18 @@ def shift(mode: int, speed: float | None, bridge_length: float | None) -> float:
     return mode * speed / (2 * bridge_length) if (speed and bridge_length) else 0.0
 
 
+def _sidebands_in_band(exp: np.ndarray, v: float, ell: float, res: float, fs: float,
+                       duration: float) -> None:
+    """Refuse a speed whose shifted lines f -+ n v / (2 L) of a mode leave the record."""
+    for k, fk in enumerate(exp):
+        sh = shift(k + 1, v, ell)
+        if fk - sh - 2 * res < 0 or fk + sh + 2 * res > fs / 2:
+            raise InputError(f"`speed` {v:g} m/s shifts mode {k + 1}'s lines by n v / (2 L) = "
+                             f"+-{sh:.3g} Hz about {fk:g} Hz, outside the record's 0-{fs / 2:g} "
+                             f"Hz (a crossing of {ell:g} m takes {ell / v:.3g} s; the record "
+                             f"lasts {duration:.3g} s): is the speed right?")
+
+
 def settings(t: np.ndarray, speed, bridge_length, expected, vehicle_frequency, false_alarm,
              band, search_width, driving_harmonics) -> Settings:
     """Validate an identification's parameters for the uniform time base ``t``."""
@@ -117,6 +129,8 @@ def settings(t: np.ndarray, speed, bridge_length, expected, vehicle_frequency, f
     if exp.size and exp.min() < 2 * res:
         raise InputError(f"the record ({duration:.3g} s) is too short for {exp.min():.3g} Hz: "
                          f"needs >= {2 / exp.min():.3g} s.")
+    if v and ell:
+        _sidebands_in_band(exp, v, ell, res, fs, duration)
     p_fa = float(false_alarm)
     if not 0.0 < p_fa < 1.0:
         raise InputError(f"`false_alarm` must be in (0, 1), got {false_alarm!r}.")

@@ -203,6 +203,7 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         Temperature,
         Traffic,
         Wander,
+        curve_arguments,
         false_alarm_rate,
         target_probability,
     )
@@ -239,7 +240,8 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
     for key in ("passes", "speed_mean"):
         if key not in c:
             raise InputError(f"[campaign] {key}: missing.")
-    passes = tuple(typed("[campaign] passes entry", n, int) for n in c["passes"])
+    passes = tuple(typed("[campaign] passes entry", n, int)
+                   for n in typed("[campaign] passes", c["passes"], list))
     if not passes or min(passes) < 1:
         raise InputError(f"[campaign] passes must be pass counts >= 1, got {list(passes)}.")
     speed = wrap("[campaign] speed", lambda: Distribution.normal(
@@ -290,20 +292,26 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         wander=wander, bridge_modes=c.get("bridge_modes", "sensor")))
     fa = false_alarm_rate(c.get("false_alarm", 0.05), "[campaign] false_alarm")
     target = target_probability(c.get("target", 0.9), "[campaign] target")
-    repeats = c.get("repeats", 50)
-    if repeats < 1:
-        raise InputError(f"[campaign] repeats must be >= 1, got {repeats!r}.")
+    repeats = typed("[campaign] repeats", c.get("repeats", 50), int)
+    seed = typed("[campaign] seed", c.get("seed", 1), int)
+    # the curve's pass counts, repeats, baseline, seed and size: refused before any run
+    wrap("[campaign]", lambda: curve_arguments(passes, repeats, c.get("baseline_passes"),
+                                               len(severities), seed))
     shape_repeats = 0
+    if "shape_repeats" in c and not c.get("shapes", False):
+        raise InputError("[campaign] shape_repeats: has no effect without shapes = true.")
     if c.get("shapes", False):
-        shape_repeats = c.get("shape_repeats", min(repeats, 10))
-        if shape_repeats < 1:
-            raise InputError(f"[campaign] shape_repeats must be >= 1, got {shape_repeats!r}.")
+        shape_repeats = typed("[campaign] shape_repeats", c.get("shape_repeats",
+                                                               min(repeats, 10)), int)
+        if not 1 <= shape_repeats <= repeats:
+            raise InputError(f"[campaign] shape_repeats must be an integer in [1, repeats = "
+                             f"{repeats}], got {shape_repeats!r}.")
         if c.get("spacing", 0.0) <= vehicle.length:
             raise InputError(f"[campaign] spacing must exceed the vehicle's length "
                              f"{vehicle.length:g} m for shapes (three connected vehicles), got "
                              f"{c.get('spacing', 0.0)!r}.")
     return CampaignFile(campaign, d["location"], d["length"], severities, passes, repeats, fa,
-                        target, c.get("seed", 1), c.get("baseline_passes"),
+                        target, seed, c.get("baseline_passes"),
                         (p, *inputs), shape_repeats=shape_repeats)
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..validation import InputError, positive_int
 from ._run import CampaignResult
+from ._spec import MAX_PASSES
 
 __all__ = ["MIN_FALSE_ALARM", "MIN_TRIALS", "Detection", "DetectionCurve", "DetectionRate", "detect",
            "detection_curve", "detection_rate", "detector_arguments",
@@ -91,6 +92,10 @@ def detect(baseline: CampaignResult, test: CampaignResult, *, mode: int = 1,
     """
     from scipy.stats import t as student
 
+    for name, given in (("baseline", baseline), ("test", test)):
+        if not isinstance(given, CampaignResult):
+            raise InputError(f"`{name}` must be a CampaignResult (run_campaign), got "
+                             f"{type(given).__name__} {given!r:.60}.")
     p, m = detector_arguments(false_alarm, mode, min(baseline.frequencies.shape[1],
                                                      test.frequencies.shape[1]), "identified")
     okb, okt = np.isfinite(baseline.frequencies[:, m]), np.isfinite(test.frequencies[:, m])
@@ -309,6 +314,41 @@ class DetectionCurve:
         return "> tried"
 
 
+#: Passes a detection curve may make in all (every pass count's repeats of a baseline,
+#: a healthy test and a test per severity): at ~4 ms a pass identified (docs/campaigns.md)
+#: a million is about an hour on 2 cores.
+MAX_CURVE_PASSES = 1_000_000
+
+
+def curve_arguments(passes, repeats, baseline_passes, n_severities: int,
+                    seed) -> tuple[list[int], int, int | None]:
+    """A detection curve's pass counts, repeats and baseline passes checked, with its seed
+    and its size (`MAX_CURVE_PASSES`) before any campaign runs; returns the pass counts,
+    the repeats and the baseline's passes (None: as each test's)."""
+    from ..validation import as_generator
+
+    if isinstance(passes, str | bytes) or not hasattr(passes, "__len__") or len(passes) == 0:
+        raise InputError(f"`passes` must be a non-empty list of pass counts, got {passes!r}.")
+    counts = [positive_int("passes", n) for n in passes]
+    reps = positive_int("repeats", repeats)
+    nb = None if baseline_passes is None else positive_int("baseline_passes", baseline_passes)
+    if min([nb] if nb is not None else counts) < 2:
+        raise InputError("a baseline campaign needs >= 2 passes for its scatter: give "
+                         f"`baseline_passes` >= 2 (got passes {counts}, baseline_passes "
+                         f"{baseline_passes!r}).")
+    for n in [*counts, *([nb] if nb is not None else [])]:
+        if n > MAX_PASSES:
+            raise InputError(f"a pass count {n} is more than {MAX_PASSES} passes in one "
+                             "campaign.")
+    total = reps * sum((nb if nb is not None else n) + n * (1 + n_severities) for n in counts)
+    if total > MAX_CURVE_PASSES:
+        raise InputError(f"this detection curve makes {total} passes (repeats x the pass "
+                         f"counts' baselines and tests), more than {MAX_CURVE_PASSES} (about "
+                         "an hour here): fewer repeats or pass counts.")
+    as_generator(seed)  # an int >= 0
+    return counts, reps, nb
+
+
 def detection_curve(campaign, damage: Callable[[float], object], severities: Sequence[float],
                     passes: Sequence[int], repeats: int, *, mode: int = 1,
                     false_alarm: float = 0.05, target: float = 0.9, seed: int = 0,
@@ -352,16 +392,24 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
     """
     from dataclasses import replace
 
+    from ..model import Bridge
     from ._run import run_campaigns
+    from ._spec import Campaign
 
+    if not isinstance(campaign, Campaign):
+        raise InputError(f"`campaign` must be a driveby.campaign.Campaign, got "
+                         f"{type(campaign).__name__} {campaign!r:.60}.")
     false_alarm_rate(false_alarm)  # every check before any campaign runs
     target = target_probability(target)
     sev = np.asarray(severities, dtype=float)
     if sev.ndim != 1 or sev.size == 0 or np.any(np.diff(sev) <= 0):
         raise InputError(f"`severities` must increase, got {list(severities)}.")
-    counts = [positive_int("passes", n) for n in passes]
-    reps = positive_int("repeats", repeats)
+    counts, reps, nb_fixed = curve_arguments(passes, repeats, baseline_passes, sev.size, seed)
     hurt = [damage(float(s)) for s in sev]
+    for s, b in zip(sev, hurt, strict=True):
+        if not isinstance(b, Bridge):
+            raise InputError(f"`damage({s:g})` must return the damaged driveby.Bridge, got "
+                             f"{type(b).__name__} {b!r:.60}.")
     cache: dict = {}
     rate = DetectionRate.counted
 
@@ -369,7 +417,7 @@ def detection_curve(campaign, damage: Callable[[float], object], severities: Seq
     stats = np.full((len(counts), sev.size + 1, reps), np.nan)
     limits = np.full_like(stats, np.nan)
     for k, n in enumerate(counts):
-        nb = n if baseline_passes is None else positive_int("baseline_passes", baseline_passes)
+        nb = n if nb_fixed is None else nb_fixed
         tests = [replace(campaign, n_passes=n)] + [replace(campaign, bridge=b, n_passes=n)
                                                    for b in hurt]
         base = replace(campaign, n_passes=nb)

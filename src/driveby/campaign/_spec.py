@@ -101,6 +101,9 @@ class Temperature:
     def __post_init__(self) -> None:
         real("temperature coefficient", self.coefficient)
         real("temperature reference", self.reference)
+        if not isinstance(self.season, Distribution):
+            raise InputError(f"`season` must be a Distribution of temperatures (deg C), got "
+                             f"{type(self.season).__name__} {self.season!r}.")
 
     def factor(self, temperature) -> np.ndarray:
         """E(T) / E_ref; refused where it is not positive."""
@@ -157,6 +160,12 @@ class Fleet:
         return rng.choice(len(self.vehicles), size=n, p=p)
 
 
+#: How far a wheel path may lie from the road's line (m): half a 3.5 m lane and more.
+MAX_WANDER = 2.0
+#: Most lateral lines a wander may make (each line is a road profile of its own).
+MAX_WANDER_LINES = 1000
+
+
 @dataclass(frozen=True, eq=False)
 class Wander:
     """Each pass's wheel path across the lane: its lateral offset from the campaign road's
@@ -188,8 +197,20 @@ class Wander:
                              f"{type(self.offset).__name__}.")
         positive("wander step", self.step)
         positive("wander waviness", self.waviness)
-        if not isinstance(self.seed, int | np.integer) or self.seed < 0:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) \
+                or self.seed < 0:
             raise InputError(f"wander `seed` must be an integer >= 0, got {self.seed!r}.")
+        d = self.offset
+        lo, hi = (d.a, d.b) if d.kind == "uniform" else (d.a - 4 * d.b, d.a + 4 * d.b)
+        if not (np.isfinite(lo) and np.isfinite(hi)) or max(abs(lo), abs(hi)) > MAX_WANDER:
+            raise InputError(f"wander `offset` reaches {max(abs(lo), abs(hi)):.3g} m from the "
+                             f"road's line (4 standard deviations); wheel paths lie within "
+                             f"{MAX_WANDER:g} m of it (a 3.5 m lane).")
+        lines = (hi - lo) / self.step + 1
+        if lines > MAX_WANDER_LINES:
+            raise InputError(f"wander step {self.step:g} m makes {lines:.3g} lines across "
+                             f"the lane, more than {MAX_WANDER_LINES} (each its own road "
+                             "profile): a coarser step.")
 
     @property
     def grid(self) -> np.ndarray:
@@ -310,6 +331,16 @@ class Traffic:
         return tuple(out)
 
 
+#: Passes one campaign may make: each is a record held (its samples) and identified, and
+#: 1e4 passes of the paper's 15 s crossing at 200 Hz hold ~0.25 GB of records.
+MAX_PASSES = 10_000
+#: The `simulate` keywords a campaign's ``options`` may set (the rest are its own: the
+#: speed is drawn, the road, vehicles and traffic are fields).
+CAMPAIGN_OPTIONS = frozenset({"start", "approach_length", "exit_length", "dt",
+                              "rigid_bridge", "gravity", "newmark", "n_modes", "memory_limit",
+                              "time_limit"})
+
+
 @dataclass(frozen=True)
 class Campaign:
     """Passes of one vehicle over one bridge and one road (the road does not change
@@ -375,7 +406,25 @@ class Campaign:
     bridge_modes: int | str = "sensor"
 
     def __post_init__(self) -> None:
-        positive_int("n_passes", self.n_passes)
+        from ..model import Bridge, RoadProfile, Vehicle
+
+        n = positive_int("n_passes", self.n_passes)
+        if n > MAX_PASSES:
+            raise InputError(f"`n_passes` {n} is more than {MAX_PASSES} passes in one campaign "
+                             "(each pass is a record held and identified).")
+        for name, kind in (("bridge", Bridge), ("road", RoadProfile)):
+            if not isinstance(getattr(self, name), kind):
+                raise InputError(f"`{name}` must be a driveby.{kind.__name__}, got "
+                                 f"{type(getattr(self, name)).__name__} "
+                                 f"{getattr(self, name)!r:.60}.")
+        if not isinstance(self.vehicle, Vehicle | Fleet):
+            raise InputError(f"`vehicle` must be a driveby vehicle or a Fleet, got "
+                             f"{type(self.vehicle).__name__} {self.vehicle!r:.60}.")
+        if not isinstance(self.options, dict) or not set(self.options) <= CAMPAIGN_OPTIONS:
+            given = sorted(self.options) if isinstance(self.options, dict) else self.options
+            raise InputError(f"`options` must be a dict of simulate keywords among "
+                             f"{sorted(CAMPAIGN_OPTIONS)} (speed, road, vehicles and traffic "
+                             f"are the campaign's own), got {given!r}.")
         if isinstance(self.bridge_modes, str):
             choice("bridge_modes", self.bridge_modes, ("sensor", "all"))
         else:

@@ -107,3 +107,6 @@ def read_toml(path, what: str) -> dict:
         raise InputError(f"{what} {str(p)!r} is not UTF-8 text (a binary file?).") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{what} {str(p)!r} is not valid TOML: {exc}.") from None
+    except RecursionError:  # arrays or tables nested hundreds deep
+        raise InputError(f"{what} {str(p)!r} nests arrays or tables too deeply to read (no "
+                         "driveby file nests more than a few levels).") from None

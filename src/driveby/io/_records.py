@@ -81,6 +81,9 @@ def read_record(path, column: str | None = None) -> Record:
         if bad.size:
             raise InputError(f"{str(p)!r}: {name} has NaN or inf at sample {bad[0]} "
                              f"({bad.size} samples): a gap in the record.")
+    if pos is not None and np.atleast_2d(pos).shape[0] != acc.shape[0]:
+        raise InputError(f"{str(p)!r}: position has {np.atleast_2d(pos).shape[0]} row(s) and "
+                         f"acceleration {acc.shape[0]}: one position row per vehicle.")
     return Record(t, acc.astype(float), None if pos is None else np.asarray(pos, dtype=float))
 
 
@@ -111,6 +114,10 @@ def _csv_columns(p: Path) -> dict[str, np.ndarray]:
     if not lines:
         raise InputError(f"{str(p)!r} is empty.")
     header = [h.strip() for h in lines[0].split(",")]
+    twice = sorted({h for i, h in enumerate(header) if h in header[:i]})
+    if twice:
+        raise InputError(f"{str(p)!r}: the header names the column {twice[0]!r} twice (which "
+                         "one is meant?); name each column once.")
     rows = []
     for k, line in enumerate(lines[1:], start=2):
         if not line.strip():
