@@ -357,7 +357,8 @@ def test_the_campaign_command_writes_its_curve_and_report(tmp_path, capsys):
     lines = text.splitlines()
     start = next(i for i, ln in enumerate(lines) if ln.startswith("# [traffic]"))
     opened = lines[:start] + [ln[2:] if ln.startswith("# ") else ln for ln in lines[start:]]
-    example.write_text("\n".join(opened) + "\n")
+    # (wander asks for a rough road: on the smooth one it would have no effect, refused)
+    example.write_text("\n".join(opened).replace('type = "smooth"', 'class = "A"') + "\n")
     spec = load_campaign(example).campaign
     assert spec.traffic.flow == 600.0 and spec.traffic.mass.b == 20000.0
     assert spec.wander.offset.b == 0.2 and spec.wander.step == 0.05
@@ -482,6 +483,18 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("[damage]", "[wander]\nsd = 1e300\n[damage]"), r"\[wander\].*wheel paths lie within"),
     (("[damage]", "[wander]\nsd = 1000.0\n[damage]"), "wheel paths lie within 2 m"),
     (("[damage]", "[wander]\nsd = 0.2\nstep = 1e-9\n[damage]"), "lines across the lane"),
+    # keys that would have no effect, or a meaningless value
+    (("noise_rms = 0.01", "noise_rms = 0.01\nseed = 3"), r"\[sensor\] seed: has no effect"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nspacing = nan"), "spacing must be a distance > 0"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nspacing = -3.0"), "spacing must be a distance"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nbridge_modes = 1000"),
+     "`bridge_modes` 1000: the bridge's mesh has"),
+    (("[damage]", "[wander]\nsd = 0.2\n[damage]"), "`wander` has no effect on a smooth road"),
+    (("stiffness = 170e3", "stiffness = 170e3\noffset = 500.0"),
+     r"offset: unknown key for sprung_mass"),
+    (("[[vehicles]]\ntype = \"sprung_mass\"\nmass = 1000.0\nstiffness = 170e3",
+      "[[vehicles]]\ntype = \"truck\"\npreset = \"vbi2d-2A3-A01\"\noffset = 500.0"),
+     "offset: unknown key for truck"),
     (("passes = [4]", "passes = [4]\nfalse_alarm = 1e-300"),
      r"\[campaign\] false_alarm must lie in \[1e-12, 0.5\)"),
     (("passes = [4]", "passes = [4]\ntarget = 1.0"), r"\[campaign\] target must lie in"),

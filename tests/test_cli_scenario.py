@@ -164,6 +164,14 @@ def _one_error_line(capsys):
          "vehicles][0]"),
         ("[road]\ntype = \"iso8608\"\nclass = \"Z\"\n", "road_class"),
         ("[motion\n", "not valid TOML"),
+        # a timed traffic vehicle's offset had no effect (500 m gave the same run), and a
+        # boolean direction was taken for 1
+        ("[[traffic]]\ntype = \"truck\"\npreset = \"vbi2d-2A3-A01\"\nentry_time = 1.0\n"
+         "speed = 10.0\noffset = 500.0\n", "offset: unknown key for truck"),
+        ("[[traffic]]\nmass = 1e4\nstiffness = 1e6\nentry_time = 1.0\nspeed = 10.0\n"
+         "offset = 500.0\n", "offset: unknown key for sprung_mass"),
+        ("[[traffic]]\nmass = 1e4\nstiffness = 1e6\nentry_time = 1.0\nspeed = 10.0\n"
+         "direction = true\n", "direction must be 1"),
     ],
 )
 def test_simulate_bad_scenarios(tmp_path, capsys, text, match):

@@ -14,6 +14,7 @@ against passes, the healthy and damaged statistics beside their threshold).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -91,7 +92,8 @@ severities = [0.02, 0.05, 0.1, 0.2]
 # frequency = 2.0        # Hz: their body frequency
 # opposite = 0.5         # the share going the other way
 
-# [wander]               # optional: each pass's wheel path across the lane
+# [wander]               # optional: each pass's wheel path across the lane (a rough
+#                        #   [road] only: every path of a smooth road is the same)
 # sd = 0.2               # m: offset ~ N(0, sd), on the isotropic surface beside the road
 # step = 0.05            # m: the lateral grid
 # seed = 0               # the surface beside the road's line
@@ -231,6 +233,9 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
                          "([campaign] speed_mean, speed_sd).")
     options = run_options_from_tables(motion, solver)
     s = table("sensor")
+    if "seed" in s:
+        raise InputError("[sensor] seed: has no effect in a campaign (each pass's noise is "
+                         "drawn from [campaign] seed).")
     if "sampling_rate" not in s:
         raise InputError("[sensor] sampling_rate: a campaign needs its instrument (the passes "
                          "differ by its noise).")
@@ -240,6 +245,10 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
     for key in ("passes", "speed_mean"):
         if key not in c:
             raise InputError(f"[campaign] {key}: missing.")
+    if "spacing" in c:  # the pair's and the shape detector's (a grid over method keeps it)
+        if not (math.isfinite(c["spacing"]) and c["spacing"] > 0):
+            raise InputError(f"[campaign] spacing must be a distance > 0 (m), got "
+                             f"{c['spacing']!r}.")
     passes = tuple(typed("[campaign] passes entry", n, int)
                    for n in typed("[campaign] passes", c["passes"], list))
     if not passes or min(passes) < 1:

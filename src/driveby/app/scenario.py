@@ -187,7 +187,10 @@ def _traffic(raw) -> tuple:
         vehicle = vehicle_from_table(where, t, extra=("entry_time", "speed", "direction"))
         entry = typed(f"{where} entry_time", t["entry_time"], float)
         speed = typed(f"{where} speed", t["speed"], float)
-        direction = typed(f"{where} direction", t.get("direction", 1), int)
+        direction = t.get("direction", 1)
+        if isinstance(direction, bool) or direction not in (1, -1):
+            raise InputError(f"{where} direction must be 1 (the instrumented vehicles' way) "
+                             f"or -1, got {direction!r}.")
         out.append(wrap(where, lambda v=vehicle, e=entry, s=speed, d=direction:
                         TrafficVehicle(v, e, s, d)))
     return tuple(out)

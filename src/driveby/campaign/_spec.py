@@ -412,11 +412,12 @@ class Campaign:
         if n > MAX_PASSES:
             raise InputError(f"`n_passes` {n} is more than {MAX_PASSES} passes in one campaign "
                              "(each pass is a record held and identified).")
-        for name, kind in (("bridge", Bridge), ("road", RoadProfile)):
-            if not isinstance(getattr(self, name), kind):
-                raise InputError(f"`{name}` must be a driveby.{kind.__name__}, got "
-                                 f"{type(getattr(self, name)).__name__} "
-                                 f"{getattr(self, name)!r:.60}.")
+        if not isinstance(self.bridge, Bridge):
+            raise InputError(f"`bridge` must be a driveby.Bridge, got "
+                             f"{type(self.bridge).__name__} {self.bridge!r:.60}.")
+        if self.road is not None and not isinstance(self.road, RoadProfile):
+            raise InputError(f"`road` must be a driveby.RoadProfile or None (smooth), got "
+                             f"{type(self.road).__name__} {self.road!r:.60}.")
         if not isinstance(self.vehicle, Vehicle | Fleet):
             raise InputError(f"`vehicle` must be a driveby vehicle or a Fleet, got "
                              f"{type(self.vehicle).__name__} {self.vehicle!r:.60}.")
@@ -428,7 +429,11 @@ class Campaign:
         if isinstance(self.bridge_modes, str):
             choice("bridge_modes", self.bridge_modes, ("sensor", "all"))
         else:
-            positive_int("bridge_modes", self.bridge_modes)
+            kept = positive_int("bridge_modes", self.bridge_modes)
+            have = int(self.bridge.flexural_dofs.size)
+            if kept > have:
+                raise InputError(f"`bridge_modes` {kept}: the bridge's mesh has {have} flexural "
+                                 f"modes; give at most {have}, or \"all\".")
         positive_int("n_modes", self.n_modes)
         if not isinstance(self.speed, Distribution):
             raise InputError(f"`speed` must be a Distribution, got {type(self.speed).__name__}.")
@@ -446,6 +451,9 @@ class Campaign:
         if self.wander is not None and not isinstance(self.wander, Wander):
             raise InputError(f"`wander` must be a Wander or None, got "
                              f"{type(self.wander).__name__}.")
+        if self.wander is not None and (self.road is None or self.road.is_smooth):
+            raise InputError("`wander` has no effect on a smooth road (every wheel path is "
+                             "the same smooth line): leave it out or give a rough road.")
         if self.traffic is not None and not isinstance(self.traffic, Traffic):
             raise InputError(f"`traffic` must be a Traffic or None, got "
                              f"{type(self.traffic).__name__}.")

@@ -216,7 +216,7 @@ def _truck(where: str, v: dict):
     (``bodies``, ``axles``, ``groups``, ``hinges``)."""
     from ..model import Axle, AxleGroup, Body, Hinge, Truck
 
-    allowed = {"type", "offset", "preset", "name", *TRUCK_PARTS}
+    allowed = {"type", "preset", "name", *TRUCK_PARTS}  # a convoy's offset is the caller's
     for key in v:
         if key not in allowed:
             raise InputError(f"{where} {key}: unknown key for truck; accepted: "
