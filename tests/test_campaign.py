@@ -483,6 +483,16 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("[damage]", "[wander]\nsd = 1e300\n[damage]"), r"\[wander\].*wheel paths lie within"),
     (("[damage]", "[wander]\nsd = 1000.0\n[damage]"), "wheel paths lie within 2 m"),
     (("[damage]", "[wander]\nsd = 0.2\nstep = 1e-9\n[damage]"), "lines across the lane"),
+    # values refused by the key they are, not by what they later break
+    (("speed_mean = 5.0", "speed_mean = 1e300"), r"`speed` reaches 1e\+300 m/s"),
+    (("sampling_rate = 200.0", "sampling_rate = 1.0"), "sensor's sampling_rate 1 Hz samples"),
+    (("[damage]", "[temperature]\ncoefficient = -0.003\nmean = 15.0\nreference = 1e6\n"
+                  "[damage]"), "stiffness factor reaches"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nmethod = \"pair\"\nspacing = 1e6"),
+     r"`spacing` 1e\+06 m: both vehicles of the pair start on the bridge"),
+    (("[damage]", "[traffic]\nflow = 100.0\nmass_min = -5.0\nmass_max = 2e3\n"
+                  "speed_mean = 10.0\n[damage]"), "traffic `mass` must be > 0 kg"),
+    (("[damage]", "[bridge]\ndamping_ratio = 1.0\n[damage]"), "a damping ratio must be < 1"),
     # keys that would have no effect, or a meaningless value
     (("noise_rms = 0.01", "noise_rms = 0.01\nseed = 3"), r"\[sensor\] seed: has no effect"),
     (("speed_mean = 5.0", "speed_mean = 5.0\nspacing = nan"), "spacing must be a distance > 0"),
@@ -660,3 +670,15 @@ def test_campaign_outputs_carry_trials_and_hide_too_few(tmp_path, capsys, monkey
     page = (tmp_path / "o" / "report.html").read_text()
     assert "too few identified passes (1 of 20 pairs)" in page
     assert "1.00 [0.84, 1.00] (20 of 20 pairs)" in page
+
+
+def test_workers_without_a_grid_are_refused(tmp_path, capsys):
+    # --workers 2 on a file of one point was silently ignored
+    from driveby.app import cli
+
+    f = tmp_path / "c.toml"
+    f.write_text(SMALL)
+    assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o"), "--workers", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--workers 2: has no effect without a [grid]" in err
+    assert not (tmp_path / "o").exists()

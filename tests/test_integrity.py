@@ -596,6 +596,22 @@ def test_a_full_disk_is_one_line_and_leaves_the_old_output(workdir, monkeypatch,
     assert _leftovers(workdir) == []
 
 
+def test_a_disk_full_before_the_first_manifest_leaves_no_temporary_directory(workdir,
+                                                                            monkeypatch,
+                                                                            capsys):
+    # the temporary directory's own manifest cannot be written (the disk is full): the
+    # directory, empty, is removed rather than left for every later run to skip
+    import errno
+
+    def full(directory, data):
+        raise OSError(errno.ENOSPC, "No space left on device", str(directory))
+
+    monkeypatch.setattr(outputs, "_write_manifest_data", full)
+    assert _simulate("--out", "o") == 2
+    assert "No space left on device" in _one_line(capsys)
+    assert _leftovers(workdir) == [] and not (workdir / "o").exists()
+
+
 def test_force_over_a_read_only_output_changes_nothing(workdir, monkeypatch, capsys):
     o = _driveby_output(workdir)
     before = {p.name: p.read_bytes() for p in o.iterdir()}

@@ -343,6 +343,9 @@ def _campaign(args) -> int:
     if args.scheduler is None and args.workers is not None and args.workers > cores:
         raise InputError(f"--workers {args.workers} is more than the {cores} cores here.")
     points = max(1, len(spec.points))
+    if args.workers is not None and args.workers > 1 and points == 1:
+        raise InputError(f"--workers {args.workers}: has no effect without a [grid] (one "
+                         "point runs in this process; a grid's points run one per worker).")
     workers = args.workers or min(points, cores)
     with contextlib.ExitStack() as stack:
         client = None

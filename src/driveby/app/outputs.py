@@ -642,8 +642,13 @@ def output_dir(out: str | os.PathLike, *, force: bool, command: str,
         _release(target)
     except BaseException:
         if tmp.exists():
-            _write_manifest_data(tmp, (read_manifest(tmp) or {}) | {"state": "building"})
-            remove_tree(tmp)
+            try:
+                _write_manifest_data(tmp, (read_manifest(tmp) or {}) | {"state": "building"})
+                remove_tree(tmp)
+            except OSError:  # a full disk: no manifest to prove it by; an empty one goes
+                _release(tmp)
+                with contextlib.suppress(OSError):
+                    os.rmdir(tmp)
         for p in reversed(created):  # parents made for this run, if still empty
             try:
                 p.rmdir()

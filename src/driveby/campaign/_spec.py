@@ -77,6 +77,14 @@ class Distribution:
         return rng.uniform(self.a, self.b, n)
 
 
+#: The stiffness factors E(T) / E_ref a temperature law may reach over its season: concrete
+#: loses ~0.2-0.4 % of E per deg C, 4-16 % over a 40 deg C year; a factor outside
+#: [0.5, 1.5] is a coefficient or reference in the wrong unit.
+MIN_TEMPERATURE_FACTOR, MAX_TEMPERATURE_FACTOR = 0.5, 1.5
+#: The fastest pass speed a campaign draws (m/s: 540 km/h, above any road vehicle).
+MAX_SPEED = 150.0
+
+
 @dataclass(frozen=True)
 class Temperature:
     """The bridge's stiffness against temperature: E(T) = E_ref (1 + coefficient (T - reference)),
@@ -104,6 +112,16 @@ class Temperature:
         if not isinstance(self.season, Distribution):
             raise InputError(f"`season` must be a Distribution of temperatures (deg C), got "
                              f"{type(self.season).__name__} {self.season!r}.")
+        d = self.season  # the season's ends: a normal's 4 sd
+        ends = (d.a, d.b) if d.kind == "uniform" else (d.a - 4 * d.b, d.a + 4 * d.b)
+        factors = [1.0 + self.coefficient * (t - self.reference) for t in ends]
+        if not all(MIN_TEMPERATURE_FACTOR <= f <= MAX_TEMPERATURE_FACTOR for f in factors):
+            raise InputError(
+                f"the temperature law's stiffness factor reaches {min(factors):.3g}-"
+                f"{max(factors):.3g} over the season ({ends[0]:g} to {ends[1]:g} deg C; "
+                f"coefficient {self.coefficient:g} /deg C, reference {self.reference:g} deg C); "
+                f"a season moves E by a few percent, within [{MIN_TEMPERATURE_FACTOR:g}, "
+                f"{MAX_TEMPERATURE_FACTOR:g}]: check coefficient and reference.")
 
     def factor(self, temperature) -> np.ndarray:
         """E(T) / E_ref; refused where it is not positive."""
@@ -286,6 +304,14 @@ class Traffic:
             raise InputError(f"traffic `opposite` must be a share in [0, 1], got "
                              f"{self.opposite!r}.")
         positive("traffic spacing", self.spacing)
+        for name in ("mass", "frequency"):  # every vehicle drawn must be a vehicle
+            d = getattr(self, name)
+            low = d.a if d.kind in ("fixed", "uniform") else d.a - 4 * d.b
+            if not low > 0:
+                unit = "kg" if name == "mass" else "Hz"
+                raise InputError(f"traffic `{name}` must be > 0 {unit} for every vehicle "
+                                 f"drawn (its low end{'' if d.kind != 'normal' else ', mean - 4 sd'} "
+                                 f"is {low:g} {unit}).")
         mean_speed = self.speed.mean
         if mean_speed <= 0:
             raise InputError(f"traffic `speed` must have a positive mean, got {mean_speed:g} "
@@ -442,6 +468,11 @@ class Campaign:
                              f"{self.speed.a!r}.")
         if self.speed.kind in ("fixed", "normal"):
             non_negative("speed", self.speed.a)
+        top = self.speed.b if self.speed.kind == "uniform" else self.speed.a + (
+            4 * self.speed.b if self.speed.kind == "normal" else 0.0)
+        if not top <= MAX_SPEED:
+            raise InputError(f"`speed` reaches {top:g} m/s (a normal's mean + 4 sd), faster than "
+                             f"{MAX_SPEED:g} m/s: a speed in m/s?")
         for name in ("speed_step", "temperature_step"):
             if getattr(self, name) is not None:
                 positive(name, getattr(self, name))
@@ -457,8 +488,21 @@ class Campaign:
         if self.traffic is not None and not isinstance(self.traffic, Traffic):
             raise InputError(f"`traffic` must be a Traffic or None, got "
                              f"{type(self.traffic).__name__}.")
+        if self.sensor is not None:  # the instrument must sample the modes identified
+            nyquist = 0.5 * float(self.sensor.sampling_rate)
+            top = float(self.bridge.frequencies(self.n_modes)[-1])
+            if nyquist <= top:
+                raise InputError(f"the sensor's sampling_rate {self.sensor.sampling_rate:g} Hz "
+                                 f"samples below mode {self.n_modes}'s {top:.3g} Hz (its Nyquist "
+                                 f"frequency is {nyquist:g} Hz): give a sampling_rate above "
+                                 f"{2 * top:.3g} Hz.")
         if self.method == "pair":
             positive("spacing", self.spacing)
+            on = self.options.get("start", "on-bridge") == "on-bridge"
+            if on and self.spacing >= float(self.bridge.length):
+                raise InputError(f"`spacing` {self.spacing:g} m: both vehicles of the pair start "
+                                 f"on the bridge (start = 'on-bridge'), so it must be below the "
+                                 f"bridge's {float(self.bridge.length):g} m.")
             fleet = self.vehicle.vehicles if isinstance(self.vehicle, Fleet) else (self.vehicle,)
             longest = max(float(getattr(v, "length", 0.0)) for v in fleet)
             if self.spacing <= longest:

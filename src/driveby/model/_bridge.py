@@ -181,6 +181,9 @@ class Bridge:
         if len(ratio) != 2:
             raise InputError(f"`damping_ratio` must be a number or a pair, got {self.damping_ratio!r}.")
         ratio = (non_negative("damping_ratio", ratio[0]), non_negative("damping_ratio", ratio[1]))
+        if max(ratio) >= 1.0:  # Rayleigh damping of an overdamped mode: no vibration to see
+            raise InputError(f"`damping_ratio` {given!r}: a damping ratio must be < 1 (a "
+                             "fraction of critical; bridges have 0.005-0.05).")
         object.__setattr__(self, "damping_ratio", ratio)
         modes = tuple(positive_int("damping_modes", m) for m in self.damping_modes)
         if len(modes) != 2 or modes[0] == modes[1]:
