@@ -79,3 +79,20 @@ def test_runs_beyond_the_time_limit_are_refused_before_they_start(paper_bridge):
     with pytest.raises(db.InputError, match="time_limit"):
         db.simulate(paper_bridge, presets.case1_vehicle(), 2.0, dt=1e-7, memory_limit=1e15,
                     time_limit=60.0)
+
+
+def test_the_time_estimate_grows_with_traffic_as_its_contacts_cubed(paper_bridge):
+    # traffic's contacts form one dense system solved every step: measured (11856 steps at
+    # 5 m/s: SECONDS_PER_CONTACT3_STEP) 40 vehicles 1.0 s, 80 vehicles 5.6 s, and 160
+    # vehicles 45 s (issue 28's report); the estimate must lie within 3x of each, so that a run of 300
+    # vehicles (about 4 min) is refused under time_limit = 20 s before it starts
+    from driveby.model import TrafficVehicle
+    from driveby.solver._system import time_estimate
+
+    for k, measured in ((40, 1.0), (80, 5.6), (160, 45.0)):
+        assert measured / 3 < time_estimate(11856, k + 1, k + 1, 40) < 3 * measured, k
+    heavy = db.SprungMass(5000.0, 5000.0 * (2 * np.pi * 2.0) ** 2)
+    traffic = [TrafficVehicle(heavy, -0.05 * i, 10.0, 1 if i % 2 else -1) for i in range(300)]
+    with pytest.raises(db.InputError, match="time_limit = 20 s"):
+        db.simulate(paper_bridge, presets.case1_vehicle(), 5.0, traffic=traffic,
+                    time_limit=20.0)

@@ -85,13 +85,20 @@ def memory_estimate(nt: int, n_contacts: int, n_vehicle_dof: int, n_bridge_dof: 
 #: 2.3 us a step; 400 elements, 800 DOFs: 43 us a step); a batch realization costs ~0.1 of
 #: a single run.
 SECONDS_PER_DOF_STEP = 6e-8
+#: Seconds per step and per cubed contact: the contacts' coupled system S (n_contacts
+#: square, dense) is factorised every step, which dominates a run with traffic: measured
+#: on the paper's bridge with n sprung masses of traffic at 10 m/s (11856 steps; 2 cores,
+#: the test suite beside it): 40 vehicles 1.0 s, 80 vehicles 5.6 s (4.8e-4 s a step, of
+#: which 3.8e-4 s beyond the linear part: 7e-10 per cubed contact).
+SECONDS_PER_CONTACT3_STEP = 7e-10
 
 
 def time_estimate(nt: int, n_contacts: int, n_vehicle_dof: int, n_bridge_dof: int,
                   n_roads: int = 1) -> float:
-    """Seconds a run of ``nt`` steps is expected to take (the step loop; set-up is small)."""
+    """Seconds a run of ``nt`` steps is expected to take (the step loop; set-up is small):
+    linear in the bridge's and vehicles' DOFs, cubic in the contacts (their dense system)."""
     work = n_bridge_dof + 10 * (n_vehicle_dof + n_contacts)
-    per_run = SECONDS_PER_DOF_STEP * nt * work
+    per_run = nt * (SECONDS_PER_DOF_STEP * work + SECONDS_PER_CONTACT3_STEP * n_contacts**3)
     return per_run if n_roads == 1 else per_run * (1.0 + 0.1 * (n_roads - 1))
 
 
