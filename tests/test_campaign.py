@@ -87,8 +87,12 @@ def test_bad_damage_and_campaigns_are_named():
     with pytest.raises(db.InputError, match=r"drew .* m/s"):
         run_campaign(Campaign(bridge, car, None, 50, Distribution.normal(0.5, 2.0, "speed")),
                      seed=1)
+    # a law that moves E beyond [0.5, 1.5] over its season is refused when made; a
+    # temperature outside the season that would make E non-positive, when evaluated
+    with pytest.raises(db.InputError, match=r"stiffness factor reaches \[-0.25, -0.25\]"):
+        Temperature(-0.05, Distribution.fixed(40.0))
     with pytest.raises(db.InputError, match="non-positive stiffness"):
-        Temperature(-0.05, Distribution.fixed(40.0)).factor(40.0)
+        Temperature(-0.003, Distribution.fixed(15.0)).factor(400.0)
 
 
 def _noisy(bridge, n_passes, *, temperature=None, speed=None, noise=0.01):

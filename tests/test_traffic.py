@@ -167,6 +167,7 @@ def test_a_campaign_with_traffic_draws_each_pass_its_own(paper_bridge, case1_veh
 
 @pytest.mark.parametrize("make, match", [
     (lambda: TrafficVehicle(HEAVY, 0.0, 10.0, direction=0), "`direction` must be 1 or -1"),
+    (lambda: TrafficVehicle(HEAVY, 0.0, 10.0, direction=True), "`direction` must be 1 or -1"),
     (lambda: TrafficVehicle(HEAVY, 0.0, -3.0), "`speed`"),
     (lambda: TrafficVehicle("truck", 0.0, 10.0), "traffic. vehicle must be a driveby Vehicle"),
     (lambda: Traffic(20000.0, Distribution.fixed(1e3, "mass"), Distribution.fixed(5.0, "speed")),

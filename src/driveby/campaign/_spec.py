@@ -117,8 +117,8 @@ class Temperature:
         factors = [1.0 + self.coefficient * (t - self.reference) for t in ends]
         if not all(MIN_TEMPERATURE_FACTOR <= f <= MAX_TEMPERATURE_FACTOR for f in factors):
             raise InputError(
-                f"the temperature law's stiffness factor reaches {min(factors):.3g}-"
-                f"{max(factors):.3g} over the season ({ends[0]:g} to {ends[1]:g} deg C; "
+                f"the temperature law's stiffness factor reaches [{min(factors):.3g}, "
+                f"{max(factors):.3g}] over the season ({ends[0]:g} to {ends[1]:g} deg C; "
                 f"coefficient {self.coefficient:g} /deg C, reference {self.reference:g} deg C); "
                 f"a season moves E by a few percent, within [{MIN_TEMPERATURE_FACTOR:g}, "
                 f"{MAX_TEMPERATURE_FACTOR:g}]: check coefficient and reference.")

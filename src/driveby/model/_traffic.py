@@ -67,7 +67,7 @@ class TrafficVehicle:
                              f"{type(self.vehicle).__name__}.")
         object.__setattr__(self, "entry_time", real("entry_time", self.entry_time))
         object.__setattr__(self, "speed", positive("speed", self.speed))
-        if self.direction not in (1, -1):
+        if isinstance(self.direction, bool) or self.direction not in (1, -1):
             raise InputError(f"`direction` must be 1 or -1, got {self.direction!r}.")
         object.__setattr__(self, "direction", int(self.direction))
         if self.road is not None and not isinstance(self.road, RoadProfile):
