@@ -96,3 +96,60 @@ def test_the_time_estimate_grows_with_traffic_as_its_contacts_cubed(paper_bridge
     with pytest.raises(db.InputError, match="time_limit = 20 s"):
         db.simulate(paper_bridge, presets.case1_vehicle(), 5.0, traffic=traffic,
                     time_limit=20.0)
+
+
+_PEAK = """
+import resource, sys
+from driveby.app import cli
+code = cli.main(["simulate", sys.argv[1], "--out", sys.argv[2], "--quiet"])
+print(code, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+"""
+
+_CASE = """
+[[vehicles]]
+type = "sprung_mass"
+mass = 1000.0
+stiffness = 170e3
+{more}
+[motion]
+speed = 2.0
+[solver]
+{dt}
+"""
+
+
+def _peak_rss(tmp_path, name, text):
+    import subprocess
+    import sys
+
+    f = tmp_path / f"{name}.toml"
+    f.write_text(text)
+    out = subprocess.run([sys.executable, "-c", _PEAK, str(f), str(tmp_path / name)],
+                         capture_output=True, text=True, timeout=600, check=True).stdout.split()
+    assert out[0] == "0"
+    return float(out[1])
+
+
+@pytest.mark.slow
+def test_the_simulate_commands_memory_estimate_is_its_peak(tmp_path):
+    # `driveby simulate` is refused above memory_limit by an estimate of what it allocates
+    # (the run and its outputs); on three runs of 300 001 to 750 001 steps the estimate lies
+    # within 0.8-1.3x of the peak RSS above the same command's on a 15 001-step run (the
+    # interpreter, its libraries and a small run's arrays); measured 0.96-1.08
+    from driveby.app.scenario import load_scenario, memory_estimate
+    from driveby.solver import RunOptions, assemble
+
+    two = ('[[vehicles]]\ntype = "sprung_mass"\nmass = 1000.0\nstiffness = 170e3\n'
+           'offset = 3.0\n[road]\nclass = "C"\n[sensor]\nsampling_rate = 200.0\n'
+           'noise_rms = 0.01')
+    base = _peak_rss(tmp_path, "tiny", _CASE.format(more="", dt=""))
+    for name, more, dt in (("one", "", "dt = 5e-5"), ("two", two, "dt = 5e-5"),
+                           ("long", two, "dt = 2e-5")):
+        text = _CASE.format(more=more, dt=dt)
+        peak = _peak_rss(tmp_path, name, text)
+        (tmp_path / f"{name}.toml").write_text(text)
+        sc = load_scenario(tmp_path / f"{name}.toml")
+        system = assemble(sc.bridge, list(sc.vehicles), sc.speed, list(sc.offsets), [sc.road],
+                          RunOptions(**sc.options))
+        estimate = sum(memory_estimate(system).values())
+        assert 0.8 <= (peak - base) / estimate <= 1.3, (name, (peak - base) / 1e9, estimate / 1e9)

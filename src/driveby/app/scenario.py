@@ -32,8 +32,9 @@ from ..model.presets import CASE1_VEHICLE, PAPER_SPEED
 from ..validation import InputError
 
 __all__ = [
-    "EXAMPLE", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "Scenario", "load_scenario", "parse_scenario",
-    "read_csv_columns", "run_scenario", "vehicle_from_table",
+    "EXAMPLE", "OUTPUTS_PER_HISTORY", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "Scenario",
+    "load_scenario", "memory_estimate", "parse_scenario", "read_csv_columns", "run_scenario",
+    "vehicle_from_table",
 ]
 
 EXAMPLE = f"""\
@@ -196,6 +197,23 @@ def _traffic(raw) -> tuple:
     return tuple(out)
 
 
+#: What a scenario's outputs add to its run, per byte of the run's histories: the NetCDF
+#: dataset (every history, the bridge's reconstructed from its modes, and the midspan and
+#: support histories derived from them) as the writer buffers it, then the summary's
+#: derived histories. Measured (peak RSS above the same command on a 15 001-step run):
+#: 300 001 steps, one car, 0.82 GB; two cars on class C with a sensor, 0.97 GB; 750 001
+#: steps, 2.54 GB: 1.5-1.9 times the histories beyond them.
+OUTPUTS_PER_HISTORY = 1.7
+
+
+def memory_estimate(system) -> dict[str, float]:
+    """Bytes `run_scenario` allocates for ``system`` (an assembled `VBISystem`), by part:
+    the run's (`VBISystem.memory_estimate`) and its outputs' (`OUTPUTS_PER_HISTORY`)."""
+    estimate = system.memory_estimate()
+    estimate["outputs"] = OUTPUTS_PER_HISTORY * estimate["histories"]
+    return estimate
+
+
 def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
     """Simulate a scenario and write its outputs into ``out_dir``; returns a summary.
 
@@ -207,12 +225,7 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
     with single_threaded_blas():
         system = assemble(sc.bridge, list(sc.vehicles), sc.speed, list(sc.offsets), [sc.road],
                           RunOptions(**sc.options), traffic=sc.traffic)
-        # what the outputs add: writing the histories (NetCDF, CSV) and the summary's derived
-        # histories cost about as much again as the histories (measured: a run estimated at
-        # 1.03 GB without them peaked 1.71 GB above the interpreter's own)
-        estimate = system.memory_estimate()
-        estimate["outputs"] = estimate["histories"]
-        check_memory(estimate, system.options)
+        check_memory(memory_estimate(system), system.options)
         res = run(system, sc.road, progress=progress)
     out_dir.mkdir(parents=True, exist_ok=True)
     if sc.output["netcdf"]:
