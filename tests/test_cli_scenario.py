@@ -201,3 +201,19 @@ def test_identify_bad_records(tmp_path, capsys, content, match):
     args = ["identify", str(f), "--bridge-length", "30", "--speed", "2", "--expected", "3.83,15.3"]
     assert cli.main(args) == 2
     assert match in _one_error_line(capsys)
+
+
+def test_a_refusal_at_run_time_prints_its_one_line_and_nothing_else(tmp_path, capsys):
+    # the progress bar is a terminal's: in a pipe a failing run printed a blank line first
+    f = tmp_path / "od.toml"
+    f.write_text("[[vehicles]]\nmass = 1000.0\nstiffness = 170e3\ndamping = 1e30\n"
+                 "[motion]\nspeed = 5.0\n")
+    assert cli.main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "the run overflowed" in _one_error_line_of(captured.err)
+
+
+def _one_error_line_of(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in lines[0], lines
+    return lines[0]

@@ -316,7 +316,8 @@ def _simulate(args) -> int:
             from rich.progress import BarColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
 
             with Progress("[progress.description]{task.description}", BarColumn(),
-                          TimeElapsedColumn(), TimeRemainingColumn(), transient=True) as bar:
+                          TimeElapsedColumn(), TimeRemainingColumn(), transient=True,
+                          disable=not sys.stdout.isatty()) as bar:  # no blank line in a pipe
                 task = bar.add_task("simulating", total=1.0)
                 summary = run_scenario(scenario, tmp, progress=lambda f: bar.update(
                     task, completed=f, description="simulating" if f < 1 else "writing outputs"))
@@ -361,7 +362,8 @@ def _campaign(args) -> int:
 
             bar = stack.enter_context(Progress("[progress.description]{task.description}",
                                                BarColumn(), MofNCompleteColumn(),
-                                               TimeElapsedColumn(), transient=True))
+                                               TimeElapsedColumn(), transient=True,
+                                               disable=not sys.stdout.isatty()))
             task = bar.add_task("campaign: pass counts", total=None)
 
             def progress(done, total):
