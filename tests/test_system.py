@@ -121,3 +121,31 @@ def test_public_functions_have_numpydoc_sections():
             missing += [f"{name}: {sec}" for sec in ("Parameters", "Returns", "Raises", "Examples")
                         if f"{sec}\n---" not in doc]
     assert not missing, missing
+
+
+def test_run_options_travel_as_one_object():
+    # simulate, simulate_batch and simulate_passes take the run's options as one RunOptions
+    # (the same run, to the bit, as its keywords give); both at once are refused, naming
+    # the keyword, unless it is left at its default
+    bridge = presets.paper_bridge(n_elements=10)
+    car = presets.case1_vehicle()
+    road = db.RoadProfile.iso8608("B", seed=1)
+    opts = db.RunOptions(start="approach", approach_length=2.0, dt=4e-4)  # finer than the rule
+    a = db.simulate(bridge, car, 5.0, road=road, options=opts)
+    b = db.simulate(bridge, car, 5.0, road=road, start="approach", approach_length=2.0, dt=4e-4)
+    assert np.array_equal(a.vehicle_acceleration, b.vehicle_acceleration)
+    c = db.simulate_batch(bridge, car, 5.0, roads=[road], options=opts)
+    assert np.array_equal(c.vehicle_acceleration[0], a.vehicle_acceleration)
+    passes = db.solver.simulate_passes(bridge, car, [5.0], roads=[road],
+                                       options=db.RunOptions(start="approach",
+                                                             approach_length=2.0))
+    alone = db.solver.simulate_passes(bridge, car, [5.0], roads=[road], start="approach",
+                                      approach_length=2.0)
+    assert np.array_equal(passes.vehicle_acceleration, alone.vehicle_acceleration)
+    with pytest.raises(db.InputError, match="`dt` and `options` are both given"):
+        db.simulate(bridge, car, 5.0, options=opts, dt=1e-3)
+    with pytest.raises(db.InputError, match=r"`options` must be a driveby\.RunOptions"):
+        db.simulate(bridge, car, 5.0, options={"dt": 1e-3})
+    with pytest.raises(db.InputError, match="steps every pass by `dx`"):
+        db.solver.simulate_passes(bridge, car, [5.0], options=db.RunOptions(dt=1e-3))
+    assert db.simulate(bridge, car, 5.0, options=opts, n_modes=3).time.size == a.time.size

@@ -100,10 +100,10 @@ def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
     top = rule_factor(campaign, max(factors))
     bridge = scaled(campaign.bridge, top, cache)
     dx = pass_step(bridge, vehicles, step_speed(campaign, float(np.min(speeds))), campaign.road,
-                   n_modes=campaign.options.get("n_modes", 3))
+                   n_modes=campaign.run_options.n_modes)
     res = simulate_passes(bridge, vehicles, speeds, offsets, [r for _, _, r in columns],
                           stiffness_factors=[f / top for f in factors], dx=dx,
-                          bridge_modes=kept_modes(campaign), **campaign.options)
+                          bridge_modes=kept_modes(campaign), options=campaign.run_options)
     acc = res.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_passes kept no vehicle acceleration")
@@ -134,7 +134,8 @@ def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], 
         warnings.simplefilter("ignore")  # the time-step rule's note
         batch = simulate_batch(scaled(campaign.bridge, top, cache), vehicles, speed, offsets, roads,
                                stiffness_factors=[f / top for f in factors], traffic=traffic,
-                               bridge_modes=kept_modes(campaign), **campaign.options)
+                               bridge_modes=kept_modes(campaign),
+                               options=campaign.run_options)
     acc = batch.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_batch kept no vehicle acceleration")
@@ -189,7 +190,7 @@ def kept_modes(campaign: Campaign) -> int | None:
 
     m = campaign.bridge_modes
     dofs = int(campaign.bridge.flexural_dofs.size)
-    if m == "all" or dofs > MODAL_LIMIT or campaign.options.get("rigid_bridge", False):
+    if m == "all" or dofs > MODAL_LIMIT or campaign.run_options.rigid_bridge:
         return None
     if not isinstance(m, str):
         return int(m)
@@ -198,7 +199,7 @@ def kept_modes(campaign: Campaign) -> int | None:
         return None
     cutoff = sensor.cutoff if sensor.cutoff is not None else 0.4 * sensor.sampling_rate
     below = int(np.count_nonzero(campaign.bridge.frequencies(dofs) <= CUTOFF_MULTIPLE * cutoff))
-    return max(below, campaign.n_modes, int(campaign.options.get("n_modes", 3)))
+    return max(below, campaign.n_modes, campaign.run_options.n_modes)
 
 
 def expected_at(campaign: Campaign, factor: float, cache: dict) -> np.ndarray:

@@ -431,8 +431,15 @@ class Campaign:
     wander: Wander | None = None
     bridge_modes: int | str = "sensor"
 
+    @property
+    def run_options(self):
+        """The passes' [RunOptions][driveby.RunOptions], made from ``options``."""
+        from ..model import RunOptions
+
+        return RunOptions(**self.options)
+
     def __post_init__(self) -> None:
-        from ..model import Bridge, RoadProfile, Vehicle
+        from ..model import Bridge, RoadProfile, RunOptions, Vehicle
 
         n = positive_int("n_passes", self.n_passes)
         if n > MAX_PASSES:
@@ -452,6 +459,10 @@ class Campaign:
             raise InputError(f"`options` must be a dict of simulate keywords among "
                              f"{sorted(CAMPAIGN_OPTIONS)} (speed, road, vehicles and traffic "
                              f"are the campaign's own), got {given!r}.")
+        try:  # the passes' RunOptions, checked now (each run takes it as one object)
+            RunOptions(**self.options)
+        except InputError as exc:
+            raise InputError(f"`options`: {exc}") from None
         if isinstance(self.bridge_modes, str):
             choice("bridge_modes", self.bridge_modes, ("sensor", "all"))
         else:

@@ -7,7 +7,7 @@ reads it; scenario and sweep files build it from their ``[run]`` table.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Literal
 
 import numpy as np
@@ -85,3 +85,20 @@ class RunOptions:
         set_(self, "n_modes", positive_int("n_modes", self.n_modes))
         set_(self, "memory_limit", positive("memory_limit", self.memory_limit))
         set_(self, "time_limit", positive("time_limit", self.time_limit))
+
+    @classmethod
+    def of(cls, options: RunOptions | None, **given) -> RunOptions:
+        """A run's options as one object: ``options`` itself, or made from the keywords
+        ``given`` (a function's own, e.g. `simulate`'s ``dt=``) when it is None. Both at
+        once are refused unless every keyword is at its default (the refusal names it)."""
+        if options is None:
+            return cls(**given)
+        if not isinstance(options, RunOptions):
+            raise InputError(f"`options` must be a driveby.RunOptions or None, got "
+                             f"{type(options).__name__} {options!r:.60}.")
+        defaults = {f.name: f.default for f in fields(cls)}
+        for name, value in given.items():
+            if value != defaults[name]:
+                raise InputError(f"`{name}` and `options` are both given: set {name} in the "
+                                 "RunOptions, or leave `options` out.")
+        return options

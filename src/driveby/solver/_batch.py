@@ -68,7 +68,8 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
                    bridge_modes: int | None = None,
                    chunk_size: int = 128, threads: int | None = None,
                    memory_limit: float = DEFAULT_MEMORY_LIMIT,
-                   time_limit: float = DEFAULT_TIME_LIMIT) -> BatchResult:
+                   time_limit: float = DEFAULT_TIME_LIMIT,
+                   options: RunOptions | None = None) -> BatchResult:
     """[simulate][driveby.simulate] for a list of roads, integrated together.
 
     Parameters
@@ -113,6 +114,9 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
         Bytes the batch may allocate (default 4 GB): checked before anything is allocated.
     time_limit : float
         Seconds the batch may be estimated to take (default 3600), checked before it starts.
+    options : RunOptions, optional
+        The run's options as one object, instead of the keywords ``start`` to
+        ``time_limit`` (which must then be left at their defaults).
 
     Returns
     -------
@@ -148,10 +152,10 @@ def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
     factors = _factors(stiffness_factors, len(roads))
     n_kept_modes = None if bridge_modes is None else positive_int("bridge_modes", bridge_modes)
     n_threads = positive_int("threads", threads) if threads is not None else (os.cpu_count() or 1)
-    options = RunOptions(start=start, approach_length=approach_length, exit_length=exit_length,
-                         dt=dt, rigid_bridge=rigid_bridge, gravity=gravity, newmark=newmark,
-                         n_modes=n_modes, memory_limit=memory_limit,
-                         time_limit=time_limit)
+    options = RunOptions.of(options, start=start, approach_length=approach_length,
+                            exit_length=exit_length, dt=dt, rigid_bridge=rigid_bridge,
+                            gravity=gravity, newmark=newmark, n_modes=n_modes,
+                            memory_limit=memory_limit, time_limit=time_limit)
     n_vehicles = len(convoy(vehicles))
     with single_threaded_blas():
         # with stiffness factors above 1 the system is the stiffest bridge's: its time-step

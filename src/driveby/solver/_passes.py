@@ -121,7 +121,8 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
                     gravity: float = GRAVITY, newmark: Newmark = AVERAGE_ACCELERATION,
                     n_modes: int = 3, keep: Sequence[str] = ("vehicle_acceleration",),
                     threads: int | None = None, memory_limit: float = DEFAULT_MEMORY_LIMIT,
-                    time_limit: float = DEFAULT_TIME_LIMIT) -> PassesResult:
+                    time_limit: float = DEFAULT_TIME_LIMIT,
+                    options: RunOptions | None = None) -> PassesResult:
     """Passes of one convoy over one bridge, each at its own constant speed, bridge
     stiffness and road, integrated together.
 
@@ -152,6 +153,9 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
         Threads of the integration (default all cores).
     memory_limit, time_limit
         As for [simulate][driveby.simulate].
+    options : RunOptions, optional
+        The run's options as one object, instead of the keywords ``start`` to
+        ``time_limit`` (which must then be left at their defaults).
 
     Returns
     -------
@@ -190,6 +194,13 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
                          "change with the factor (the springs do not scale); use "
                          "simulate_batch, which runs each factor apart.")
     n_threads = positive_int("threads", threads) if threads is not None else (os.cpu_count() or 1)
+    options = RunOptions.of(options, start=start, approach_length=approach_length,
+                            exit_length=exit_length, gravity=gravity, newmark=newmark,
+                            n_modes=n_modes, memory_limit=memory_limit, time_limit=time_limit)
+    if options.dt is not None or options.rigid_bridge:
+        raise InputError("`options`: simulate_passes steps every pass by `dx` on a flexible "
+                         "bridge; its dt and rigid_bridge have no effect (use simulate_batch).")
+    n_modes, newmark = options.n_modes, options.newmark
     top = max(1.0, float(np.max(f)))
     stiffest = (bridge.with_rigidity(bridge.flexural_rigidity * top, bridge.axial_rigidity * top)
                 if top != 1.0 else bridge)
@@ -208,9 +219,6 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
         warnings.warn(f"dx={step:g} m is coarser than the accuracy rule's {needed:.3g} m at "
                       f"the slowest pass ({v_ref:g} m/s); running anyway.", TimeStepWarning,
                       stacklevel=2)
-    options = RunOptions(start=start, approach_length=approach_length, exit_length=exit_length,
-                         gravity=gravity, newmark=newmark, n_modes=n_modes,
-                         memory_limit=memory_limit, time_limit=time_limit)
     off = np.zeros(1) if offsets is None else np.asarray(offsets, dtype=float)
     try:
         _, travel = run_geometry(stiffest.length, fleet, off, options)

@@ -61,6 +61,7 @@ def simulate(
     memory_limit: float = DEFAULT_MEMORY_LIMIT,
     time_limit: float = DEFAULT_TIME_LIMIT,
     progress: Callable[[float], None] | None = None,
+    options: RunOptions | None = None,
 ) -> SimulationResult:
     """Simulate vehicles crossing a bridge over a road profile.
 
@@ -112,6 +113,9 @@ def simulate(
     progress : callable, optional
         Called with the fraction done (0 to 1) as the integration proceeds (about 100
         times).
+    options : RunOptions, optional
+        The run's options as one object, instead of the keywords ``start`` to
+        ``time_limit`` (which must then be left at their defaults).
 
     Returns
     -------
@@ -133,10 +137,10 @@ def simulate(
     road = RoadProfile.smooth() if road is None else road
     if not isinstance(store_bridge, bool | np.bool_):
         raise InputError(f"`store_bridge` must be True or False, got {store_bridge!r}.")
-    options = RunOptions(start=start, approach_length=approach_length, exit_length=exit_length,
-                         dt=dt, rigid_bridge=rigid_bridge, gravity=gravity, newmark=newmark,
-                         n_modes=n_modes, memory_limit=memory_limit,
-                         time_limit=time_limit)
+    options = RunOptions.of(options, start=start, approach_length=approach_length,
+                            exit_length=exit_length, dt=dt, rigid_bridge=rigid_bridge,
+                            gravity=gravity, newmark=newmark, n_modes=n_modes,
+                            memory_limit=memory_limit, time_limit=time_limit)
     with single_threaded_blas():
         system = assemble(bridge, vehicles, speed, offsets, [road], options,
                           store_bridge=store_bridge, traffic=traffic)
