@@ -201,3 +201,13 @@ def test_toml_nested_too_deep_is_one_line(tmp_path, capsys, command):
     assert cli.main([command, str(f), "--out", str(tmp_path / "o")]) == 2
     assert "nests arrays or tables too deeply" in _one_line(capsys)
     assert not (tmp_path / "o").exists()
+
+
+def test_a_run_made_huge_by_a_vehicle_says_what_sets_its_step():
+    # a 1e-300 kg sprung mass: its frequency sets the rule's step, and the refusal (memory)
+    # names it rather than leaving the reader with a memory figure alone
+    car = db.SprungMass(1e-300, 170e3)
+    with pytest.raises(db.InputError, match="set by the vehicles' fastest mode"):
+        db.simulate(db.presets.paper_bridge(), car, 2.0)
+    with pytest.raises(db.InputError, match="`noise_rms` 1e\\+300 m/s\\^2 is above 1000"):
+        db.Sensor(200.0, noise_rms=1e300)

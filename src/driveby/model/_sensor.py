@@ -21,6 +21,10 @@ from ..validation import (
 __all__ = ["Sensor"]
 
 
+#: The largest sensor noise accepted (m/s^2 rms): 100 g, far above any accelerometer's.
+MAX_NOISE_RMS = 1e3
+
+
 @dataclass(frozen=True)
 class Sensor:
     """Accelerometer + logger.
@@ -44,7 +48,10 @@ class Sensor:
 
     def __post_init__(self) -> None:
         fs = positive("sampling_rate", self.sampling_rate)
-        non_negative("noise_rms", self.noise_rms)
+        if non_negative("noise_rms", self.noise_rms) > MAX_NOISE_RMS:
+            raise InputError(f"`noise_rms` {self.noise_rms:g} m/s^2 is above {MAX_NOISE_RMS:g} "
+                             "m/s^2 (100 g): an accelerometer's noise is below ~0.1 m/s^2 rms; "
+                             "is it in m/s^2?")
         positive_int("filter_order", self.filter_order)
         if self.cutoff is not None and not 0 < self.cutoff < fs / 2:
             raise InputError(f"`cutoff` must be in (0, {fs / 2:g}) Hz (Nyquist), got {self.cutoff}.")

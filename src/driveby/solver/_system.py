@@ -475,9 +475,20 @@ def assemble(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle],
     n_contacts = sum(v.n_contacts for v in everyone)
     n_bridge = 0 if opts.rigid_bridge else int(bridge.flexural_dofs.size)
     n_vdof = sum(v.n_dof for v in everyone)
-    check_memory(memory_estimate(nt, n_contacts, n_vdof, n_bridge, store_bridge=store_bridge,
-                                 n_roads=len(roads), kept=kept), opts)
-    check_time(time_estimate(nt, n_contacts, n_vdof, n_bridge, n_roads=len(roads)), opts)
+    try:
+        check_memory(memory_estimate(nt, n_contacts, n_vdof, n_bridge,
+                                     store_bridge=store_bridge, n_roads=len(roads), kept=kept),
+                     opts)
+        check_time(time_estimate(nt, n_contacts, n_vdof, n_bridge, n_roads=len(roads)), opts)
+    except InputError as exc:
+        if opts.dt is not None:
+            raise
+        # the rule's step made the run this large: say which part of the model sets it
+        limits = {"the bridge's modes": rule.bridge, "the vehicles' fastest mode": rule.vehicle,
+                  "the road's roughness at this speed": rule.road}
+        what = min(limits, key=lambda k: limits[k])
+        raise InputError(f"{exc} (The time-step rule's dt = {rule.dt:.3g} s, {float(nt):.3g} "
+                         f"steps, is set by {what}: check its parameters.)") from None
     time = np.arange(nt) * step
     travelled = profile.distance(time)
 
