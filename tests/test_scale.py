@@ -98,11 +98,15 @@ def test_the_time_estimate_grows_with_traffic_as_its_contacts_cubed(paper_bridge
                     time_limit=20.0)
 
 
+# the child's own peak RSS: VmHWM of its address space (reset by exec; ru_maxrss is not:
+# a child of a large pytest process inherits the parent's figure)
 _PEAK = """
-import resource, sys
+import re, sys
+from pathlib import Path
 from driveby.app import cli
 code = cli.main(["simulate", sys.argv[1], "--out", sys.argv[2], "--quiet"])
-print(code, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+hwm = re.search(r"VmHWM:\\s+(\\d+) kB", Path("/proc/self/status").read_text())
+print(code, int(hwm.group(1)) * 1024)
 """
 
 _CASE = """
