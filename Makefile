@@ -27,7 +27,7 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	$(BIN)/python tools/pins.py check
-	$(BIN)/python -m ruff check src tests bench tools
+	$(BIN)/python -m ruff check src tests bench tools examples
 	$(BIN)/python -m mypy
 	$(BIN)/python -m pytest
 

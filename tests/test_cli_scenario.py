@@ -53,9 +53,20 @@ def test_documented_scenarios_run(example, tmp_path):
     assert page.count("data:image/png;base64,") == 2 * n_vehicles + 1
     assert page.count("The bridge's modes from this record") == n_vehicles
     assert len(summary["modal_state"]) == n_vehicles
-    assert page.count("<th>outcome</th>") == n_vehicles
-    cells = sum(page.count(f"<td>{w}</td>") for w in ("identified", "misidentified", "hidden"))
+    vehicles_part, methods_part = page.split("<h2>The identification methods</h2>")
+    assert vehicles_part.count("<th>outcome</th>") == n_vehicles
+    words = ("identified", "misidentified", "hidden")
+    cells = sum(vehicles_part.count(f"<td>{w}</td>") for w in words)
     assert cells == 3 * n_vehicles  # one outcome for each of three modes
+    # then every registered method: an outcome for each of three modes, or one row saying
+    # why it is unavailable (the pair on one vehicle, the contact point of a quarter car)
+    from driveby.analysis import methods
+
+    assert sum(methods_part.count(f"<td>{w}</td>") for w in words) \
+        + 3 * methods_part.count("<td>unavailable: ") == 3 * len(methods())
+    assert all(f"<td>{m.title}</td>" in methods_part for m in methods())
+    if n_vehicles >= 2:  # a convoy of two: the pair's record is made
+        assert "needs 2 connected vehicles" not in methods_part
 
 
 def test_a_runs_report_shows_the_bridges_modes_from_the_record(tmp_path):

@@ -44,13 +44,16 @@ from ._internal_forces import (
     support_reactions,
 )
 from ._methods import (
+    ENTRY_POINTS,
     MODE_QUANTITIES,
     OUTCOMES,
     TOLERANCE_CELLS,
     Column,
     Measurement,
     Method,
+    PluginWarning,
     accepted,
+    method_named,
     methods,
     outcome,
     register,
@@ -79,6 +82,7 @@ from ._spectra import (
 from ._statistics import wilson_interval
 
 __all__ = [
+    "ENTRY_POINTS",
     "FALSE_ALARM",
     "MODE_QUANTITIES",
     "OUTCOMES",
@@ -98,6 +102,7 @@ __all__ = [
     "PairResponse",
     "PairWarning",
     "Peak",
+    "PluginWarning",
     "Spectrum",
     "accepted",
     "amplitude_spectrum",
@@ -118,6 +123,7 @@ __all__ = [
     "identify",
     "identify_batch",
     "mac",
+    "method_named",
     "methods",
     "mode_shapes",
     "outcome",

@@ -1,11 +1,17 @@
 """Identification methods, each declared once, and the outcome of a method for a mode.
 
-A method says what it needs (one vehicle's record, a pair's, the vehicle's parameters),
-how its record is made from what a crossing measured, which coupled prediction its
-frequencies are judged against, and the columns it adds to a sweep's rows (names, units,
-meaning). The sweeps, their report and the command line read these declarations; a new
-method is one `Method` and one `register` call, and every column name is made by
-`Method.column` alone.
+A method says what it needs (how many connected vehicles, ``vehicles``, and whether it
+needs the vehicle's parameters, ``vehicle_model``), how its record is made from what a
+crossing measured (``record``, from a `Measurement`), which coupled prediction its
+frequencies are judged against (that of its ``vehicles`` connected vehicles), and the
+columns it adds to a sweep's rows (names, units, meaning). The sweeps, their report,
+campaigns and the command line read these declarations; a new method is one `Method` and
+one `register` call, and every column name is made by `Method.column` alone.
+
+Methods from outside driveby: a package declares an entry point in the group
+``driveby.methods`` whose object is a `Method` (registered the first time `methods` is
+called), and a file or the command line may name one as ``"package.module:NAME"``
+(`method_named`).
 
 The outcome of a method for a mode is one of `OUTCOMES`, the same everywhere:
 
@@ -36,8 +42,9 @@ import numpy as np
 
 from ..validation import InputError
 
-__all__ = ["MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "Column", "Measurement", "Method",
-           "accepted", "methods", "outcome", "register", "unregister"]
+__all__ = ["ENTRY_POINTS", "MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "Column",
+           "Measurement", "Method", "PluginWarning", "accepted", "method_named", "methods",
+           "outcome", "register", "unregister"]
 
 #: The outcomes of a method for a mode, in the order maps and tables show them.
 OUTCOMES = ("identified", "misidentified", "hidden", "unavailable")
@@ -98,23 +105,40 @@ class Measurement:
         position (m).
     pair : ((time, acceleration, position), (time, acceleration, position))
         Rear and front vehicle of the pair.
-    vehicle : Vehicle
-        The (one) vehicle's model.
+    vehicle : Vehicle or None
+        The (one) vehicle's model; None where it is not known (a measured record without
+        the vehicle's parameters: its contacts are then taken as one point).
     bridge_length : float
         Length of the bridge (m): records are kept where the vehicle is on it.
+    tracks : tuple of (time, acceleration, position)
+        The records of ``n`` connected vehicles of the model, rear first, for a method of
+        ``vehicles = n`` (`Method`); ``connected(n)`` gives them (the single and pair
+        records for 1 and 2).
     """
 
     single: tuple
     pair: tuple
     vehicle: Any
     bridge_length: float
+    tracks: tuple = ()
+
+    def connected(self, n: int) -> tuple:
+        """The records of ``n`` connected vehicles, rear first (InputError if not measured)."""
+        if len(self.tracks) == n:
+            return self.tracks
+        if n == 1 and self.single:
+            return (self.single,)
+        if n == 2 and self.pair:
+            return tuple(self.pair)
+        raise InputError(f"no record of {n} connected vehicles was measured.")
 
 
 def _on_bridge(crossing: Measurement, t, a, x):
     from ..model import vehicle_on_bridge
 
     # the contacts follow one path: the rear one is the vehicle's length behind the front
-    on = vehicle_on_bridge(x, x - crossing.vehicle.length, crossing.bridge_length)
+    length = 0.0 if crossing.vehicle is None else crossing.vehicle.length
+    on = vehicle_on_bridge(x, x - length, crossing.bridge_length)
     return t[on], a[on]
 
 
@@ -126,6 +150,8 @@ def _contact(c: Measurement):
     from ._contact_point import contact_point_acceleration
 
     t, a, x = c.single
+    if c.vehicle is None:
+        raise InputError("contact-point response: the vehicle's parameters are needed.")
     try:
         ac = contact_point_acceleration(t, a, c.vehicle)
     except InputError as exc:
@@ -162,11 +188,17 @@ class Method:
         What it needs, in words (shown by the report).
     coupled : {"single", "pair"}
         The coupled prediction its frequencies are judged against: the vehicle alone, or
-        the pair at its spacing.
+        the pair at its spacing (that of its ``vehicles``: "single" for one, "pair" for
+        more).
     record : callable
         ``record(crossing) -> (time, acceleration)``: its record from a `Measurement`;
         raises `InputError` with the reason when it cannot be made (the mode outcomes are
         then ``unavailable`` and the reason is the row's ``{name}_status``).
+    vehicles : int
+        Connected vehicles of the model (``spacing`` apart, rear first) whose records it
+        reads (`Measurement.connected`); 0 (default): 1 for "single", 2 for "pair".
+    vehicle_model : bool
+        Whether it needs the vehicle's parameters (e.g. the contact-point response).
     """
 
     name: str
@@ -174,6 +206,16 @@ class Method:
     needs: str
     coupled: str
     record: Callable[[Measurement], tuple[np.ndarray, np.ndarray]] = field(repr=False)
+    vehicles: int = 0
+    vehicle_model: bool = False
+
+    def __post_init__(self) -> None:
+        if self.vehicles == 0:  # not given: as its coupled prediction
+            object.__setattr__(self, "vehicles", 1 if self.coupled == "single" else 2)
+        if isinstance(self.vehicles, bool) or not isinstance(self.vehicles, int) \
+                or not 1 <= self.vehicles <= 3:
+            raise InputError(f"method {self.name!r}: vehicles must be 1, 2 or 3 (connected "
+                             f"vehicles), got {self.vehicles!r}.")
 
     def column(self, quantity: str, mode: int | None = None) -> str:
         """The name of a column of this method (``mode`` 1-based; None for ``status``)."""
@@ -209,9 +251,65 @@ def unregister(name: str) -> None:
     _REGISTRY.pop(name, None)
 
 
+#: The entry-point group of methods from outside driveby.
+ENTRY_POINTS = "driveby.methods"
+_PLUGINS_LOADED = [False]
+
+
+class PluginWarning(UserWarning):
+    """A method plugin that could not be loaded (it is left out; the rest work)."""
+
+
+def _load_plugins() -> None:
+    """Register every `Method` of the ``driveby.methods`` entry points, once."""
+    if _PLUGINS_LOADED[0]:
+        return
+    _PLUGINS_LOADED[0] = True
+    import warnings
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINTS):
+        try:
+            method = ep.load()
+            if not isinstance(method, Method):
+                raise TypeError(f"it is a {type(method).__name__}, not a driveby Method")
+            if _REGISTRY.get(method.name) is not method:
+                register(method)
+        except Exception as exc:  # a broken plugin must not stop driveby: it is named
+            warnings.warn(f"method plugin {ep.name!r} ({ep.value}) left out: {exc}",
+                          PluginWarning, stacklevel=3)
+
+
 def methods() -> tuple[Method, ...]:
-    """The registered methods, in registration order."""
+    """The registered methods, in registration order (the ``driveby.methods`` entry
+    points' included)."""
+    _load_plugins()
     return tuple(_REGISTRY.values())
+
+
+def method_named(spec: str) -> Method:
+    """The method ``spec`` names: a registered name (`methods`), or ``"package.module:NAME"``,
+    a `Method` imported (and registered) from there."""
+    import importlib
+
+    if not isinstance(spec, str):
+        raise InputError(f"a method is a name or \"package.module:NAME\", got {spec!r}.")
+    known = {m.name: m for m in methods()}
+    if spec in known:
+        return known[spec]
+    module, sep, attr = spec.partition(":")
+    if not sep:
+        raise InputError(f"method {spec!r} is not registered; registered: {sorted(known)} "
+                         "(or name one as \"package.module:NAME\").")
+    try:
+        method = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as exc:
+        raise InputError(f"method {spec!r} cannot be imported: {exc}.") from None
+    if not isinstance(method, Method):
+        raise InputError(f"method {spec!r} is a {type(method).__name__}, not a driveby Method.")
+    if _REGISTRY.get(method.name) is not method:
+        register(method)
+    return method
 
 
 register(Method("single", "single vehicle", "one vehicle's body acceleration", "single",
@@ -219,4 +317,4 @@ register(Method("single", "single vehicle", "one vehicle's body acceleration", "
 register(Method("pair", "subtracted pair", "two identical vehicles' records, synchronised by "
                 "position", "pair", _pair))
 register(Method("contact", "contact point", "one vehicle's record and its parameters "
-                "(mass, stiffness, damping)", "single", _contact))
+                "(mass, stiffness, damping)", "single", _contact, vehicle_model=True))

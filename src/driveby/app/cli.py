@@ -34,6 +34,7 @@ COMMAND_EXAMPLES = {
     "simulate": ["driveby simulate case.toml --out runs/c1  # one simulation: NetCDF, plots, "
                  "summary"],
     "identify": ["driveby identify rec.csv --bridge-length 30 --speed 2 --expected 3.83,15.3,34.5",
+                 "driveby identify pair.csv --bridge-length 30 --speed 2 --method pair",
                  "driveby identify rec.csv --bridge-length 30 --speed 2 --expected 3.83 "
                  "--shapes --damping"],
     "example-campaign": ["driveby example-campaign > campaign.toml  # a campaign file to "
@@ -134,6 +135,10 @@ def _parser() -> argparse.ArgumentParser:
     ide = _command(sub, "identify", "identify bridge frequencies in a record (CSV/NetCDF)")
     ide.add_argument("record", type=Path, help="CSV (time, acceleration[, position] or "
                      "acceleration_0/1, position_0/1) or NetCDF")
+    ide.add_argument("--method", default=None, help="make the record by this identification "
+                     "method (a registered name, e.g. a plugin's, or package.module:NAME): its "
+                     "vehicles' records rear first, --mass/--stiffness where it needs the "
+                     "vehicle")
     ide.add_argument("--column", default=None, help="identify this column/variable (e.g. a "
                      "truck's v0_wheel_2 written by simulate) instead of the body acceleration")
     ide.add_argument("--bridge-length", type=float, required=True, help="span L (m)")

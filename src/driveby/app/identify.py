@@ -36,41 +36,10 @@ def run_identify(args) -> int:
     # without a bridge and vehicle model there is no coupled prediction to judge the
     # frequencies against: "identified" here is the detection (Identification.identified)
     declared = {m.name: m for m in methods()}
-    t, acc = rec.time, rec.acceleration
-    if acc.shape[0] > 2:
-        raise InputError(f"{str(args.record)!r} holds {acc.shape[0]} vehicles' records; identify "
-                         "takes one vehicle, or two (rear first) to subtract.")
-    if args.spacing is not None and not args.spacing > 0:
-        raise InputError(f"--spacing must be > 0 (m), got {args.spacing}.")
-    if args.spacing is not None and acc.shape[0] == 1:
-        raise InputError("--spacing has no effect on a one-vehicle record (it places the front "
-                         "vehicle of a pair).")
-    label = declared["single"].title
-    if acc.shape[0] == 2:
-        from ..analysis import subtract_records
-
-        if rec.position is not None:
-            xr, xf = rec.position
-        elif args.spacing is not None:
-            xr, xf = args.speed * (t - t[0]), args.speed * (t - t[0]) + args.spacing
-        else:
-            raise InputError("two vehicles: the record needs position_0/1 columns or --spacing.")
-        pair = subtract_records(t, xr, acc[0], t, xf, acc[1])
-        t, a, label = pair.time, pair.acceleration, declared["pair"].title
+    if args.method is not None:
+        t, a, label = _method_record(args, rec)
     else:
-        a = acc[0]
-    if args.mass is not None or args.stiffness is not None:
-        if args.mass is None or args.stiffness is None:
-            raise InputError("the contact-point response needs both --mass and --stiffness.")
-        from ..analysis import contact_point_acceleration
-        from ..io import vehicle_from_table
-
-        # the flags are a vehicle table of the model vocabulary (errors name the flag)
-        car = vehicle_from_table("--mass/--stiffness/--vehicle-damping", {
-            "type": "sprung_mass", "mass": args.mass, "stiffness": args.stiffness,
-            "damping": args.vehicle_damping})
-        a = contact_point_acceleration(t, a, car)
-        label += ", " + declared["contact"].title
+        t, a, label = _default_record(args, rec, declared)
     fa = {} if args.false_alarm is None else {"false_alarm": args.false_alarm}
     modal = _modal_state(args, t, a, rec, expected)  # refused before any work is printed
     idn = identify(t, a, args.speed, args.bridge_length, expected, args.vehicle_frequency, **fa)
@@ -103,6 +72,96 @@ def run_identify(args) -> int:
             _spectrum_plot(idn, expected, tmp / "spectrum.png", label)
     return 0
 
+
+
+def _default_record(args, rec, declared) -> tuple:
+    """The record ``identify`` reads without --method: one vehicle's body, or a pair's
+    residual (positions from the record or --spacing), then its contact-point response
+    where --mass/--stiffness are given; with its words."""
+    from ..validation import InputError
+
+    t, acc = rec.time, rec.acceleration
+    if acc.shape[0] > 2:
+        raise InputError(f"{str(args.record)!r} holds {acc.shape[0]} vehicles' records; identify "
+                         "takes one vehicle, or two (rear first) to subtract.")
+    if args.spacing is not None and not args.spacing > 0:
+        raise InputError(f"--spacing must be > 0 (m), got {args.spacing}.")
+    if args.spacing is not None and acc.shape[0] == 1:
+        raise InputError("--spacing has no effect on a one-vehicle record (it places the front "
+                         "vehicle of a pair).")
+    label = declared["single"].title
+    if acc.shape[0] == 2:
+        from ..analysis import subtract_records
+
+        if rec.position is not None:
+            xr, xf = rec.position
+        elif args.spacing is not None:
+            xr, xf = args.speed * (t - t[0]), args.speed * (t - t[0]) + args.spacing
+        else:
+            raise InputError("two vehicles: the record needs position_0/1 columns or --spacing.")
+        pair = subtract_records(t, xr, acc[0], t, xf, acc[1])
+        t, a, label = pair.time, pair.acceleration, declared["pair"].title
+    else:
+        a = acc[0]
+    car = _flag_vehicle(args)
+    if car is not None:
+        from ..analysis import contact_point_acceleration
+
+        a = contact_point_acceleration(t, a, car)
+        label += ", " + declared["contact"].title
+    return t, a, label
+
+
+def _flag_vehicle(args):
+    """The vehicle of --mass/--stiffness/--vehicle-damping (a sprung mass), or None."""
+    if args.mass is None and args.stiffness is None:
+        return None
+    from ..io import vehicle_from_table
+    from ..validation import InputError
+
+    if args.mass is None or args.stiffness is None:
+        raise InputError("the contact-point response needs both --mass and --stiffness.")
+    # the flags are a vehicle table of the model vocabulary (errors name the flag)
+    return vehicle_from_table("--mass/--stiffness/--vehicle-damping", {
+        "type": "sprung_mass", "mass": args.mass, "stiffness": args.stiffness,
+        "damping": args.vehicle_damping})
+
+
+def _method_record(args, rec) -> tuple:
+    """The record a method makes (`driveby.analysis.method_named`) from the file's
+    vehicles (rear first; positions from the record, or the speed and --spacing); with
+    its words."""
+    import numpy as np
+
+    from ..analysis import Measurement, method_named
+    from ..validation import InputError
+
+    method = method_named(args.method)
+    t, acc = rec.time, rec.acceleration
+    if acc.shape[0] != method.vehicles:
+        raise InputError(f"--method {method.name} reads {method.vehicles} vehicle(s)' records; "
+                         f"{str(args.record)!r} holds {acc.shape[0]}.")
+    if rec.position is not None:
+        xs = np.atleast_2d(rec.position)
+    elif acc.shape[0] == 1 or args.spacing is not None:
+        xs = np.stack([args.speed * (t - t[0]) + k * (args.spacing or 0.0)
+                       for k in range(acc.shape[0])])
+    else:
+        raise InputError(f"--method {method.name}: the record needs positions "
+                         "(position_0, ...) or --spacing.")
+    vehicle = _flag_vehicle(args)
+    if method.vehicle_model and vehicle is None:
+        raise InputError(f"--method {method.name} needs the vehicle's parameters: give --mass "
+                         "and --stiffness (and --vehicle-damping).")
+    tracks = tuple((t, acc[k], xs[k]) for k in range(acc.shape[0]))
+    crossing = Measurement(tracks[0] if len(tracks) == 1 else (),
+                           tracks[:2] if len(tracks) == 2 else (), vehicle,
+                           float(args.bridge_length), tracks)
+    try:
+        t2, a2 = method.record(crossing)
+    except InputError as exc:
+        raise InputError(f"--method {method.name}: {exc}") from None
+    return t2, a2, method.title
 
 def _modal_state(args, t, a, rec, expected) -> dict:
     """The mode shapes and damping ratios ``identify --shapes/--damping`` asks for (None

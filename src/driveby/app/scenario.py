@@ -374,7 +374,7 @@ def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
                      + " Hz; shifted bridge f_b,n -+ n v/(2L) "
                      + ", ".join(f"{a:.3f}/{b:.3f}" for a, b in
                                  zip(exp.shifted_lower, exp.shifted_upper, strict=True))
-                     + " Hz; roughness band " + "-".join(f"{f:.3g}" for f in exp.roughness_band)
+                     + " Hz; roughness band " + interval(*exp.roughness_band, fmt=".3g")
                      + " Hz.</p>")
         t, a, _ = sc.recorded(res, i)
         if sensor is not None:
@@ -393,11 +393,69 @@ def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
         parts.append(table(["mode", "f_b (FE, Hz)", "found (Hz)", "visibility (dB)",
                             "threshold (dB)", "outcome"], rows))
         parts.append(_modal_html(modal[i], out_dir / f"shapes_{i}.png"))
+    parts.append(_methods_html(sc, res, fb, v))
     png = out_dir / "bridge_deflection.png"
     if png.is_file():
         parts.append("<h2>bridge</h2>" + figure_png(base64.b64encode(png.read_bytes()).decode(),
                                                       png.name))
     return page("driveby simulation", parts)
+
+
+def _same_model(a, b) -> bool:
+    """Whether two vehicles are one model: the same type, matrices and contacts."""
+    if type(a) is not type(b):
+        return False
+    pairs = [*zip(a.internal_matrices(), b.internal_matrices(), strict=True),
+             (a.contact_offsets, b.contact_offsets), (a.contact_stiffness, b.contact_stiffness),
+             (a.contact_damping, b.contact_damping)]
+    return all(np.array_equal(x, y) for x, y in pairs)
+
+
+def _methods_html(sc: Scenario, res, fb, v: float) -> str:
+    """Every registered identification method (`driveby.analysis.methods`, plugins
+    included) on the convoy's records: a method of k vehicles reads the first k (rear
+    first, as the [sensor] records them) with vehicle 0's model, and is judged against its
+    coupled prediction's band (vehicle 0 alone, or the first two at their offsets)."""
+    from ..analysis import Measurement, accepted, coupled_frequency_band, identify, methods
+    from ..analysis import outcome as outcome_of
+    from .html_page import table
+    from .words import value
+
+    have = res.n_convoy
+    tracks = tuple(sc.recorded(res, i) for i in range(have))
+    vehicle, length = sc.vehicles[0], sc.bridge.length
+    rows = []
+    for m in methods():
+        if m.vehicles > have:
+            rows.append([m.title, "", "", "", "", f"unavailable: needs {m.vehicles} connected "
+                         f"vehicles, the run has {have}"])
+            continue
+        if m.vehicle_model and not all(_same_model(w, vehicle)
+                                       for w in sc.vehicles[1:m.vehicles]):
+            rows.append([m.title, "", "", "", "", "unavailable: needs identical vehicles "
+                         "(it reads vehicle 0's model for each)"])
+            continue
+        crossing = Measurement(tracks[0], tracks[:2] if have >= 2 else (), vehicle, length,
+                               tracks[:m.vehicles])
+        try:
+            t, a = m.record(crossing)
+            idn = identify(t, a, v, length, fb, float(vehicle.frequencies()[0]))
+        except InputError as exc:
+            rows.append([m.title, "", "", "", "", f"unavailable: {exc}"])
+            continue
+        k = 1 if m.coupled == "single" else 2
+        low, high = coupled_frequency_band(sc.bridge, list(sc.vehicles[:k]),
+                                           list(sc.offsets[:k]), fb.size)
+        lo, hi = accepted(t[-1] - t[0], low, high)
+        for j, r in enumerate(idn.mode_rows()):
+            rows.append([m.title if j == 0 else "", r["mode"], f"{r['expected_hz']:.3f}",
+                         value(r["frequency_hz"]), f"{r['visibility_db']:.1f}",
+                         outcome_of(True, r["identified"], r["frequency_hz"], lo[j], hi[j])])
+    return ("<h2>The identification methods</h2><p>Each registered method's record "
+            "(its vehicles the convoy's first, rear first), identified and judged against "
+            "the band of its coupled prediction.</p>"
+            + table(["method", "mode", "f_b (FE, Hz)", "found (Hz)", "visibility (dB)",
+                     "outcome"], rows))
 
 
 def _modal_html(m: dict, png: Path) -> str:

@@ -328,9 +328,9 @@ def _logged(values: np.ndarray, step: float | None) -> np.ndarray:
 
 
 def declared_method(name: str):
-    from ..analysis import methods
+    from ..analysis import method_named
 
-    return next(m for m in methods() if m.name == name)
+    return method_named(name)
 
 
 def pass_record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tuple:
@@ -346,7 +346,8 @@ def pass_record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tup
     single = tracks[0] if len(tracks) == 1 else ()  # what the method does not use: empty
     pair = (tracks[0], tracks[1]) if len(tracks) == 2 else ()
     try:
-        return method.record(Measurement(single, pair, vehicle, campaign.bridge.length))
+        return method.record(Measurement(single, pair, vehicle, campaign.bridge.length,
+                                         tuple(tracks)))
     except InputError as exc:
         raise InputError(f"campaign method {method.name!r}: {exc}") from None
 

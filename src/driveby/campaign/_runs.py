@@ -149,7 +149,9 @@ def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], 
 def convoy(campaign: Campaign, vehicle, n_connected: int | None) -> tuple[list, list | None]:
     """The vehicles a pass's run drives (one; the pair's two; ``n_connected``) and their
     offsets, ``spacing`` apart."""
-    n = n_connected or (2 if campaign.method == "pair" else 1)
+    from ..analysis import method_named
+
+    n = n_connected or method_named(campaign.method).vehicles
     return [vehicle] * n, [k * campaign.spacing for k in range(n)] if n > 1 else None
 
 

@@ -399,9 +399,11 @@ class Campaign:
     method : str
         The identification method whose record each pass gives (`driveby.analysis.methods`:
         ``"single"`` the body, ``"contact"`` the contact point, ``"pair"`` the residual of
-        two connected vehicles of the pass's model ``spacing`` apart).
+        two connected vehicles of the pass's model ``spacing`` apart; a plugin's by its
+        name or ``"package.module:NAME"``, `driveby.analysis.method_named`). Each pass
+        drives the method's ``vehicles`` connected vehicles.
     spacing : float
-        The pair's spacing (m), for ``method="pair"``.
+        The connected vehicles' spacing (m), for a method of more than one vehicle.
     traffic : Traffic, optional
         Background traffic, drawn per pass (then every pass is its own run).
     wander : Wander, optional
@@ -487,9 +489,12 @@ class Campaign:
         for name in ("speed_step", "temperature_step"):
             if getattr(self, name) is not None:
                 positive(name, getattr(self, name))
-        from ..analysis import methods
+        from ..analysis import method_named
 
-        choice("method", self.method, [m.name for m in methods()])
+        try:  # a registered name, or "package.module:NAME" (registered now)
+            declared = method_named(self.method)
+        except InputError as exc:
+            raise InputError(f"`method`: {exc}") from None
         if self.wander is not None and not isinstance(self.wander, Wander):
             raise InputError(f"`wander` must be a Wander or None, got "
                              f"{type(self.wander).__name__}.")
@@ -507,10 +512,10 @@ class Campaign:
                                  f"samples below mode {self.n_modes}'s {top:.3g} Hz (its Nyquist "
                                  f"frequency is {nyquist:g} Hz): give a sampling_rate above "
                                  f"{2 * top:.3g} Hz.")
-        if self.method == "pair":
+        if declared.vehicles > 1:  # connected vehicles `spacing` apart
             positive("spacing", self.spacing)
             on = self.options.get("start", "on-bridge") == "on-bridge"
-            if on and self.spacing >= float(self.bridge.length):
+            if on and (declared.vehicles - 1) * self.spacing >= float(self.bridge.length):
                 raise InputError(f"`spacing` {self.spacing:g} m: both vehicles of the pair start "
                                  f"on the bridge (start = 'on-bridge'), so it must be below the "
                                  f"bridge's {float(self.bridge.length):g} m.")
