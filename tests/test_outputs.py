@@ -228,6 +228,34 @@ def test_sigterm_is_handled_like_sigint(workdir, monkeypatch, capsys):
     assert signal.getsignal(signal.SIGTERM) is not None  # the handler was restored
 
 
+def test_a_signal_whose_exception_python_ignores_is_delivered_again():
+    # a SIGTERM whose handler runs inside a weakref (or gc) callback raises there, where
+    # Python ignores the exception (it goes to sys.unraisablehook): the run went on with
+    # the signals ignored (a sweep ran to its end about once in eight SIGTERMs); it is
+    # delivered again, outside the callback, and the block is interrupted
+    import sys
+    import time
+    import weakref
+
+    class Held:
+        pass
+
+    def finalised(ref):
+        os.kill(os.getpid(), signal.SIGTERM)
+        sum(range(10**5))  # the handler runs here, inside the callback
+
+    hook = sys.unraisablehook
+    with pytest.raises(outputs.Terminated):
+        with outputs.signals_as_interrupts():
+            held = Held()
+            ref = weakref.ref(held, finalised)
+            del held
+            deadline = time.monotonic() + 5.0
+            while time.monotonic() < deadline:
+                time.sleep(0.01)
+    assert ref() is None and sys.unraisablehook is hook  # the hook was restored
+
+
 def test_remove_tree_refuses_what_driveby_did_not_write(tmp_path, monkeypatch):
     _forbid_deletion(monkeypatch)
     (tmp_path / "x").write_text("x")
