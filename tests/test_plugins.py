@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_campaign import SMALL
 
 import driveby as db
 from driveby.analysis import Measurement, Method, method_named, methods
@@ -118,25 +119,9 @@ def test_a_method_declares_its_vehicles_and_needs(monkeypatch):
     assert "many" not in {m.name for m in methods()}  # refused when made, never registered
 
 
-CAMPAIGN = """\
-[[vehicles]]
-type = "sprung_mass"
-mass = 1000.0
-stiffness = 170e3
-[sensor]
-sampling_rate = 200.0
-noise_rms = 0.01
-[campaign]
-passes = [4]
-repeats = 12
-speed_mean = 5.0
-method = "{method}"
-spacing = 3.0
-[damage]
-location = 15.0
-length = 3.0
-severities = [0.3]
-"""
+# test_campaign's small campaign, by the method named and two vehicles 3 m apart
+CAMPAIGN = SMALL.replace("speed_mean = 5.0", 'speed_mean = 5.0\nmethod = "{method}"\n'
+                         "spacing = 3.0").replace("[0.005, 0.3]", "[0.3]")
 
 TWO = """\
 [[vehicles]]
