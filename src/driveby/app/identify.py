@@ -138,6 +138,8 @@ def _method_record(args, rec) -> tuple:
 
     method = method_named(args.method)
     t, acc = rec.time, rec.acceleration
+    if args.spacing is not None and not args.spacing > 0:
+        raise InputError(f"--spacing must be > 0 (m), got {args.spacing}.")
     if acc.shape[0] != method.vehicles:
         raise InputError(f"--method {method.name} reads {method.vehicles} vehicle(s)' records; "
                          f"{str(args.record)!r} holds {acc.shape[0]}.")
