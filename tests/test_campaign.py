@@ -548,7 +548,7 @@ def test_a_campaign_by_pairs_sees_the_bridge_where_single_passes_see_the_road():
     pair = run_campaign(replace(base, method="pair", spacing=3.0), seed=3).frequencies[:, 0]
     assert abs(np.nanmedian(single) / f0 - 1) > 0.10
     assert abs(np.nanmedian(pair) / f0 - 1) < 0.05 and np.isfinite(pair).sum() >= 6
-    with pytest.raises(db.InputError, match="`method` must be one of"):
+    with pytest.raises(db.InputError, match=r"`method`: method 'svd' is not registered"):
         replace(base, method="svd")
     with pytest.raises(db.InputError, match="`spacing` must be > 0"):
         replace(base, method="pair")
