@@ -94,16 +94,16 @@ def test_identify_refuses_what_it_cannot_do(record, tmp_path, capsys):
     assert cli.main(["identify", str(two), "--bridge-length", "30", "--speed", "2",
                      "--spacing", "0"]) == 2
     assert "--spacing must be > 0" in _one_line(capsys)
-    # a speed whose sidebands n v / (2 L) leave the record (an IndexError before)
+    # a speed whose sidebands n v / (2 L) leave the record: refused by the speed
     assert cli.main([*base[:-1], "1000", "--expected", "3.8"]) == 2
     assert "`speed` 1000 m/s shifts mode 1's lines" in _one_line(capsys)
-    # a header naming a column twice (the last one was used, silently, before)
+    # a header naming a column twice: which is meant cannot be told
     dup = tmp_path / "dup.csv"
     dup.write_text("time,acceleration,acceleration\n" + "\n".join(
         f"{x:.4f},{y:.6g},{2 * y:.6g}" for x, y in zip(t, a, strict=True)))
     assert cli.main(["identify", str(dup), "--bridge-length", "30", "--speed", "2"]) == 2
     assert "names the column 'acceleration' twice" in _one_line(capsys)
-    # NetCDF: two vehicles' accelerations and one position row (a ValueError before)
+    # NetCDF: two vehicles' accelerations and one position row: named, not unpacked
     import xarray as xr
 
     nc = tmp_path / "r2.nc"
@@ -195,7 +195,7 @@ def test_a_run_that_overflows_is_an_error_not_nan():
 
 @pytest.mark.parametrize("command", ["simulate", "sweep", "campaign"])
 def test_toml_nested_too_deep_is_one_line(tmp_path, capsys, command):
-    # 600 nested arrays: tomllib recurses past Python's limit (a RecursionError before)
+    # 600 nested arrays: tomllib recurses past Python's limit; one line, not a traceback
     f = tmp_path / "deep.toml"
     f.write_text("a = " + "[" * 600 + "]" * 600 + "\n")
     assert cli.main([command, str(f), "--out", str(tmp_path / "o")]) == 2

@@ -181,7 +181,7 @@ def test_detect_names_what_it_cannot_do():
 
 
 def test_campaign_api_misuse_is_named():
-    # each a bare TypeError, ValueError or MemoryError before
+    # each named, not a bare TypeError, ValueError or MemoryError
     from driveby.campaign import Campaign, detection_curve
 
     bridge = db.presets.paper_bridge()
@@ -471,7 +471,7 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("[damage]", '[grid]\nvehicles = [{type = "sprung_mass", mass = 1.0e3, stiffness = 1.7e5},'
                   ' {type = "sprung_mass", mass = 1000.0, stiffness = 170e3}]\n[damage]'),
      "listed twice"),
-    # sizes and seeds refused before any run (each a traceback or a 3-8 GB allocation before)
+    # sizes and seeds refused before any run (else a traceback or a 3-8 GB allocation)
     (("passes = [4]", "passes = [4]\nseed = -1"), "`seed` must be >= 0"),
     (("repeats = 12", "repeats = 9223372036854775807"), "more than 1000000"),
     (("repeats = 12", "repeats = 1000000000"), "more than 1000000"),
@@ -677,7 +677,7 @@ def test_campaign_outputs_carry_trials_and_hide_too_few(tmp_path, capsys, monkey
 
 
 def test_workers_without_a_grid_are_refused(tmp_path, capsys):
-    # --workers 2 on a file of one point was silently ignored
+    # --workers 2 on a file of one point would change nothing: refused
     from driveby.app import cli
 
     f = tmp_path / "c.toml"

@@ -215,7 +215,7 @@ def test_identify_bad_records(tmp_path, capsys, content, match):
 
 
 def test_a_refusal_at_run_time_prints_its_one_line_and_nothing_else(tmp_path, capsys):
-    # the progress bar is a terminal's: in a pipe a failing run printed a blank line first
+    # the progress bar is a terminal's: in a pipe nothing precedes the one-line error
     f = tmp_path / "od.toml"
     f.write_text("[[vehicles]]\nmass = 1000.0\nstiffness = 170e3\ndamping = 1e30\n"
                  "[motion]\nspeed = 5.0\n")

@@ -230,8 +230,8 @@ def test_sigterm_is_handled_like_sigint(workdir, monkeypatch, capsys):
 
 def test_a_signal_whose_exception_python_ignores_is_delivered_again():
     # a SIGTERM whose handler runs inside a weakref (or gc) callback raises there, where
-    # Python ignores the exception (it goes to sys.unraisablehook): the run went on with
-    # the signals ignored (a sweep ran to its end about once in eight SIGTERMs); it is
+    # Python ignores the exception (it goes to sys.unraisablehook), and the run would go on
+    # with the signals ignored (measured: a sweep, about one SIGTERM in eight); it is
     # delivered again, outside the callback, and the block is interrupted
     import sys
     import time
