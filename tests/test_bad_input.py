@@ -30,7 +30,7 @@ def test_road_type_is_inferred_from_iso_keys():
 
 
 def test_spans_alone_mean_a_continuous_bridge():
-    sc = parse_scenario({"bridge": {"spans": [12.0, 12.0], "n_elements": 4}})
+    sc = parse_scenario({"bridge": {"spans": [12.0, 12.0], "elements_per_span": 4}})
     np.testing.assert_allclose(sc.bridge.spans, [12.0, 12.0])
 
 

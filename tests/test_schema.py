@@ -42,7 +42,7 @@ def test_every_toml_under_docs_and_every_printed_example_parses(tmp_path):
 
 
 def test_a_scenario_and_a_sweep_build_the_same_models_from_the_same_tables():
-    bridge = {"type": "continuous", "spans": [10.0, 12.0], "n_elements": 4,
+    bridge = {"type": "continuous", "spans": [10.0, 12.0], "elements_per_span": 4,
               "damping_ratio": 0.02}
     half_car = {"type": "half_car", "body_mass": 1200.0, "pitch_inertia": 1800.0,
                 "axle_mass": 80.0, "front_distance": 1.2, "rear_distance": 1.4,
@@ -196,7 +196,7 @@ def test_the_sensor_is_one_table_for_scenarios_and_sweeps(tmp_path):
         assert str(err.value).startswith(message), str(err.value)
     # a scenario: the report identifies from the record, recorded_i.csv holds it
     text = scenario.EXAMPLE.replace("sampling_rate = 0.0 ", "sampling_rate = 250.0").replace(
-        "noise_rms = 0.0 ", "noise_rms = 0.02").replace("n_elements = 20", "n_elements = 6")
+        "noise_rms = 0.0 ", "noise_rms = 0.02").replace("elements_per_span = 20 ", "elements_per_span = 6  ")
     sc = scenario.parse_scenario(tomllib.loads(text) | {"output": {"netcdf": False,
                                                                    "plots": False}})
     outs = []
@@ -210,3 +210,27 @@ def test_the_sensor_is_one_table_for_scenarios_and_sweeps(tmp_path):
                                                               ).read_text()
     with pytest.raises(db.InputError, match=r"\[sensor\] bogus: unknown key"):
         scenario.parse_scenario({"sensor": {"bogus": 1}})
+
+
+def test_a_files_mesh_count_means_what_it_means_on_bridge():
+    # elements_per_span for every bridge; n_elements counts the whole bridge's elements as
+    # Bridge.n_elements does, so it stands only for one span: a continuous bridge's 0.x
+    # n_elements (per span) is refused naming its new spelling, never silently re-read
+    one = scenario.parse_scenario({"bridge": {"length": 12.0, "n_elements": 6}}).bridge
+    same = scenario.parse_scenario({"bridge": {"length": 12.0, "elements_per_span": 6}}).bridge
+    assert one.n_elements == same.n_elements == 6
+    two = scenario.parse_scenario({"bridge": {"spans": [10.0, 12.0],
+                                              "elements_per_span": 4}}).bridge
+    assert two.n_elements == 8
+    assert two.n_elements == db.Bridge.continuous([10.0, 12.0], 27.5e9, 0.175, 1000.0, 2.0,
+                                                  elements_per_span=4).n_elements
+    with pytest.raises(db.InputError, match=r"n_elements: counts the whole bridge's elements.*"
+                                            r"write elements_per_span = 4"):
+        scenario.parse_scenario({"bridge": {"spans": [10.0, 12.0], "n_elements": 4}})
+    with pytest.raises(db.InputError, match="both n_elements and elements_per_span"):
+        scenario.parse_scenario({"bridge": {"length": 12.0, "n_elements": 6,
+                                            "elements_per_span": 6}})
+    # the same tables in a sweep, and a sweep's grid by either path
+    spec = sweep.parse_spec({"bridge": {"spans": [10.0, 12.0]},
+                             "grid": {"bridge.elements_per_span": [3, 4], "speed": [10.0]}})
+    assert [sweep_spec.base_bridge(spec, p).n_elements for p in spec.points()] == [6, 8]

@@ -46,7 +46,7 @@ E = 27.5e9                  # Pa
 I = 0.175                   # m^4
 mass_per_length = 1000.0    # kg/m
 area = 2.0                  # m^2
-n_elements = {DEFAULT_ELEMENTS:<14d} # per span
+elements_per_span = {DEFAULT_ELEMENTS:<7d} # (n_elements: the whole bridge's, one span)
 damping_ratio = 0.0         # Rayleigh, modes 1 and 2
 
 [[vehicles]]                # rear vehicle first

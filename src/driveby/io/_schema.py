@@ -4,7 +4,8 @@ Scenario files (``driveby simulate``), sweep files (``driveby sweep``) and the c
 line's vehicle flags describe the same things with the same tables and keys:
 
 - ``[bridge]``: ``type`` (simply_supported | continuous), ``length`` or ``spans``, ``E``,
-  ``I``, ``mass_per_length``, ``area``, ``n_elements`` (per span), ``damping_ratio``;
+  ``I``, ``mass_per_length``, ``area``, ``elements_per_span`` (or, for one span,
+  ``n_elements``: the whole bridge's, as on `Bridge`), ``damping_ratio``;
 - a vehicle table: ``type`` = sprung_mass (``mass``, ``stiffness`` or ``frequency``,
   ``damping``), quarter_car, half_car (``VEHICLE_SCHEMA``), truck (``preset``, or its parts
   as arrays of tables, ``TRUCK_PARTS``);
@@ -39,7 +40,7 @@ __all__ = ["CAMPAIGN_SCHEMA", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "bridge
 SCHEMA: dict[str, dict[str, type | tuple]] = {
     "bridge": {"type": str, "length": float, "spans": list, "E": float, "I": float,
                "mass_per_length": float, "area": float, "n_elements": int,
-               "damping_ratio": float},
+               "elements_per_span": int, "damping_ratio": float},
     "road": {"type": str, "class": str, "seed": int, "convention": str, "reading": str,
              "tyre_envelope": float, "file": str},
     "motion": {"speed": float, "acceleration": float, "start": str, "approach_length": float,
@@ -157,7 +158,7 @@ def bridge_from_table(b: dict, where: str = "[bridge]"):
             raise InputError(f"{where} spans must be a non-empty list of numbers (m), got "
                              f"{spans!r}.")
     common = {k: b.get(k, PAPER_BRIDGE[k]) for k in ("E", "I", "mass_per_length", "area")}
-    ne = b.get("n_elements", DEFAULT_ELEMENTS)
+    ne = _elements_per_span(where, b, kind)
     damping = b.get("damping_ratio", 0.0)
     if kind == "simply_supported":
         return wrap(where, lambda: Bridge.simply_supported(
@@ -170,6 +171,21 @@ def bridge_from_table(b: dict, where: str = "[bridge]"):
             b["spans"], elements_per_span=ne, damping_ratio=damping, **common))
     raise InputError(f"{where} type must be \"simply_supported\" or \"continuous\", got "
                      f"{kind!r}.")
+
+
+def _elements_per_span(where: str, b: dict, kind: str) -> int:
+    """A file's mesh: ``elements_per_span``, or ``n_elements`` counting the whole bridge's
+    elements as `Bridge.n_elements` does (so for one span only: a continuous bridge's
+    total is refused rather than divided, which a 0.x file meant per span)."""
+    if "n_elements" in b and "elements_per_span" in b:
+        raise InputError(f"{where} has both n_elements and elements_per_span: give one "
+                         "(elements_per_span for every bridge; n_elements, the whole "
+                         "bridge's, for one span).")
+    if "n_elements" in b and kind == "continuous":
+        raise InputError(f"{where} n_elements: counts the whole bridge's elements, which a "
+                         "continuous bridge gives per span: write elements_per_span = "
+                         f"{b['n_elements']!r} (the meaning n_elements had in 0.x files).")
+    return b.get("elements_per_span", b.get("n_elements", DEFAULT_ELEMENTS))
 
 
 def vehicle_from_table(where: str, v, extra: tuple[str, ...] = ()):

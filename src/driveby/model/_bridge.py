@@ -219,7 +219,10 @@ class Bridge:
         area : float or array_like
             Cross-sectional area (m^2), for the axial stiffness EA.
         n_elements : int
-            Number of equal elements.
+            Number of equal elements: the whole bridge's, as the `n_elements` property
+            counts them (one span, so also its elements per span, `continuous`'s
+            ``elements_per_span``). In a file, ``elements_per_span`` or, for one span,
+            ``n_elements`` (docs/conventions.md).
         """
         return cls.continuous(
             [positive("length", length)], E, I, mass_per_length, area, elements_per_span=n_elements,
@@ -243,7 +246,8 @@ class Bridge:
 
         ``spans`` are the span lengths (m); other parameters as
         [simply_supported][driveby.Bridge.simply_supported],
-        ``elements_per_span`` equal elements in each span.
+        ``elements_per_span`` equal elements in each span (the whole bridge has
+        ``len(spans) * elements_per_span``: the `n_elements` property).
         """
         spans_a = np.atleast_1d(finite_array("spans", spans))
         if spans_a.ndim != 1 or spans_a.size == 0:

@@ -38,7 +38,7 @@ E = 27.5e9               # Pa
 I = 0.175                # m^4
 mass_per_length = 1000.0 # kg/m
 area = 2.0               # m^2
-n_elements = {DEFAULT_ELEMENTS}
+elements_per_span = {DEFAULT_ELEMENTS}
 
 [vehicle]                # sprung mass
 mass = 1000.0            # kg
