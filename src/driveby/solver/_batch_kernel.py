@@ -48,6 +48,7 @@ def _chunk(lo, hi, s, rr, rp, u0, ud0, udd0, body, out_acc, out_disp):
     u, ud, udd = state_cols(lo, hi, u0, ud0, udd0)
     hm, hc, rb, rv, yv, h, g, delta, road, py, smat, piv, on = work_cols(nb, nv, nc, nr)
     y0 = np.empty((nb, nr))
+    bpart = np.empty(nr)
     phi = np.zeros(nb)
     ymat = np.zeros((nc, nb))
     pj = np.zeros((nc, 4))
@@ -64,13 +65,14 @@ def _chunk(lo, hi, s, rr, rp, u0, ud0, udd0, body, out_acc, out_disp):
         vehicle_load_cols(s, hm, hc, nb, rv)
         for j in range(nc):
             e = s.elem[j, m]
-            contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road)
+            bpart[:] = 0.0  # N_j^T hc_b, the bridge's part of the dashpot's history
             if on[j]:
                 for q in range(4):
                     d = s.edofs[e, q]
                     if d >= 0:
                         for r in range(nr):
-                            delta[r] -= s.nw[j, m, q] * hc[d, r]
+                            bpart[r] += s.nw[j, m, q] * hc[d, r]
+            contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, bpart, delta, road)
             vehicle_contact_cols(s, j, rv, road, delta)
             if on[j]:
                 for q in range(4):

@@ -13,16 +13,21 @@ from numba import njit
 
 from ._cache import drop_stale
 from ._steps import (
+    attached,
     band_matvec,
     chol_solve,
+    contact_force,
     contact_kappa,
     contact_kinematics,
     coupling,
+    damper_history,
     dimensions,
     known_contact_load,
     lu_solve_cols,
     road_load,
     tyre_force,
+    vehicle_load_cols,
+    vehicle_side_load,
 )
 
 drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
@@ -118,6 +123,8 @@ def integrate(s, rr, rp, rpp, u, ud, udd,
     xnew = np.zeros(ntot)
     on = np.zeros(nc, dtype=np.bool_)
     damped_bridge = np.any(s.cband != 0.0)
+    hm2, hc2 = hm.reshape((ntot, 1)), hc.reshape((ntot, 1))  # views as one column
+    rv2, yv2 = rv.reshape((nv, 1)), yv.reshape((nv, 1))
 
     if first == 0:
         _record(0, keep_bridge, nb, u, ud, udd, out_ub, out_vb, out_ab, out_q, out_qd, out_qdd)
@@ -133,24 +140,19 @@ def integrate(s, rr, rp, rpp, u, ud, udd,
         band_matvec(s.mband, hm[:nb], rb)
         if damped_bridge:
             band_matvec(s.cband, hc[:nb], rb)
-        for k in range(nv):
-            acc = 0.0
-            for l in range(nv):
-                acc += s.mv[k, l] * hm[nb + l] + s.cv[k, l] * hc[nb + l]
-            rv[k] = acc
+        vehicle_load_cols(s, hm2, hc2, nb, rv2)
         for j in range(nc):
             e = s.elem[j, m]
-            delta = 0.0  # a_j^T hc_v - N_j^T hc_b: damper history
-            for k in range(nv):
-                delta += s.att[j, k] * hc[nb + k]
+            bridge = 0.0  # N_j^T hc_b
             if on[j]:
                 for q in range(4):
                     d = s.edofs[e, q]
                     if d >= 0:
-                        delta -= s.nw[j, m, q] * hc[d]
+                        bridge += s.nw[j, m, q] * hc[d]
+            delta = damper_history(attached(s.att, j, hc2, nb, 0), bridge)
             road = road_load(s.kc[j], s.cc[j], s.vel[j, m], rr[j, m], rp[j, m])
             for k in range(nv):
-                rv[k] += s.att[j, k] * (road + s.cc[j] * delta)
+                rv[k] += vehicle_side_load(s.att[j, k], s.cc[j], road, delta)
             if on[j]:
                 fb = known_contact_load(s.wc[j], s.cc[j], road, delta)
                 for q in range(4):
@@ -165,10 +167,7 @@ def integrate(s, rr, rp, rpp, u, ud, udd,
                 acc += s.avv_inv[k, l] * rv[l]
             yv[k] = acc
         for j in range(nc):
-            acc = 0.0
-            for k in range(nv):
-                acc += s.att[j, k] * yv[k]
-            h[j] = kappa[j] * acc
+            h[j] = kappa[j] * attached(s.att, j, yv2, 0, 0)
         for j in range(nc):
             acc = 0.0
             if on[j]:
@@ -182,10 +181,7 @@ def integrate(s, rr, rp, rpp, u, ud, udd,
             g[j, 0] = acc
         lu_solve_cols(smat, piv, g)
         for j in range(nc):
-            acc = h[j]
-            for l in range(nc):
-                acc -= ((1.0 if j == l else 0.0) - s.dmat[j, l]) * g[l, 0]
-            h[j] = acc  # h now holds f = h - (I - D) g
+            h[j] = contact_force(h[j], s.dmat, g, j, 0)  # h now holds f
         for i in range(nb):
             acc = y0[i]
             for j in range(nc):

@@ -32,12 +32,14 @@ from ._steps import (
     contact_forces_solved,
     contact_inputs_cols,
     contact_kappa,
+    coupling_entry,
     coupling_matrix,
     dimensions,
     effective_cols,
     invert_cols,
     known_contact_load,
     newmark_update_cols,
+    p_coefficient,
     record_cols,
     solve_stack,
     state_cols,
@@ -74,11 +76,11 @@ def _modal_rows(s, phi, m, kappa, on, nwm, pjm):
             w1 = s.nw[j, m, 1] if d1 >= 0 else 0.0
             w2 = s.nw[j, m, 2] if d2 >= 0 else 0.0
             w3 = s.nw[j, m, 3] if d3 >= 0 else 0.0
-            cv = s.cc[j] * s.vel[j, m]
-            p0 = kappa[j] * w0 + cv * s.ns[j, m, 0] if d0 >= 0 else 0.0
-            p1 = kappa[j] * w1 + cv * s.ns[j, m, 1] if d1 >= 0 else 0.0
-            p2 = kappa[j] * w2 + cv * s.ns[j, m, 2] if d2 >= 0 else 0.0
-            p3 = kappa[j] * w3 + cv * s.ns[j, m, 3] if d3 >= 0 else 0.0
+            kj, cj, vj = kappa[j], s.cc[j], s.vel[j, m]
+            p0 = p_coefficient(kj, cj, vj, w0, s.ns[j, m, 0]) if d0 >= 0 else 0.0
+            p1 = p_coefficient(kj, cj, vj, w1, s.ns[j, m, 1]) if d1 >= 0 else 0.0
+            p2 = p_coefficient(kj, cj, vj, w2, s.ns[j, m, 2]) if d2 >= 0 else 0.0
+            p3 = p_coefficient(kj, cj, vj, w3, s.ns[j, m, 3]) if d3 >= 0 else 0.0
             r0, r1, r2, r3 = phi[max(d0, 0)], phi[max(d1, 0)], phi[max(d2, 0)], phi[max(d3, 0)]
             for i in range(nb):
                 nwm[j, i] = w0 * r0[i] + w1 * r1[i] + w2 * r2[i] + w3 * r3[i]
@@ -121,12 +123,7 @@ def _coupling_cols(s, on, nwm, pjm, inv_d, pyc, sinv):
     for j in range(nc):  # S into sinv, as `coupling_matrix` forms it
         for l in range(nc):
             for r in range(nr):
-                sinv[j, l, r] = 1.0 if j == l else 0.0
-            for k in range(nc):
-                if on[k]:
-                    e = (1.0 if k == l else 0.0) - s.dmat[k, l]
-                    for r in range(nr):
-                        sinv[j, l, r] += pyc[j, k, r] * e
+                sinv[j, l, r] = coupling_entry(pyc[j, :, r], s.dmat, on, j, l)
     invert_cols(sinv)
 
 
@@ -329,10 +326,7 @@ def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out
         effective_cols(coef, u, ud, udd, hm, hc, nb)  # the vehicles' rows
         vehicle_load_cols(s, hm, hc, nb, rv)
         for j in range(nc):
-            contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road)
-            if on[j]:
-                for r in range(nr):
-                    delta[r] -= dsum[j, r]
+            contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, dsum[j], delta, road)
             vehicle_contact_cols(s, j, rv, road, delta)
             for r in range(nr):
                 load[j, r] = known_contact_load(s.wc[j], s.cc[j], road[r],

@@ -27,11 +27,19 @@ from ._cache import drop_stale
 from ._modal_kernel import FAST
 from ._steps import (
     add_py_stack,
+    attached,
+    contact_force,
+    coupling_entry,
+    damper_history,
     invert_cols,
     known_contact_load,
+    p_coefficient,
     road_load,
     solve_stack,
     state_cols,
+    vehicle_contact_cols,
+    vehicle_load_cols,
+    vehicle_side_load,
 )
 
 drop_stale(__file__, ("_steps", "_modal_kernel"))  # helpers compiled in; FAST
@@ -80,15 +88,11 @@ def _coupling(s, on, nwm, nsm, inv_d, kap, vel, dm, pyw, pys, py, sinv):
                         pys[r] += sw * inv_d[i, r]
             cj = s.cc[j]
             for r in range(nr):
-                py[j, l, r] = kap[j, r] * pyw[r] + cj * vel[r] * pys[r]
+                py[j, l, r] = p_coefficient(kap[j, r], cj, vel[r], pyw[r], pys[r])
     for j in range(nc):  # S = I + P Y (I - D), as `_steps.coupling_matrix` forms it
         for l in range(nc):
             for r in range(nr):
-                sinv[j, l, r] = 1.0 if j == l else 0.0
-            for k in range(nc):
-                if on[k]:
-                    for r in range(nr):
-                        sinv[j, l, r] += py[j, k, r] * ((1.0 if k == l else 0.0) - dm[r, k, l])
+                sinv[j, l, r] = coupling_entry(py[j, :, r], dm[r], on, j, l)
     invert_cols(sinv)
 
 
@@ -167,6 +171,8 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
             buf_a[0, k, r] = udd[nb + body[k], r]
             buf_u[0, k, r] = u[nb + body[k], r]
     one = nc == 1 and nv == 1
+    py1 = np.zeros(1)  # one contact's row of P Y, and its being on the bridge (``one``)
+    on1 = np.ones(1, dtype=np.bool_)
     at0, kc0, cc0, wc0 = s.att[0, 0], s.kc[0], s.cc[0], s.wc[0]
     mv0, cv0 = s.mv[0, 0], s.cv[0, 0]
     for n in range(nt - 1):
@@ -214,18 +220,20 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                 a0r, a2r, a3r = a[0, r], a[2, r], a[3, r]
                 hcv = a[1, r] * x + a[4, r] * xd + a[5, r] * xdd
                 vr = vel[r]
-                dl = at0 * hcv - (dsum[0, r] if on[0] else 0.0)
+                dl = damper_history(at0 * hcv, dsum[0, r] if on[0] else 0.0)
                 q = which[lo + r]
                 rd0 = road_load(kc0, cc0, vr, rr[m, 0, q], rp[m, 0, q])
-                rv0 = mv0 * (a0r * x + a2r * xd + a3r * xdd) + cv0 * hcv + at0 * (rd0 + cc0 * dl)
+                rv0 = (mv0 * (a0r * x + a2r * xd + a3r * xdd) + cv0 * hcv
+                       + vehicle_side_load(at0, cc0, rd0, dl))
                 ld = known_contact_load(wc0, cc0, rd0, dl) if on[0] else 0.0
                 yv0 = avv[r, 0, 0] * rv0
                 kr = kap[0, r]
                 h0 = kr * (at0 * yv0)
-                py0 = kr * pyw[r] + cc0 * vr * pys[r]  # P Y (zero off the bridge)
-                e0 = 1.0 - dm[r, 0, 0]
-                g0 = (kr * gw[0, r] + cc0 * vr * gs[0, r] + py0 * (ld + h0)) / (1.0 + py0 * e0)
-                f0 = h0 - e0 * g0
+                py1[0] = p_coefficient(kr, cc0, vr, pyw[r], pys[r])  # P Y (zero off the bridge)
+                g[0, r] = (p_coefficient(kr, cc0, vr, gw[0, r], gs[0, r]) + py1[0] * (ld + h0)
+                           ) / coupling_entry(py1, dm[r], on1, 0, 0)
+                g0 = g[0, r]
+                f0 = contact_force(h0, dm[r], g, 0, r)
                 load[0, r] = ld + f0 if on[0] else ld
                 x_new = yv0 + zz[r, 0, 0] * g0
                 acc_new = a0r * (x_new - x) - a2r * xd - a3r * xdd
@@ -236,35 +244,23 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
             for j in range(nc):
                 cj = s.cc[j]
                 for r in range(nr):
-                    g[j, r] = kap[j, r] * gw[j, r] + cj * vel[r] * gs[j, r]
+                    g[j, r] = p_coefficient(kap[j, r], cj, vel[r], gw[j, r], gs[j, r])
             # the vehicles' effective loads, each column its own constants
             for k in range(nv):
                 for r in range(nr):
                     x, xd, xdd = u[nb + k, r], ud[nb + k, r], udd[nb + k, r]
                     hm[k, r] = a[0, r] * x + a[2, r] * xd + a[3, r] * xdd
                     hc[k, r] = a[1, r] * x + a[4, r] * xd + a[5, r] * xdd
-            for k in range(nv):
-                for r in range(nr):
-                    acc = 0.0
-                    for q in range(nv):
-                        acc += s.mv[k, q] * hm[q, r] + s.cv[k, q] * hc[q, r]
-                    rv[k, r] = acc
+            vehicle_load_cols(s, hm, hc, 0, rv)
             # the contacts: dashpot history, the road's load (k r + c v r'), the known load
             for j in range(nc):
                 kc, cc, wc = s.kc[j], s.cc[j], s.wc[j]
                 for r in range(nr):
-                    acc = 0.0
-                    for k in range(nv):
-                        acc += s.att[j, k] * hc[k, r]
-                    if on[j]:
-                        acc -= dsum[j, r]
-                    delta[r] = acc
+                    delta[r] = damper_history(attached(s.att, j, hc, 0, r),
+                                              dsum[j, r] if on[j] else 0.0)
                     q = which[lo + r]
                     road[r] = road_load(kc, cc, vel[r], rr[m, j, q], rp[m, j, q])
-                for k in range(nv):
-                    if s.att[j, k] != 0.0:
-                        for r in range(nr):
-                            rv[k, r] += s.att[j, k] * (road[r] + cc * delta[r])
+                vehicle_contact_cols(s, j, rv, road, delta)
                 for r in range(nr):
                     load[j, r] = known_contact_load(wc, cc, road[r], delta[r]) if on[j] else 0.0
             # yv = A_vv^-1 rv, h_j = kappa_j a_j^T yv
@@ -276,22 +272,17 @@ def _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr,
                     yv[k, r] = acc
             for j in range(nc):
                 for r in range(nr):
-                    acc = 0.0
-                    for k in range(nv):
-                        acc += s.att[j, k] * yv[k, r]
-                    h[j, r] = kap[j, r] * acc
+                    h[j, r] = kap[j, r] * attached(s.att, j, yv, 0, r)
             # g += P Y load + P Y h; g = S^-1 g; the contact forces h - (I - D) g
             add_py_stack(py, load, g)
             add_py_stack(py, h, g)
             solve_stack(sinv, g, gw)
             for j in range(nc):
                 for r in range(nr):
-                    acc = h[j, r]
-                    for l in range(nc):
-                        acc -= ((1.0 if j == l else 0.0) - dm[r, j, l]) * g[l, r]
-                    h[j, r] = acc
+                    f = contact_force(h[j, r], dm[r], g, j, r)
+                    h[j, r] = f
                     if on[j]:
-                        load[j, r] += acc
+                        load[j, r] += f
         # pass B: u_new = y0 + sum_j (Phi^T N_j / d) (load_j + f_j), then Newmark's update
         for i in range(nb):
             for j in range(nc):

@@ -32,17 +32,22 @@ from numba import njit
 __all__ = [
     "add_py_cols",
     "add_py_stack",
+    "attached",
     "band_matvec",
     "band_matvec_cols",
     "chol_solve",
     "chol_solve_cols",
     "contact_column",
+    "contact_force",
     "contact_forces_cols",
     "contact_forces_solved",
     "contact_inputs_cols",
     "contact_kappa",
+    "contact_kinematics",
     "coupling",
+    "coupling_entry",
     "coupling_matrix",
+    "damper_history",
     "dimensions",
     "effective_cols",
     "invert_cols",
@@ -50,7 +55,9 @@ __all__ = [
     "lu_factor",
     "lu_solve_cols",
     "newmark_update_cols",
+    "p_coefficient",
     "record_cols",
+    "released",
     "road_load",
     "solve_stack",
     "state_cols",
@@ -58,6 +65,7 @@ __all__ = [
     "vehicle_contact_cols",
     "vehicle_displacement_cols",
     "vehicle_load_cols",
+    "vehicle_side_load",
     "vehicle_solve_cols",
     "work_cols",
 ]
@@ -212,6 +220,68 @@ def lu_solve_cols(a, piv, b):
             b[i, r] *= inv
 
 
+# ---- the step's algebra, each expression written once: every kernel (banded, batch, modal,
+# passes) composes these in its own loops (scalars, so the loops' layouts stay the kernels')
+
+
+@njit(cache=True, inline="always")
+def p_coefficient(kappa, c, v, w, slope):
+    """kappa_j w + c_j v w': row P_j of the coupling on one bridge coordinate, from N_j's
+    value w and slope w' on it (a DOF's shape functions, a mode's Phi^T N_j and Phi^T N'_j,
+    or those rows times a column Y), at contact speed v (m/s)."""
+    return kappa * w + c * v * slope
+
+
+@njit(cache=True, inline="always")
+def attached(att, j, x, first, r):
+    """a_j^T x_v: the attachment of contact j applied to column r of x, whose vehicle rows
+    start at ``first``."""
+    acc = 0.0
+    for k in range(att.shape[1]):
+        acc += att[j, k] * x[first + k, r]
+    return acc
+
+
+@njit(cache=True, inline="always")
+def damper_history(vehicle_part, bridge_part):
+    """delta_j = a_j^T hc_v - N_j^T hc_b: the tyre dashpot's Newmark history, from its
+    vehicle part (`attached` to hc) and its bridge part (0 off the bridge)."""
+    return vehicle_part - bridge_part
+
+
+@njit(cache=True, inline="always")
+def vehicle_side_load(att, c, road, delta):
+    """a_jk (k_j r + c_j v r' + c_j delta_j): contact j's known load on vehicle DOF k
+    (``road`` is `road_load`, ``delta`` `damper_history`)."""
+    return att * (road + c * delta)
+
+
+@njit(cache=True, inline="always")
+def released(k, l, d):
+    """(I - D)_kl from D_kl."""
+    return (1.0 if k == l else 0.0) - d
+
+
+@njit(cache=True, inline="always")
+def coupling_entry(py_j, dmat, on, j, l):
+    """S_jl of S = I + P Y (I - D), from row j of P Y (``py_j``, one column's); contacts off
+    the bridge (``on`` False) contribute nothing."""
+    acc = 1.0 if j == l else 0.0
+    for k in range(on.size):
+        if on[k]:
+            acc += py_j[k] * released(k, l, dmat[k, l])
+    return acc
+
+
+@njit(cache=True, inline="always")
+def contact_force(h_j, dmat, g, j, r):
+    """f_j = h_j - ((I - D) g)_j of column r, g already S^-1 g."""
+    acc = h_j
+    for l in range(g.shape[0]):
+        acc -= released(j, l, dmat[j, l]) * g[l, r]
+    return acc
+
+
 @njit(cache=True, inline="always")
 def coupling(s, m, kappa, on, phi, ymat, pj, py, smat, piv):
     """The road-independent part of step m, for every realization at once.
@@ -229,7 +299,8 @@ def coupling(s, m, kappa, on, phi, ymat, pj, py, smat, piv):
         if on[j]:
             for q in range(4):
                 if s.edofs[e, q] >= 0:
-                    pj[j, q] = kappa[j] * s.nw[j, m, q] + s.cc[j] * s.vel[j, m] * s.ns[j, m, q]
+                    pj[j, q] = p_coefficient(kappa[j], s.cc[j], s.vel[j, m], s.nw[j, m, q],
+                                            s.ns[j, m, q])
             contact_column(s.chol, s.edofs, e, s.nw[j, m], phi, ymat[j])
     for j in range(nc):
         for l in range(nc):
@@ -251,11 +322,7 @@ def coupling_matrix(s, on, py, smat, piv):
     nc = py.shape[0]
     for j in range(nc):
         for l in range(nc):
-            acc = 1.0 if j == l else 0.0
-            for k in range(nc):
-                if on[k]:
-                    acc += py[j, k] * ((1.0 if k == l else 0.0) - s.dmat[k, l])
-            smat[j, l] = acc
+            smat[j, l] = coupling_entry(py[j], s.dmat, on, j, l)
     lu_factor(smat, piv)
 
 
@@ -385,14 +452,15 @@ def effective_cols(coef, u, ud, udd, hm, hc, first):
 
 
 @njit(cache=True, inline="always")
-def vehicle_load_cols(s, hm, hc, nb, rv):
-    """rv = M_v hm_v + C_v hc_v: the vehicles' effective load before their contacts."""
+def vehicle_load_cols(s, hm, hc, first, rv):
+    """rv = M_v hm_v + C_v hc_v: the vehicles' effective load before their contacts (their
+    rows of hm and hc start at ``first``)."""
     nv = rv.shape[0]
     for k in range(nv):
         for r in range(rv.shape[1]):
             acc = 0.0
             for q in range(nv):
-                acc += s.mv[k, q] * hm[nb + q, r] + s.cv[k, q] * hc[nb + q, r]
+                acc += s.mv[k, q] * hm[first + q, r] + s.cv[k, q] * hc[first + q, r]
             rv[k, r] = acc
 
 
@@ -437,16 +505,13 @@ def known_contact_load(wc, cc, road, delta):
 
 
 @njit(cache=True, inline="always")
-def contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, delta, road):
-    """Contact j at step m: the vehicles' part of its dashpot term (delta, the bridge's
-    part is subtracted by the kernel) and the road's spring and dashpot load (road)."""
-    nv = s.att.shape[1]
+def contact_inputs_cols(s, j, m, lo, rr, rp, hc, nb, bridge, delta, road):
+    """Contact j at step m: its dashpot's history (delta, `damper_history`, from the
+    bridge's part N_j^T hc_b of each column in ``bridge``) and the road's spring and
+    dashpot load (road)."""
     vs = s.vel[j, m]
     for r in range(delta.size):
-        acc = 0.0
-        for k in range(nv):
-            acc += s.att[j, k] * hc[nb + k, r]
-        delta[r] = acc
+        delta[r] = damper_history(attached(s.att, j, hc, nb, r), bridge[r])
         road[r] = road_load(s.kc[j], s.cc[j], vs, rr[lo + r, j, m], rp[lo + r, j, m])
 
 
@@ -456,7 +521,7 @@ def vehicle_contact_cols(s, j, rv, road, delta):
     for k in range(rv.shape[0]):
         if s.att[j, k] != 0.0:
             for r in range(rv.shape[1]):
-                rv[k, r] += s.att[j, k] * (road[r] + s.cc[j] * delta[r])
+                rv[k, r] += vehicle_side_load(s.att[j, k], s.cc[j], road[r], delta[r])
 
 
 @njit(cache=True, inline="always")
@@ -472,10 +537,7 @@ def vehicle_solve_cols(s, kappa, rv, yv, h):
             yv[k, r] = acc
     for j in range(h.shape[0]):
         for r in range(nr):
-            acc = 0.0
-            for k in range(nv):
-                acc += s.att[j, k] * yv[k, r]
-            h[j, r] = kappa[j] * acc
+            h[j, r] = kappa[j] * attached(s.att, j, yv, 0, r)
 
 
 @njit(cache=True, inline="always")
@@ -500,13 +562,9 @@ def contact_forces_cols(s, smat, piv, g, h):
 @njit(cache=True, inline="always")
 def contact_forces_solved(s, g, h):
     """The contact forces f = h - (I - D) g into h, g already S^-1 g."""
-    nc = h.shape[0]
-    for j in range(nc):  # row j needs only h[j] and g
+    for j in range(h.shape[0]):  # row j needs only h[j] and g
         for r in range(h.shape[1]):
-            acc = h[j, r]
-            for l in range(nc):
-                acc -= ((1.0 if j == l else 0.0) - s.dmat[j, l]) * g[l, r]
-            h[j, r] = acc
+            h[j, r] = contact_force(h[j, r], s.dmat, g, j, r)
 
 
 @njit(cache=True, inline="always")
