@@ -108,6 +108,52 @@ def test_a_registered_method_reaches_the_rows_and_the_report(tmp_path, toy):
         dm.register(dm.Method("toy", "again", "", "single", _doubled))
 
 
+def test_a_method_declares_its_own_prediction_and_is_judged_against_it():
+    # a method that expects the bridge 5 % below its coupled frequency (say, it reads it
+    # through a softer path): the sweep's accepted band is its prediction's, not the
+    # vehicle's; the built-in methods keep the coupled prediction of their own vehicles
+    import driveby as db
+
+    def softer(bridge, vehicles, offsets, n):
+        mean, low, high = dm.methods()[0].prediction(bridge, vehicles, offsets, n)
+        return 0.95 * mean, 0.95 * low, 0.95 * high
+
+    method = dm.register(dm.Method("softer", "softer", "the body acceleration", "single",
+                                   dm.methods()[0].record, predict=softer))
+    try:
+        spec = sweep.parse_spec({"bridge": {"n_elements": 10},
+                                 "grid": {"speed": [4.0], "road_class": ["A"]}})
+        point = spec.points()[0]
+        (row,) = sweep.evaluate_points(spec, [point])
+        single = dm.methods()[0]
+        b, car = sweep.spec.base_bridge(spec, point), sweep.spec.point_vehicle(spec, point)
+        _, low, high = single.prediction(b, [car], [0.0], spec.n_modes)
+        for k in range(spec.n_modes):  # the same record, so the same widening 1/T
+            cell = row[single.column("accepted_high", k + 1)] - high[k]
+            assert cell == pytest.approx(low[k] - row[single.column("accepted_low", k + 1)])
+            assert row[method.column("accepted_high", k + 1)] == pytest.approx(
+                0.95 * high[k] + cell, rel=1e-12)
+            assert row[method.column("accepted_low", k + 1)] == pytest.approx(
+                0.95 * low[k] - cell, rel=1e-12)
+        bridge = db.presets.paper_bridge(10)
+        car = db.presets.case1_vehicle()
+        own = dm.methods()[1].prediction(bridge, [car, car, car], [0.0, 5.0, 10.0], 2)
+        pair = db.analysis.coupled_crossing(bridge, [car, car], [0.0, 5.0], 2)
+        np.testing.assert_array_equal(own, [pair.mean, pair.low, pair.high])
+        # a prediction of the wrong shape, or one that fails, is named
+        bad = dm.Method("bad", "bad", "", "single", _doubled, predict=lambda *a: (1.0, 2.0))
+        with pytest.raises(db.InputError, match="'bad': predict must return"):
+            bad.prediction(bridge, [car], [0.0], 2)
+        boom = dm.Method("boom", "boom", "", "single", _doubled,
+                         predict=lambda *a: 1 / 0)
+        with pytest.raises(db.InputError, match="'boom': its prediction failed: division"):
+            boom.prediction(bridge, [car], [0.0], 2)
+        with pytest.raises(db.InputError, match="reads 2 connected vehicles; the convoy has 1"):
+            dm.methods()[1].prediction(bridge, [car], [0.0], 2)
+    finally:
+        dm.unregister("softer")
+
+
 def test_a_trucks_record_lasts_until_its_rear_axle_leaves():
     # one definition of "on the bridge" for every reader: front contact at 0 to rear
     # contact at L; a 12.8 m truck's record on a 30 m bridge spans 42.8 m of front travel

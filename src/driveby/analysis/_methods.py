@@ -3,7 +3,9 @@
 A method says what it needs (how many connected vehicles, ``vehicles``, and whether it
 needs the vehicle's parameters, ``vehicle_model``), how its record is made from what a
 crossing measured (``record``, from a `Measurement`), which coupled prediction its
-frequencies are judged against (that of its ``vehicles`` connected vehicles), and the
+frequencies are judged against (`Method.prediction`: by default the coupled frequencies of
+its ``vehicles`` connected vehicles on the bridge; a method may declare its own,
+``predict``), and the
 columns it adds to a sweep's rows (names, units, meaning). The sweeps, their report,
 campaigns and the command line read these declarations; a new method is one `Method` and
 one `register` call, and every column name is made by `Method.column` alone.
@@ -36,6 +38,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -187,9 +190,9 @@ class Method:
     needs : str
         What it needs, in words (shown by the report).
     coupled : {"single", "pair"}
-        The coupled prediction its frequencies are judged against: the vehicle alone, or
-        the pair at its spacing (that of its ``vehicles``: "single" for one, "pair" for
-        more).
+        What its prediction is called: the vehicle alone ("single") or connected vehicles
+        ("pair"); the default of ``vehicles`` (1, 2). The prediction itself is
+        `prediction`, of the method's own convoy.
     record : callable
         ``record(crossing) -> (time, acceleration)``: its record from a `Measurement`;
         raises `InputError` with the reason when it cannot be made (the mode outcomes are
@@ -199,6 +202,13 @@ class Method:
         reads (`Measurement.connected`); 0 (default): 1 for "single", 2 for "pair".
     vehicle_model : bool
         Whether it needs the vehicle's parameters (e.g. the contact-point response).
+    predict : callable, optional
+        ``predict(bridge, vehicles, offsets, n_modes) -> (mean, low, high)``, each
+        (n_modes,) Hz: the frequencies it should find, for its convoy (its ``vehicles``
+        first vehicles, rear first, and their offsets, m). Default: the coupled
+        bridge-vehicles frequencies averaged over the crossing and their lowest and
+        highest during it (`coupled_crossing`), what a method that reads the bridge
+        through those vehicles finds.
     """
 
     name: str
@@ -208,6 +218,7 @@ class Method:
     record: Callable[[Measurement], tuple[np.ndarray, np.ndarray]] = field(repr=False)
     vehicles: int = 0
     vehicle_model: bool = False
+    predict: Callable[..., Any] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if self.vehicles == 0:  # not given: as its coupled prediction
@@ -216,6 +227,28 @@ class Method:
                 or not 1 <= self.vehicles <= 3:
             raise InputError(f"method {self.name!r}: vehicles must be 1, 2 or 3 (connected "
                              f"vehicles), got {self.vehicles!r}.")
+
+    def prediction(self, bridge, vehicles, offsets, n_modes: int) -> np.ndarray:
+        """(3, n_modes) Hz: the mean, lowest and highest frequency this method should find
+        on ``bridge``, from the run's convoy ``vehicles`` and ``offsets`` (m, rear first;
+        the method reads its first ``vehicles`` of them)."""
+        k = self.vehicles
+        vs, xs = tuple(vehicles)[:k], tuple(float(x) for x in offsets)[:k]
+        if len(vs) < k or len(xs) < k:
+            raise InputError(f"method {self.name!r} reads {k} connected vehicles; the "
+                             f"convoy has {min(len(vs), len(xs))}.")
+        if self.predict is None:
+            return np.asarray(_coupled_band(bridge, vs, xs, int(n_modes)))
+        try:
+            out = np.asarray(self.predict(bridge, vs, xs, int(n_modes)), dtype=float)
+        except InputError:
+            raise
+        except Exception as exc:  # a plugin's failure is named, not a traceback
+            raise InputError(f"method {self.name!r}: its prediction failed: {exc}") from None
+        if out.shape != (3, n_modes) or not np.isfinite(out).all():
+            raise InputError(f"method {self.name!r}: predict must return finite (mean, low, "
+                             f"high) of {n_modes} modes each (Hz), got shape {out.shape}.")
+        return out
 
     def column(self, quantity: str, mode: int | None = None) -> str:
         """The name of a column of this method (``mode`` 1-based; None for ``status``)."""
@@ -229,6 +262,16 @@ class Method:
             out += [Column(self.column(q, k), unit, f"{meaning} (mode {k})")
                     for q, unit, meaning in MODE_QUANTITIES]
         return out
+
+
+@lru_cache(maxsize=256)
+def _coupled_band(bridge, vehicles: tuple, offsets: tuple, n: int) -> tuple:
+    """The default prediction, computed once per (bridge, convoy, modes): a sweep asks for
+    it at every point of one bridge and vehicle."""
+    from ._coupled import coupled_crossing
+
+    along = coupled_crossing(bridge, list(vehicles), list(offsets), n)
+    return tuple(along.mean), tuple(along.low), tuple(along.high)
 
 
 _REGISTRY: dict[str, Method] = {}

@@ -416,7 +416,7 @@ def _methods_html(sc: Scenario, res, fb, v: float) -> str:
     included) on the convoy's records: a method of k vehicles reads the first k (rear
     first, as the [sensor] records them) with vehicle 0's model, and is judged against its
     coupled prediction's band (vehicle 0 alone, or the first two at their offsets)."""
-    from ..analysis import Measurement, accepted, coupled_frequency_band, identify, methods
+    from ..analysis import Measurement, accepted, identify, methods
     from ..analysis import outcome as outcome_of
     from .html_page import table
     from .words import value
@@ -443,9 +443,11 @@ def _methods_html(sc: Scenario, res, fb, v: float) -> str:
         except InputError as exc:
             rows.append([m.title, "", "", "", "", f"unavailable: {exc}"])
             continue
-        k = 1 if m.coupled == "single" else 2
-        low, high = coupled_frequency_band(sc.bridge, list(sc.vehicles[:k]),
-                                           list(sc.offsets[:k]), fb.size)
+        try:
+            _, low, high = m.prediction(sc.bridge, sc.vehicles, sc.offsets, fb.size)
+        except InputError as exc:
+            rows.append([m.title, "", "", "", "", f"unavailable: {exc}"])
+            continue
         lo, hi = accepted(t[-1] - t[0], low, high)
         for j, r in enumerate(idn.mode_rows()):
             rows.append([m.title if j == 0 else "", r["mode"], f"{r['expected_hz']:.3f}",

@@ -158,20 +158,6 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
     return [rows_by_point[p["point"]] for p in points]
 
 
-@functools.lru_cache(maxsize=64)
-def _coupled_cached(bridge, vehicles: tuple, offsets: tuple, n: int) -> tuple:
-    from ...analysis import coupled_crossing
-
-    along = coupled_crossing(bridge, list(vehicles), list(offsets), n)
-    return tuple(along.mean), tuple(along.low), tuple(along.high)
-
-
-def _coupled(bridge, vehicles: tuple, offsets: tuple, n: int) -> np.ndarray:
-    """(3, n) Hz: the coupled frequencies averaged over the crossing, and their lowest and
-    highest values during it; computed once per (bridge, vehicles, spacing)."""
-    return np.asarray(_coupled_cached(bridge, vehicles, offsets, n))
-
-
 @dataclass(frozen=True)
 class _Measured:
     """A point's row before identification: its columns so far, the record of each method
@@ -194,7 +180,7 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
     point's sensor filter and sampling already (its noise not yet added); ``trio``: three
     connected vehicles' (for the ``"residuals"`` record; their noise drawn after the
     others')."""
-    from ...analysis import Measurement, methods, spacing_factor
+    from ...analysis import Measurement, method_named, methods, spacing_factor
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
@@ -233,14 +219,16 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
                                           bridge.length)
     for k, f in enumerate(spacing_factor(fb, s, v)):
         row[f"spacing_factor_{k + 1}"] = float(f)
-    # what the methods should find: the coupled frequencies averaged over the crossing, of
-    # the vehicle alone (single, contact) and of the pair (docs/identification.md)
-    predicted = {"single": _coupled(bridge, (car,), (0.0,), n),
-                 "pair": _coupled(bridge, (car, car), (0.0, s), n)}
+    # what the methods should find, each its own prediction for its vehicles of the
+    # sweep's convoy (identical vehicles s apart; docs/identification.md); the rows keep the
+    # vehicle's alone and the pair's coupled frequencies averaged over the crossing
+    fleet, offsets = (car,) * 3, (0.0, s, 2.0 * s)
+    coupled = {m.name: m.prediction(bridge, fleet, offsets, n) for m in methods()}
+    single = method_named("single").prediction(bridge, fleet, offsets, n)
+    pair = method_named("pair").prediction(bridge, fleet, offsets, n)
     for k in range(n):
-        row[f"coupled_frequency_{k + 1}"] = float(predicted["single"][0, k])
-        row[f"pair_coupled_frequency_{k + 1}"] = float(predicted["pair"][0, k])
-    coupled = {m.name: predicted[m.coupled] for m in methods()}
+        row[f"coupled_frequency_{k + 1}"] = float(single[0, k])
+        row[f"pair_coupled_frequency_{k + 1}"] = float(pair[0, k])
     return _Measured(point, row, records, coupled)
 
 
