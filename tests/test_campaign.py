@@ -356,10 +356,10 @@ def test_the_campaign_command_writes_its_curve_and_report(tmp_path, capsys):
     from driveby.app.campaign import load_campaign
 
     assert load_campaign(example).passes == (3, 10, 30)  # the example parses
-    # its commented [traffic] and [wander] tables, uncommented, give the campaign them
+    # its commented [traffic_stream] and [wander] tables, uncommented, give the campaign them
     text = example.read_text()
     lines = text.splitlines()
-    start = next(i for i, ln in enumerate(lines) if ln.startswith("# [traffic]"))
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("# [traffic_stream]"))
     opened = lines[:start] + [ln[2:] if ln.startswith("# ") else ln for ln in lines[start:]]
     # (wander asks for a rough road: on the smooth one it would have no effect, refused)
     example.write_text("\n".join(opened).replace('type = "smooth"', 'class = "A"') + "\n")
@@ -438,7 +438,7 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
 
     f = tmp_path / "s.toml"
     f.write_text(SMALL.replace("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true\n"
-                               "shape_repeats = 3\nspacing = 3.0"))
+                               "shape_repeats = 3\n[identification]\nspacing = 3.0"))
     assert cli.main(["campaign", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 0
     shapes = json.loads((tmp_path / "o" / "summary.json").read_text())["shapes"]
     assert shapes["passes"] == 4 and shapes["repeats"] == 3
@@ -455,16 +455,18 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("[damage]", "[motion]\nspeed = 3.0\n[damage]"), "a campaign draws its speeds"),
     (("sampling_rate = 200.0\n", ""), "a campaign needs its instrument"),
     (("[damage]", "[output]\ncsv = true\n[damage]"), r"unknown section \[output\]"),
-    (("[damage]", "[traffic]\nflow = 90000.0\nmass_min = 1e3\nmass_max = 2e3\n"
-                  "speed_mean = 10.0\n[damage]"), r"\[traffic\].*denser than the bridge can hold"),
-    (("[damage]", "[traffic]\nflow = 100.0\n[damage]"), r"\[traffic\] mass_min: missing"),
+    (("[damage]", "[traffic_stream]\nflow = 90000.0\nmass_min = 1e3\nmass_max = 2e3\n"
+                  "speed_mean = 10.0\n[damage]"),
+     r"\[traffic_stream\].*denser than the bridge can hold"),
+    (("[damage]", "[traffic_stream]\nflow = 100.0\n[damage]"),
+     r"\[traffic_stream\] mass_min: missing"),
     (("[damage]", "[wander]\nsd = 0.2\nstep = -0.1\n[damage]"), r"\[wander\].*wander step"),
     (("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true"), "spacing must exceed"),
     # a grid whose keys set one field twice, whose lists repeat a value, or whose product is
     # too large (refused before a point is made: 465^3 = 1.0e8 points)
-    (("[damage]", '[grid]\n"vehicles.mass" = [2000.0, 3000.0]\nvehicles = [{type = '
+    (("[damage]", '[grid]\n"vehicles.0.mass" = [2000.0, 3000.0]\nvehicles = [{type = '
                   '"sprung_mass", mass = 1000.0, stiffness = 170e3}]\n[damage]'),
-     r"\[grid\] vehicles and vehicles.mass both set the vehicle's fields"),
+     r"\[grid\] vehicles and vehicles.0.mass both set the vehicle's fields"),
     (("[damage]", '[grid]\n"campaign.seed" = [1, 1]\n[damage]'),
      r"\[grid\] campaign.seed: 1 is listed twice"),
     (("[damage]", '[grid]\n"campaign.speed_mean" = [5, 5.0]\n[damage]'), "listed twice"),
@@ -482,8 +484,8 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("passes = [4]", "passes = [1]"), "needs >= 2 passes for its scatter"),
     (("passes = [4]", "passes = [4]\nbaseline_passes = 1"), "needs >= 2 passes"),
     (("passes = [4]", "passes = [4]\nshape_repeats = 3"), "shape_repeats: has no effect"),
-    (("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true\nspacing = 5.0\n"
-                          "shape_repeats = 1000000000"), "shape_repeats must be an integer in"),
+    (("speed_mean = 5.0", "speed_mean = 5.0\nshapes = true\nshape_repeats = 1000000000\n"
+                          "[identification]\nspacing = 5.0\n"), "shape_repeats must be an integer in"),
     (("[damage]", "[wander]\nsd = 1e300\n[damage]"), r"\[wander\].*wheel paths lie within"),
     (("[damage]", "[wander]\nsd = 1000.0\n[damage]"), "wheel paths lie within 2 m"),
     (("[damage]", "[wander]\nsd = 0.2\nstep = 1e-9\n[damage]"), "lines across the lane"),
@@ -492,15 +494,27 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("sampling_rate = 200.0", "sampling_rate = 1.0"), "sensor's sampling_rate 1 Hz samples"),
     (("[damage]", "[temperature]\ncoefficient = -0.003\nmean = 15.0\nreference = 1e6\n"
                   "[damage]"), "stiffness factor reaches"),
-    (("speed_mean = 5.0", "speed_mean = 5.0\nmethod = \"pair\"\nspacing = 1e6"),
+    (("[damage]", "[identification]\nmethod = \"pair\"\nspacing = 1e6\n[damage]"),
      r"`spacing` 1e\+06 m: both vehicles of the pair start on the bridge"),
-    (("[damage]", "[traffic]\nflow = 100.0\nmass_min = -5.0\nmass_max = 2e3\n"
+    (("[damage]", "[traffic_stream]\nflow = 100.0\nmass_min = -5.0\nmass_max = 2e3\n"
                   "speed_mean = 10.0\n[damage]"), "traffic `mass` must be > 0 kg"),
     (("[damage]", "[bridge]\ndamping_ratio = 1.0\n[damage]"), "a damping ratio must be < 1"),
     # keys that would have no effect, or a meaningless value
     (("noise_rms = 0.01", "noise_rms = 0.01\nseed = 3"), r"\[sensor\] seed: has no effect"),
-    (("speed_mean = 5.0", "speed_mean = 5.0\nspacing = nan"), "spacing must be a distance > 0"),
-    (("speed_mean = 5.0", "speed_mean = 5.0\nspacing = -3.0"), "spacing must be a distance"),
+    (("[damage]", "[identification]\nspacing = nan\n[damage]"),
+     r"\[identification\] spacing must be a distance > 0"),
+    (("[damage]", "[identification]\nspacing = -3.0\n[damage]"), "spacing must be a distance"),
+    # the one grammar: a 0.x campaign file's keys name their new spelling; a key another
+    # command reads is refused here
+    (("speed_mean = 5.0", "speed_mean = 5.0\nmethod = \"pair\""),
+     r"\[campaign\] method is now \[identification\] method .driveby upgrade"),
+    (("[damage]", "[traffic]\nflow = 100.0\n[damage]"),
+     r"campaign's \[traffic\] .drawn per pass. is now \[traffic_stream\]"),
+    (("[damage]", '[grid]\n"vehicles.mass" = [2000.0]\n[damage]'),
+     r'\[grid\] vehicles.mass is now "vehicles.0.mass"'),
+    (("[damage]", "[identification]\nfalse_alarm = 0.1\n[damage]"),
+     r"\[identification\] false_alarm: has no effect in a campaign .it is a sweep's"),
+    (("[damage]", "[[traffic]]\nmass = 1e3\n[damage]"), r"\[\[traffic\]\] .timed vehicles"),
     (("speed_mean = 5.0", "speed_mean = 5.0\nbridge_modes = 1000"),
      "`bridge_modes` 1000: the bridge's mesh has"),
     (("[damage]", "[wander]\nsd = 0.2\n[damage]"), "`wander` has no effect on a smooth road"),

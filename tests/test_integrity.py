@@ -316,13 +316,16 @@ def test_a_resume_sets_bad_parts_aside_and_records_every_point_once(tmp_path, mo
 
 
 @pytest.mark.parametrize("text, match", [
-    ("[vehicle]\nstiffness = 1e5\nfrequency = 2.0\n", r"\[vehicle\] stiffness: has no effect"),
-    ("[vehicle]\nmass = 500.0\n[models.a]\ntype = \"sprung_mass\"\nmass = 1e3\nstiffness = 1e5\n"
-     "[grid]\nvehicle_model = [\"a\"]\n", r"\[vehicle\] mass: has no effect"),
-    ("[models.a]\ntype = \"sprung_mass\"\nmass = 1e3\nstiffness = 1e5\n",
-     r"\[models\]: has no effect"),
-    ("[grid]\nspeed = [5, 5.0]\n", r"\[grid\] speed: 5 and 5.0"),
-    ("[grid]\nseed = [1, 1]\n", r"\[grid\] seed: 1 and 1"),
+    ("[[vehicles]]\nstiffness = 1e5\nfrequency = 2.0\n[grid]\n",
+     r"\[vehicles\]\[0\] stiffness: has no effect"),
+    ("[[vehicles]]\nmass = 500.0\n[grid]\nvehicles = [{name = \"a\", type = \"sprung_mass\", "
+     "mass = 1e3, stiffness = 1e5}]\n", r"\[vehicles\]\[0\] mass: has no effect with \[grid\] "
+                                        "vehicles"),
+    ("[grid]\nvehicles = [{mass = 1e3}, {name = \"vehicle_0\"}]\n",
+     r"vehicles\[1\] name 'vehicle_0': each vehicle needs a name of its own"),
+    ("[grid]\n\"motion.speed\" = [5, 5.0]\n", r"\[grid\] \"motion.speed\": 5 and 5.0"),
+    ("[grid]\n\"road.seed\" = [1, 1]\n", r"\[grid\] \"road.seed\": 1 and 1"),
+    ("[motion]\nspeed = 5.0\n[grid]\n\"motion.speed\" = [6.0]\n", "set the same value"),
 ])
 def test_keys_that_would_be_ignored_are_one_line_errors(tmp_path, capsys, text, match):
     f = tmp_path / "s.toml"
@@ -338,10 +341,10 @@ def test_keys_that_would_be_ignored_are_one_line_errors(tmp_path, capsys, text, 
 
 
 @pytest.mark.parametrize("text, match", [
-    ("[bridge]\nn_elements = 4\n[run]\nn_modes = 40\n", "n_modes = 40"),
-    ("[grid]\nseed = [2147483648]\n", "must be <= 2147483647"),
+    ("[bridge]\nn_elements = 4\n[identification]\nn_modes = 40\n", "n_modes = 40"),
+    ("[grid]\n\"road.seed\" = [2147483648]\n", "must be <= 2147483647"),
     ("[bridge]\ndamping_ratio = 5.0\n", "damping ratio must be < 1"),
-    ("[run]\ndt = 1.0\n", "coarser than the accuracy rule"),  # a sweep hides warnings
+    ("[solver]\ndt = 1.0\n", "coarser than the accuracy rule"),  # a sweep hides warnings
 ])
 def test_sweep_force_checks_the_new_sweep_before_removing_the_old(workdir, monkeypatch, capsys,
                                                                   text, match):
@@ -367,7 +370,7 @@ def test_sweep_force_reaches_the_scheduler_before_removing_the_old(workdir, monk
     assert {p.name: p.read_bytes() for p in d.iterdir()} == before
 
 
-OLD_SWEEP = "[bridge]\nlength = 10.0\nn_elements = 10\n[grid]\nspeed = [5.0, 6.0]\n"
+OLD_SWEEP = "[bridge]\nlength = 10.0\nn_elements = 10\n[grid]\n\"motion.speed\" = [5.0, 6.0]\n"
 
 
 def _sweep_files(d: Path) -> dict:
@@ -377,9 +380,9 @@ def _sweep_files(d: Path) -> dict:
 @pytest.mark.slow
 @pytest.mark.parametrize("text, match", [
     # each refused only when its point runs (a task on a worker), after the replace
-    ("[bridge]\nlength = 10.0\nn_elements = 10\n[grid]\nspeed = [0.002]\n",
+    ("[bridge]\nlength = 10.0\nn_elements = 10\n[grid]\n\"motion.speed\" = [0.002]\n",
      "more than memory_limit"),
-    ("[bridge]\nlength = 10.0\nn_elements = 10\n[run]\ndt = 1e-9\n[grid]\nspeed = [5.0]\n",
+    ("[bridge]\nlength = 10.0\nn_elements = 10\n[solver]\ndt = 1e-9\n[grid]\n\"motion.speed\" = [5.0]\n",
      "this run needs about"),
 ])
 def test_sweep_force_keeps_the_old_sweep_through_a_refusal_at_run_time(workdir, capsys, text,
@@ -406,7 +409,7 @@ def test_sweep_force_keeps_the_old_sweep_through_a_refusal_at_run_time(workdir, 
     assert _leftovers(workdir) == [] and outputs.written_by_driveby(workdir / "s")
 
 
-SLOW_SWEEP = "[bridge]\nlength = 10.0\nn_elements = 40\n[grid]\nspeed = [0.05]\n"
+SLOW_SWEEP = "[bridge]\nlength = 10.0\nn_elements = 40\n[grid]\n\"motion.speed\" = [0.05]\n"
 
 
 @pytest.mark.slow
@@ -738,8 +741,9 @@ def test_a_path_past_path_max_is_one_line(workdir, capsys):
 
 def test_sweep_guards(tmp_path, capsys):
     f = tmp_path / "s.toml"
-    f.write_text("[grid]\n" + "\n".join(f"{k} = [{', '.join(str(1.0 + i) for i in range(100))}]"
-                                        for k in ("speed", "spacing", "noise_rms", "stiffness")))
+    f.write_text("[grid]\n" + "\n".join(f'"{k}" = [{", ".join(str(1.0 + i) for i in range(100))}]'
+                                        for k in ("motion.speed", "identification.spacing",
+                                                  "sensor.noise_rms", "vehicles.0.stiffness")))
     with pytest.raises(sweep_run.InputError, match=r"1e\+08 points"):
         sweep.load_spec(f)
     f.write_text(SWEEP)

@@ -37,7 +37,7 @@ SWEEP = """\
 length = 10.0
 n_elements = 5
 [grid]
-seed = [1]
+"road.seed" = [1]
 """
 
 

@@ -47,9 +47,9 @@ def test_an_installed_plugin_is_a_method_of_every_command(installed, tmp_path):
     assert "('contact_pair', 2)" in out and "('single', 1)" in out
     # a sweep's rows carry its columns, its record made from the pair's run (4 points: a
     # 10 m span crossed at 10 m/s, two road classes, two seeds)
-    (tmp_path / "s.toml").write_text("[bridge]\nlength = 10.0\nn_elements = 5\n[grid]\n"
-                                     "speed = [10.0]\nroad_class = [\"A\", \"C\"]\n"
-                                     "seed = [1, 2]\n")
+    (tmp_path / "s.toml").write_text('[bridge]\nlength = 10.0\nn_elements = 5\n[grid]\n'
+                                     '"motion.speed" = [10.0]\n"road.class" = ["A", "C"]\n'
+                                     '"road.seed" = [1, 2]\n')
     r = _driveby(installed, "sweep", "s.toml", "--out", "runs", "--quiet", "--workers", "1",
                  cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -120,8 +120,8 @@ def test_a_method_declares_its_vehicles_and_needs(monkeypatch):
 
 
 # test_campaign's small campaign, by the method named and two vehicles 3 m apart
-CAMPAIGN = SMALL.replace("speed_mean = 5.0", 'speed_mean = 5.0\nmethod = "{method}"\n'
-                         "spacing = 3.0").replace("[0.005, 0.3]", "[0.3]")
+CAMPAIGN = SMALL.replace("[damage]", '[identification]\nmethod = "{method}"\n'
+                         "spacing = 3.0\n[damage]").replace("[0.005, 0.3]", "[0.3]")
 
 TWO = """\
 [[vehicles]]

@@ -25,17 +25,23 @@ def _rows(spec):
 def test_every_toml_under_docs_and_every_printed_example_parses(tmp_path):
     from driveby.app.campaign import EXAMPLE as CAMPAIGN_EXAMPLE
     from driveby.app.campaign import load_campaign
+    from driveby.app.grammar import file_kind, old_spelling, sweep_tables
 
+    kinds = []
     for path in sorted(DOCS.rglob("*.toml")):
         data = tomllib.loads(path.read_text())
-        if "campaign" in data:  # a campaign file (its [grid] is of "table.key" lists)
+        kind = file_kind(data)  # one grammar: the tables say which command reads it
+        kinds.append(kind)
+        assert old_spelling(data, kind) is None, path
+        if kind == "campaign":
             load_campaign(path)
-        elif "grid" in data:
-            sweep.parse_spec(data)
+        elif kind == "sweep":
+            sweep.load_spec(path)
         else:
             scenario.parse_scenario(data, base=path.parent)
+    assert set(kinds) == {"scenario", "sweep", "campaign"}
     scenario.parse_scenario(tomllib.loads(scenario.EXAMPLE))
-    sweep.parse_spec(tomllib.loads(sweep.EXAMPLE))
+    sweep.parse_spec(sweep_tables(tomllib.loads(sweep.EXAMPLE)))
     example = tmp_path / "campaign.toml"
     example.write_text(CAMPAIGN_EXAMPLE)
     load_campaign(example)

@@ -13,18 +13,18 @@ from driveby.analysis._methods import methods
 from driveby.app import cli, sweep
 
 SPEC = """
-[vehicle]
+[[vehicles]]
 mass = 1000.0
 stiffness = 170e3
 
-[run]
+[road]
 convention = "paper"
 reading = "literal"
 
 [grid]
-road_class = ["A", "C"]
-speed = [2.0, 3.0, 4.0, 5.0, 6.0, 8.0]
-seed = [1, 2]
+"road.class" = ["A", "C"]
+"motion.speed" = [2.0, 3.0, 4.0, 5.0, 6.0, 8.0]
+"road.seed" = [1, 2]
 """
 # six speeds: six tasks (a task is every class and seed of one speed) for two workers, so
 # a kill when the first part appears leaves tasks undone
@@ -81,12 +81,23 @@ def test_wilson_interval_known_values():
 @pytest.mark.parametrize(
     "text, match",
     [
-        ("[grid]\nspeed = [2.0]\nwheels = [4]\n", "unknown key 'wheels'"),
-        ("[grid]\nspeed = 2.0\n", "must be a non-empty list"),
-        ("[grid]\nseed = [1.5]\n", "seed entries must be int"),
-        ("[vehicle]\nmass = -1.0\n", "mass"),
-        ("[bogus]\n", "unknown section"),
+        ('[grid]\n"motion.speed" = [2.0]\nwheels = [4]\n', "'wheels': not a path a sweep"),
+        ('[grid]\n"motion.speed" = 2.0\n', '"motion.speed" must be a non-empty list'),
+        ('[grid]\n"road.seed" = [1.5]\n', '"road.seed" entries must be int'),
+        ("[[vehicles]]\nmass = -1.0\n[grid]\n", r"\[vehicles\]\[0\].*mass"),
+        ("[bogus]\n[grid]\n", "unknown section"),
         ("[grid\n", "not valid TOML"),
+        # a 0.x sweep file: its key's new spelling, and the upgrade command
+        ("[vehicle]\nmass = 1.0\n[grid]\n", r"\[vehicle\] is now \[\[vehicles\]\].*upgrade"),
+        ("[run]\ndt = 1e-3\n[grid]\n", r"\[run\] dt is now \[solver\] dt"),
+        ("[grid]\nspeed = [2.0]\n", r'\[grid\] speed is now "motion.speed"'),
+        ("[grid]\n\"vehicle.mass\" = [2.0]\n", r'is now "vehicles.0.mass"'),
+        ("[[vehicles]]\n[[vehicles]]\n[grid]\n", "one table: the vehicle its methods drive"),
+        ("[campaign_x]\n[grid]\n", "unknown section"),
+        ("[damage]\n[grid]\n", "a campaign's: add \\[campaign\\]"),
+        ("[identification]\nmethod = \"pair\"\n[grid]\n",
+         "method: has no effect in a sweep .it is a campaign.s: a sweep runs every registered"),
+        ('[road]\nclass = "B"\n[grid]\n"road.class" = ["A"]\n', "set the same value"),
     ],
 )
 def test_bad_sweep_files(tmp_path, text, match, capsys):

@@ -16,8 +16,8 @@ TINY = """
 length = 10.0
 n_elements = 5
 [grid]
-speed = [10.0]
-seed = [1, 2, 3, 4, 5, 6]
+"motion.speed" = [10.0]
+"road.seed" = [1, 2, 3, 4, 5, 6]
 """
 
 

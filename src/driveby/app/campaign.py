@@ -1,11 +1,13 @@
 """``driveby campaign``: a campaign design's detection of damage, from a file.
 
 The file is a scenario's tables (``[bridge]``, one ``[[vehicles]]`` entry, ``[road]``,
-``[motion]``, ``[solver]``, ``[sensor]``) and three more (``io._schema.CAMPAIGN_SCHEMA``):
-``[campaign]`` (pass counts, repeats, the speed distribution, false-alarm rate, target,
-seed), ``[temperature]`` (optional: the stiffness law and the season), ``[damage]`` (the
-zone and the severities tried), and optionally ``[traffic]`` (background traffic drawn per
-pass) and ``[wander]`` (each pass's wheel path across the lane). The output directory
+``[motion]``, ``[solver]``, ``[sensor]``, ``[identification]``: the method and its
+vehicles' spacing) and more (``io._schema.CAMPAIGN_SCHEMA``, the one grammar of
+`driveby.app.grammar`): ``[campaign]`` (pass counts, repeats, the speed distribution,
+false-alarm rate, target, seed), ``[temperature]`` (optional: the stiffness law and the
+season), ``[damage]`` (the zone and the severities tried), and optionally
+``[traffic_stream]`` (background traffic drawn per pass) and ``[wander]`` (each pass's
+wheel path across the lane). The output directory
 gets ``summary.json``, ``curve.csv`` (P(detect) per pass count and severity, with Wilson
 intervals) and ``report.html`` (P(detect) against severity, the minimum detectable damage
 against passes, the healthy and damaged statistics beside their threshold).
@@ -64,13 +66,15 @@ speed_sd = 0.5
 speed_step = 0.25        # m/s: the speeds are logged at this resolution (shared runs)
 false_alarm = 0.05
 target = 0.9             # P(detect) that defines the minimum detectable damage
-method = "single"        # "single" (body), "contact" (contact point) or "pair" (the
-spacing = 3.0            #   residual of two such vehicles this far apart, m)
 seed = 1
 # shapes = true          # also the shape detector and the located zone (three connected
 # shape_repeats = 10     #   vehicles `spacing` apart, at the largest pass count)
 # bridge_modes = "all"   # the bridge's modes integrated: "sensor" (default: below twice
 #                        #   the sensor's cut-off), "all" (exact), or a count
+
+[identification]
+method = "single"        # "single" (body), "contact" (contact point) or "pair" (the
+spacing = 3.0            #   residual of two such vehicles this far apart, m)
 
 [temperature]            # optional: E(T) = E_ref (1 + coefficient (T - reference))
 coefficient = -0.003     # 1/deg C
@@ -83,7 +87,7 @@ location = 15.0
 length = 3.0
 severities = [0.02, 0.05, 0.1, 0.2]
 
-# [traffic]              # optional: other vehicles on the bridge, drawn per pass
+# [traffic_stream]       # optional: other vehicles on the bridge, drawn per pass
 # flow = 600.0           # vehicles an hour, both directions
 # mass_min = 1500.0      # kg: each a sprung mass of uniform mass in [mass_min, mass_max]
 # mass_max = 20000.0
@@ -138,9 +142,15 @@ def load_campaign(path) -> CampaignFile:
     import math
 
     from ..io import read_toml
+    from .grammar import refuse_old
 
     p = Path(path)
     data = read_toml(p, "campaign file")
+    if "campaign" not in data:
+        kind = "sweep" if "grid" in data else "scenario"
+        raise InputError(f"this file has no [campaign]: it is a {kind} file (driveby "
+                         f"{'sweep' if kind == 'sweep' else 'simulate'} FILE --out DIR).")
+    refuse_old(data, "campaign")
     grid = data.pop("grid", None)
     base = _from_data(data, p)
     if grid is None:
@@ -150,6 +160,11 @@ def load_campaign(path) -> CampaignFile:
     known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
     for key, values in grid.items():
         table, _, name = key.partition(".")
+        if table == "vehicles" and name:
+            index, _, name = name.partition(".")
+            if index != "0" or not name:
+                raise InputError(f"[grid] {key!r}: a campaign's one vehicle is vehicles.0 "
+                                 "(vehicles.0.KEY).")
         if key == "vehicles":
             if not isinstance(values, list) or not all(isinstance(v, dict) for v in values):
                 raise InputError("[grid] vehicles: must be a list of vehicle tables "
@@ -184,8 +199,8 @@ def load_campaign(path) -> CampaignFile:
             table, _, name = key.partition(".")
             if key == "vehicles":
                 point["vehicles"] = [copy.deepcopy(value)]
-            elif table == "vehicles":
-                point.setdefault("vehicles", [{}])[0][name] = value
+            elif table == "vehicles":  # vehicles.0.KEY
+                point.setdefault("vehicles", [{}])[0][name.partition(".")[2]] = value
             else:
                 point.setdefault(table, {})[name] = value
         values = dict(zip(keys, combo, strict=True))
@@ -210,9 +225,13 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         target_probability,
     )
     from ..model import Sensor, StiffnessLoss, damaged
+    from .grammar import identification_table
 
     known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
     for key in data:
+        if key == "traffic":
+            raise InputError("[[traffic]] (timed vehicles, a scenario's) has no effect in a "
+                             "campaign: its traffic drawn per pass is [traffic_stream].")
         if key not in known or key == "output":
             raise InputError(f"unknown section [{key}]; accepted: "
                              f"{sorted(k for k in known if k != 'output')}.")
@@ -242,13 +261,14 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
     sensor = wrap("[sensor]", lambda: Sensor(s["sampling_rate"], s.get("noise_rms", 0.0),
                                              s.get("cutoff"), s.get("filter_order", 4)))
     c = table("campaign")
+    ident = identification_table(data, "campaign")
     for key in ("passes", "speed_mean"):
         if key not in c:
             raise InputError(f"[campaign] {key}: missing.")
-    if "spacing" in c:  # the pair's and the shape detector's (a grid over method keeps it)
-        if not (math.isfinite(c["spacing"]) and c["spacing"] > 0):
-            raise InputError(f"[campaign] spacing must be a distance > 0 (m), got "
-                             f"{c['spacing']!r}.")
+    if "spacing" in ident:  # the pair's and the shape detector's (a grid over method keeps it)
+        if not (math.isfinite(ident["spacing"]) and ident["spacing"] > 0):
+            raise InputError(f"[identification] spacing must be a distance > 0 (m), got "
+                             f"{ident['spacing']!r}.")
     passes = tuple(typed("[campaign] passes entry", n, int)
                    for n in typed("[campaign] passes", c["passes"], list))
     if not passes or min(passes) < 1:
@@ -276,15 +296,17 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
     if not severities or any(b <= a for a, b in zip(severities, severities[1:], strict=False)):
         raise InputError(f"[damage] severities must increase, got {list(severities)}.")
     traffic = wander = None
-    if "traffic" in data:
-        tr = table("traffic")
+    if "traffic_stream" in data:
+        tr = table("traffic_stream")
         for key in ("flow", "mass_min", "mass_max", "speed_mean"):
             if key not in tr:
-                raise InputError(f"[traffic] {key}: missing.")
-        traffic = wrap("[traffic]", lambda: Traffic(
-            tr["flow"], Distribution.uniform(tr["mass_min"], tr["mass_max"], "[traffic] mass"),
-            Distribution.normal(tr["speed_mean"], tr.get("speed_sd", 0.0), "[traffic] speed"),
-            Distribution.fixed(tr.get("frequency", 2.0), "[traffic] frequency"),
+                raise InputError(f"[traffic_stream] {key}: missing.")
+        traffic = wrap("[traffic_stream]", lambda: Traffic(
+            tr["flow"], Distribution.uniform(tr["mass_min"], tr["mass_max"],
+                                             "[traffic_stream] mass"),
+            Distribution.normal(tr["speed_mean"], tr.get("speed_sd", 0.0),
+                                "[traffic_stream] speed"),
+            Distribution.fixed(tr.get("frequency", 2.0), "[traffic_stream] frequency"),
             tr.get("damping_ratio", 0.1), tr.get("opposite", 0.5), tr.get("spacing", 10.0)))
     if "wander" in data:
         wa = table("wander")
@@ -297,7 +319,8 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         bridge, vehicle, road, 1, speed, sensor=sensor, temperature=law, options=options,
         speed_step=c.get("speed_step"),
         temperature_step=table("temperature").get("step") if law else None,
-        method=c.get("method", "single"), spacing=c.get("spacing", 0.0), traffic=traffic,
+        method=ident.get("method", "single"), spacing=ident.get("spacing", 0.0),
+        traffic=traffic,
         wander=wander, bridge_modes=c.get("bridge_modes", "sensor")))
     fa = false_alarm_rate(c.get("false_alarm", 0.05), "[campaign] false_alarm")
     target = target_probability(c.get("target", 0.9), "[campaign] target")
@@ -315,10 +338,10 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         if not 1 <= shape_repeats <= repeats:
             raise InputError(f"[campaign] shape_repeats must be an integer in [1, repeats = "
                              f"{repeats}], got {shape_repeats!r}.")
-        if c.get("spacing", 0.0) <= vehicle.length:
-            raise InputError(f"[campaign] spacing must exceed the vehicle's length "
+        if ident.get("spacing", 0.0) <= vehicle.length:
+            raise InputError(f"[identification] spacing must exceed the vehicle's length "
                              f"{vehicle.length:g} m for shapes (three connected vehicles), got "
-                             f"{c.get('spacing', 0.0)!r}.")
+                             f"{ident.get('spacing', 0.0)!r}.")
     return CampaignFile(campaign, d["location"], d["length"], severities, passes, repeats, fa,
                         target, seed, c.get("baseline_passes"),
                         (p, *inputs), shape_repeats=shape_repeats)

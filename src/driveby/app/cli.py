@@ -41,6 +41,8 @@ COMMAND_EXAMPLES = {
                          "start from"],
     "campaign": ["driveby campaign campaign.toml --out c1   # P(detect) of a damage, passes "
                  "needed"],
+    "upgrade": ["driveby upgrade old-sweep.toml > sweep.toml # a 0.x sweep or campaign file "
+                "in the one grammar"],
 }
 EXAMPLES = "examples:\n" + "".join(f"  {line}\n" for lines in COMMAND_EXAMPLES.values()
                                    for line in lines)
@@ -132,6 +134,8 @@ def _parser() -> argparse.ArgumentParser:
     ca.add_argument("--workers", type=int, default=None, help="local workers for a [grid]'s "
                     "points (default: one per point, at most the cores; 1: in this process)")
     _command(sub, "example-campaign", "print a commented campaign file")
+    up = _command(sub, "upgrade", "print a 0.x sweep or campaign file in the one grammar")
+    up.add_argument("file", type=Path, help="sweep or campaign file (TOML) of driveby 0.x")
     ide = _command(sub, "identify", "identify bridge frequencies in a record (CSV/NetCDF)")
     ide.add_argument("record", type=Path, help="CSV (time, acceleration[, position] or "
                      "acceleration_0/1, position_0/1) or NetCDF")
@@ -248,9 +252,34 @@ def _main(argv: list[str] | None) -> int:
 
             print(EXAMPLE, end="")
             return 0
+        if args.command == "upgrade":
+            return _upgrade(args)
     except InputError as exc:
         print(f"driveby: error: {exc}", file=sys.stderr)
         return 2
+    return 0
+
+
+def _upgrade(args) -> int:
+    """Print the file in the one grammar (comments are not carried; the tables are checked
+    as the command that reads them would, so what is printed runs)."""
+    from ..io import read_toml
+    from .grammar import file_kind, old_spelling, to_toml, upgrade
+
+    data = read_toml(args.file, "file")
+    kind = file_kind(data)
+    if kind == "scenario" or old_spelling(data, kind) is None:
+        print(f"driveby: {args.file} is in the one grammar already (a {kind} file); "
+              "nothing to upgrade.", file=sys.stderr)
+        return 0
+    new = upgrade(data)
+    if kind == "sweep":
+        from .grammar import sweep_tables
+        from .sweep import parse_spec
+
+        parse_spec(sweep_tables(new))
+    print(f"# upgraded by driveby upgrade from {args.file.name} (comments not carried)")
+    print(to_toml(new), end="")
     return 0
 
 

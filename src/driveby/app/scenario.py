@@ -144,6 +144,13 @@ def _section(data: dict, name: str) -> dict:
 
 def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
     """Build a Scenario from a parsed TOML dict (see `EXAMPLE`)."""
+    from .grammar import file_kind
+
+    kind = file_kind(data)
+    if kind != "scenario":  # one grammar: its tables say which command reads the file
+        table = "[campaign]" if kind == "campaign" else "[grid]"
+        raise InputError(f"this file has a {table}: it is a {kind} file (driveby {kind} FILE "
+                         "--out DIR); a scenario is one run.")
     for key in data:
         if key not in (*SCHEMA, "vehicles", "traffic"):
             raise InputError(f"unknown section [{key}]; accepted: "

@@ -12,6 +12,7 @@ from ._netcdf import result_dataset, write_dataset
 from ._records import Record, read_record
 from ._schema import (
     CAMPAIGN_SCHEMA,
+    IDENTIFICATION_SCHEMA,
     SCHEMA,
     TRUCK_PARTS,
     VEHICLE_SCHEMA,
@@ -30,6 +31,7 @@ from ._schema import (
 
 __all__ = [
     "CAMPAIGN_SCHEMA",
+    "IDENTIFICATION_SCHEMA",
     "SCHEMA",
     "TRUCK_PARTS",
     "VEHICLE_SCHEMA",

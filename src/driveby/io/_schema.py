@@ -31,7 +31,8 @@ from ..model import DEFAULT_ELEMENTS
 from ..model.presets import PAPER_BRIDGE, PAPER_SPEED
 from ..validation import InputError
 
-__all__ = ["CAMPAIGN_SCHEMA", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "bridge_from_table", "check_table",
+__all__ = ["CAMPAIGN_SCHEMA", "IDENTIFICATION_SCHEMA", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA",
+           "bridge_from_table", "check_table",
            "construct", "read_csv_columns", "road_from_table", "run_options_from_tables",
            "sensor_from_table", "set_field", "speed_from_table", "typed", "vehicle_from_table",
            "wrap"]
@@ -54,16 +55,24 @@ SCHEMA: dict[str, dict[str, type | tuple]] = {
 CAMPAIGN_SCHEMA: dict[str, dict[str, type | tuple]] = {
     "campaign": {"passes": list, "repeats": int, "speed_mean": float, "speed_sd": float,
                  "speed_step": float, "false_alarm": float, "target": float, "seed": int,
-                 "baseline_passes": int, "method": str, "spacing": float, "shapes": bool,
-                 "shape_repeats": int, "bridge_modes": (int, str)},
+                 "baseline_passes": int, "shapes": bool, "shape_repeats": int,
+                 "bridge_modes": (int, str)},
+    # how the bridge is read from the vehicles: the same table in a sweep
+    # (`IDENTIFICATION_SCHEMA`); a campaign takes its method and spacing
+    "identification": {"method": str, "spacing": float},
     "temperature": {"coefficient": float, "mean": float, "sd": float, "reference": float,
                     "step": float},
     "damage": {"location": float, "length": float, "severities": list},
-    "traffic": {"flow": float, "mass_min": float, "mass_max": float, "speed_mean": float,
+    "traffic_stream": {"flow": float, "mass_min": float, "mass_max": float, "speed_mean": float,
                 "speed_sd": float, "frequency": float, "damping_ratio": float,
                 "opposite": float, "spacing": float},
     "wander": {"sd": float, "step": float, "seed": int},
 }
+#: ``[identification]``, how the bridge is read from the vehicles (docs/files.md): the
+#: connected vehicles' ``spacing`` (m), a campaign's ``method``, a sweep's per-mode
+#: ``false_alarm``, ``n_modes`` and ``estimators``.
+IDENTIFICATION_SCHEMA: dict[str, type | tuple] = {
+    "spacing": float, "method": str, "false_alarm": float, "n_modes": int, "estimators": list}
 #: The keys of each vehicle type (a truck: ``preset`` or ``TRUCK_PARTS``).
 VEHICLE_SCHEMA: dict[str, dict[str, type | tuple]] = {
     "sprung_mass": {"mass": float, "stiffness": float, "frequency": float, "damping": float},

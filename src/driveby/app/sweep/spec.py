@@ -31,8 +31,9 @@ __all__ = [
 ]
 
 EXAMPLE = f"""\
-# driveby sweep file: a base case and a grid (the sweep is the product of the lists).
-[bridge]                 # simply supported span (SI units)
+# driveby sweep file: a scenario's tables and a [grid] (the sweep is the product of its
+# lists; each key is a path into the tables). SI units; see docs/files.md.
+[bridge]                 # simply supported span
 length = 30.0            # m
 E = 27.5e9               # Pa
 I = 0.175                # m^4
@@ -40,24 +41,33 @@ mass_per_length = 1000.0 # kg/m
 area = 2.0               # m^2
 elements_per_span = {DEFAULT_ELEMENTS}
 
-[vehicle]                # sprung mass
+[[vehicles]]             # the vehicle the methods drive (the pair: two of it)
+type = "sprung_mass"
 mass = 1000.0            # kg
 stiffness = 170e3        # N/m (or frequency = 2.07, Hz)
 damping = 0.0            # N s/m
 
-[run]
+[road]
 convention = "paper"     # road preset: "iso" or "paper"
 reading = "literal"      # Eq. (3): "standard" (2 pi) or "literal"
-false_alarm = {FALSE_ALARM:<10g} # per mode
+
+[motion]
 start = "on-bridge"      # used where approach_length = 0
 
-[grid]                   # any of: speed, acceleration, vehicle_frequency, stiffness,
-                         # vehicle_damping, road_class, convention, reading, spacing,
-                         # approach_length, span_length, bridge_damping, noise_rms,
-                         # sampling_rate, seed
-road_class = ["A", "B", "C"]
-speed = [1.0, 2.0, 4.0]
-seed = [1, 2, 3, 4, 5]
+[identification]
+false_alarm = {FALSE_ALARM:<10g} # per mode
+spacing = 3.0            # m: the pair's vehicles apart
+
+[grid]                   # paths: motion.speed, motion.acceleration,
+                         # motion.approach_length, road.class, road.seed, road.convention,
+                         # road.reading, identification.spacing, bridge.length,
+                         # bridge.damping_ratio, sensor.noise_rms, sensor.sampling_rate,
+                         # vehicles.0.frequency, vehicles.0.stiffness, vehicles.0.damping,
+                         # any field (bridge.E, vehicles.0.KEY, sensor.KEY), or
+                         # vehicles = [{{name = "car", ...}}, ...] (whole vehicles)
+"road.class" = ["A", "B", "C"]
+"motion.speed" = [1.0, 2.0, 4.0]
+"road.seed" = [1, 2, 3, 4, 5]
 """
 
 GRID_KEYS = {
@@ -154,12 +164,19 @@ def _check_section(name: str, table: Any, allowed: set[str]) -> dict:
 
 
 def load_spec(path) -> SweepSpec:
-    """Read and validate a sweep file (errors name the key and what is expected)."""
+    """Read and validate a sweep file of the one grammar (`driveby.app.grammar`: a
+    scenario's tables and a ``[grid]`` of paths); errors name the key and what is expected,
+    a 0.x sweep file's key its new spelling."""
     from ...io import read_toml
+    from ..grammar import in_file_words, sweep_tables
 
     p = Path(path)
     data = read_toml(p, "sweep file")
-    return parse_spec(data)
+    tables = sweep_tables(data)
+    try:
+        return parse_spec(tables)
+    except InputError as exc:
+        raise InputError(in_file_words(str(exc))) from None
 
 
 def parse_spec(data: dict) -> SweepSpec:
