@@ -11,6 +11,7 @@ nav:
   - Sweeps and Monte Carlo: sweeps.md
   - Campaigns and damage detection: campaigns.md
   - Verification: verification.md
+  - Files (one grammar, key reference): files.md
   - Command line, outputs and bad input: command-line.md
   - Architecture (where a change goes): architecture.md
   - API reference: api.md

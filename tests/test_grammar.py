@@ -251,3 +251,17 @@ def test_a_field_of_one_of_several_0x_vehicles_has_no_new_spelling():
                                               'speed = [5.0]\n"models.car.mass" = [1.0, 2.0]'))
     with pytest.raises(db.InputError, match="has no spelling in this grammar"):
         grammar.upgrade(old)
+
+
+def test_the_key_reference_is_made_from_the_schema():
+    # docs/files.md's table is key_reference()'s text (python tools/keys.py rewrites it),
+    # and every key of every table is documented once in KEY_DOCS (a key added without its
+    # unit and meaning fails here)
+    from pathlib import Path
+
+    from driveby.io import KEY_DOCS
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "files.md").read_text()
+    assert grammar.key_reference() in page
+    rows = [line for line in grammar.key_reference().splitlines() if line.startswith("| `[")]
+    assert len(rows) == len(KEY_DOCS)

@@ -233,6 +233,10 @@ def test_report_any_map_curves_and_where(tmp_path, capsys):
     assert "widened by 1/T each side" in page  # the accepted band stated
     assert "road seed × speed v (m/s)" in page and "road_class = A only" in page
     assert "Accuracy of the detected frequencies" in page
+    # the grid's paths name the same columns as their labels (one grammar)
+    by_path = report.write_report(out, tmp_path / "p.html", x="motion.speed", y="road.seed",
+                                  curve="road.class", where={"road.class": "A"}).read_text()
+    assert "road seed × speed v (m/s)" in by_path and "road_class = A only" in by_path
     assert report.tick(0.540639) == "0.541" and report.tick("B") == "B"
     assert report.label("frequency_ratio") == "f_v / f_b,1"
     assert cli.main(["report", str(out), "--where", "speed=3.0"]) == 2

@@ -27,7 +27,7 @@ from typing import Any
 
 from ..validation import InputError
 
-__all__ = ["GRID_PATHS", "file_kind", "identification_table", "old_spelling", "refuse_old",
+__all__ = ["GRID_PATHS", "file_kind", "identification_table", "key_reference", "old_spelling", "refuse_old",
            "sweep_tables", "to_toml", "upgrade"]
 
 #: Which command reads each [identification] key (the others are refused there: no effect).
@@ -327,6 +327,56 @@ def _upgrade_sweep(out: dict) -> dict:
              "grid")
     return {k: out[k] for k in order if k in out} | {k: v for k, v in out.items()
                                                      if k not in order}
+
+
+#: Where a table's keys are read, and the keys a command leaves out (refused there).
+_READ_BY = {"bridge": ("scenario", "sweep", "campaign"), "vehicles": ("scenario", "sweep",
+                                                                        "campaign"),
+            "road": ("scenario", "sweep", "campaign"), "motion": ("scenario", "sweep",
+                                                                  "campaign"),
+            "solver": ("scenario", "sweep", "campaign"), "sensor": ("scenario", "sweep",
+                                                                    "campaign"),
+            "output": ("scenario",), "identification": ("sweep", "campaign"),
+            **{t: ("campaign",) for t in _CAMPAIGN_ONLY}}
+_NOT_IN = {("road", "type"): (), ("road", "tyre_envelope"): ("sweep",),
+           ("road", "file"): ("sweep",), ("motion", "exit_length"): ("sweep",),
+           ("solver", "rigid_bridge"): ("sweep",), ("sensor", "seed"): ("sweep", "campaign"),
+           ("motion", "speed"): ("campaign",), ("motion", "acceleration"): ("campaign",),
+           ("vehicles", "offset"): ("sweep", "campaign")}
+
+
+def key_reference() -> str:
+    """The key reference of docs/files.md (Markdown), from the schema's types and
+    `driveby.io.KEY_DOCS` (each key's unit and meaning, written once)."""
+    from ..io import CAMPAIGN_SCHEMA, IDENTIFICATION_SCHEMA, KEY_DOCS, SCHEMA, VEHICLE_SCHEMA
+
+    def kind(t: Any) -> str:
+        return " or ".join(x.__name__ for x in t) if isinstance(t, tuple) else t.__name__
+
+    vehicle_keys: dict[str, Any] = {"type": str, "offset": float}
+    for keys in VEHICLE_SCHEMA.values():
+        vehicle_keys |= keys
+    vehicle_keys["preset"] = str
+    tables = {"bridge": SCHEMA["bridge"], "vehicles": vehicle_keys,
+              **{t: SCHEMA[t] for t in ("road", "motion", "solver", "sensor", "output")},
+              "identification": IDENTIFICATION_SCHEMA, **CAMPAIGN_SCHEMA}
+    out = ["| table | key | type | unit | meaning | read by |", "|---|---|---|---|---|---|"]
+    for table, keys in tables.items():
+        if table == "identification":
+            keys = IDENTIFICATION_SCHEMA
+        for key, t in keys.items():
+            unit, meaning = KEY_DOCS[table, key]
+            if table == "identification":
+                by = [k for k, v in _IDENTIFICATION_USE.items() if key in v]
+            else:
+                by = [c for c in _READ_BY[table] if c not in _NOT_IN.get((table, key), ())]
+            name = f"[[{table}]]" if table == "vehicles" else f"[{table}]"
+            out.append(f"| `{name}` | `{key}` | {kind(t)} | {unit} | {meaning} | "
+                       f"{', '.join(by)} |")
+    out += ["", "A sweep's grid paths that its rows carry under a short label (the column "
+            "`driveby report --x` names):", "", "| grid path | row label |", "|---|---|"]
+    out += [f"| `{path}` | `{label}` |" for path, label in GRID_PATHS.items()]
+    return "\n".join(out) + "\n"
 
 
 def _value(v: Any) -> str:

@@ -300,6 +300,10 @@ def write_report(sweep_dir, out_file=None, *, x: str | None = None, y: str | Non
     rows = read_rows(sweep_dir)
     if len(rows) == 0:
         raise InputError(f"{str(sweep_dir)!r} holds no sweep rows (part-*.nc).")
+    from .grammar import GRID_PATHS  # a grid path names its row label (motion.speed: speed)
+
+    x, y, curve = (GRID_PATHS.get(k, k) if k is not None else None for k in (x, y, curve))
+    where = {GRID_PATHS.get(k, k): v for k, v in (where or {}).items()}
     if (x is None) != (y is None):
         raise InputError("--x and --y go together (a map needs two keys).")
     if x is not None and x == y:

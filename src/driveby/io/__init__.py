@@ -13,6 +13,7 @@ from ._records import Record, read_record
 from ._schema import (
     CAMPAIGN_SCHEMA,
     IDENTIFICATION_SCHEMA,
+    KEY_DOCS,
     SCHEMA,
     TRUCK_PARTS,
     VEHICLE_SCHEMA,
@@ -32,6 +33,7 @@ from ._schema import (
 __all__ = [
     "CAMPAIGN_SCHEMA",
     "IDENTIFICATION_SCHEMA",
+    "KEY_DOCS",
     "SCHEMA",
     "TRUCK_PARTS",
     "VEHICLE_SCHEMA",
