@@ -15,6 +15,8 @@ nav:
   - Command line, outputs and bad input: command-line.md
   - Architecture (where a change goes): architecture.md
   - API reference: api.md
+hooks:
+  - docs/hooks/keys.py
 plugins:
   - search
   - mkdocstrings:
@@ -27,6 +29,7 @@ plugins:
             show_root_heading: true
             heading_level: 2
 exclude_docs: |
+  hooks/
   sweep-paper-preset/
   sweep-realistic/
   examples/

@@ -15,6 +15,9 @@ def test_docs_build_strictly(tmp_path):
     api = (tmp_path / "site" / "api" / "index.html").read_text()
     # the reference is generated from the docstrings, not hand-written
     assert "Simulate vehicles crossing a bridge" in api and "simulate_batch" in api
+    # docs/files.md's key reference is made by the build hook from the schema
+    files = (tmp_path / "site" / "files" / "index.html").read_text()
+    assert "<code>pitch_inertia</code>" in files and "key reference -->" not in files
 
 
 def test_every_page_of_the_site_is_in_its_navigation():

@@ -253,15 +253,42 @@ def test_a_field_of_one_of_several_0x_vehicles_has_no_new_spelling():
         grammar.upgrade(old)
 
 
-def test_the_key_reference_is_made_from_the_schema():
-    # docs/files.md's table is key_reference()'s text (python tools/keys.py rewrites it),
-    # and every key of every table is documented once in KEY_DOCS (a key added without its
-    # unit and meaning fails here)
+def test_the_key_reference_is_made_from_the_schema(capsys):
+    # driveby keys prints it, the site's docs/files.md shows it (a build hook fills the
+    # marker: test_docs builds the site strictly); every key of every table has its unit
+    # and meaning, declared once (a vehicle's on its dataclass field)
     from pathlib import Path
 
-    from driveby.io import KEY_DOCS
+    from driveby.io import KEY_DOCS, vehicle_docs
 
     page = (Path(__file__).resolve().parents[1] / "docs" / "files.md").read_text()
-    assert grammar.key_reference() in page
-    rows = [line for line in grammar.key_reference().splitlines() if line.startswith("| `[")]
-    assert len(rows) == len(KEY_DOCS)
+    assert "<!-- key reference -->" in page
+    assert cli.main(["keys"]) == 0
+    printed = capsys.readouterr().out
+    assert printed == grammar.key_reference()
+    rows = [line for line in printed.splitlines() if line.startswith("| `[")]
+    assert len(rows) == len(KEY_DOCS | vehicle_docs())
+    assert "| `[[vehicles]]` | `pitch_inertia` | float | kg m^2 |" in printed
+
+
+def test_a_field_declared_on_a_vehicle_reaches_every_file(tmp_path):
+    # a quantity declared on the dataclass field is a file key of its type (scenario,
+    # sweep and campaign), checked by the field's own check, and documented
+    import dataclasses
+
+    from driveby.io import VEHICLE_SCHEMA, vehicle_from_table
+    from driveby.model import file_keys
+
+    assert file_keys(db.SprungMass) == {
+        "mass": (float, "kg", "sprung mass"),
+        "stiffness": (float, "N/m", "sprung mass's spring (or frequency)"),
+        "damping": (float, "N s/m", "sprung mass's dashpot")}
+    assert VEHICLE_SCHEMA["half_car"]["axle_mass"] == (float, list)  # a pair field
+    names = [f.name for f in dataclasses.fields(db.HalfCar) if "check" in f.metadata]
+    assert len(names) == 9
+    with pytest.raises(db.InputError, match=r"`tyre_damping\[1\]` must be >= 0"):
+        vehicle_from_table("[v]", {"type": "half_car", "body_mass": 1e3, "pitch_inertia": 1e3,
+                                   "axle_mass": 50.0, "front_distance": 1.0,
+                                   "rear_distance": 1.0, "suspension_stiffness": 1e5,
+                                   "suspension_damping": 1e3, "tyre_stiffness": 1e6,
+                                   "tyre_damping": [0.0, -1.0]})

@@ -41,6 +41,8 @@ COMMAND_EXAMPLES = {
                          "start from"],
     "campaign": ["driveby campaign campaign.toml --out c1   # P(detect) of a damage, passes "
                  "needed"],
+    "keys": ["driveby keys                              # every key of every table: type, unit, "
+             "meaning"],
     "upgrade": ["driveby upgrade old-sweep.toml > sweep.toml # a 0.x sweep or campaign file "
                 "in the one grammar"],
 }
@@ -134,6 +136,7 @@ def _parser() -> argparse.ArgumentParser:
     ca.add_argument("--workers", type=int, default=None, help="local workers for a [grid]'s "
                     "points (default: one per point, at most the cores; 1: in this process)")
     _command(sub, "example-campaign", "print a commented campaign file")
+    _command(sub, "keys", "print the key reference of driveby's files (docs/files.md)")
     up = _command(sub, "upgrade", "print a 0.x sweep or campaign file in the one grammar")
     up.add_argument("file", type=Path, help="sweep or campaign file (TOML) of driveby 0.x")
     ide = _command(sub, "identify", "identify bridge frequencies in a record (CSV/NetCDF)")
@@ -254,6 +257,11 @@ def _main(argv: list[str] | None) -> int:
             return 0
         if args.command == "upgrade":
             return _upgrade(args)
+        if args.command == "keys":
+            from .grammar import key_reference
+
+            print(key_reference(), end="")
+            return 0
     except InputError as exc:
         print(f"driveby: error: {exc}", file=sys.stderr)
         return 2

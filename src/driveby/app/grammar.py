@@ -346,9 +346,19 @@ _NOT_IN = {("road", "type"): (), ("road", "tyre_envelope"): ("sweep",),
 
 
 def key_reference() -> str:
-    """The key reference of docs/files.md (Markdown), from the schema's types and
-    `driveby.io.KEY_DOCS` (each key's unit and meaning, written once)."""
-    from ..io import CAMPAIGN_SCHEMA, IDENTIFICATION_SCHEMA, KEY_DOCS, SCHEMA, VEHICLE_SCHEMA
+    """The key reference of docs/files.md (Markdown), from the schema's types and each
+    key's unit and meaning, written once: on the model's dataclass field
+    (`driveby.model.quantity`: the vehicles') or in `driveby.io.KEY_DOCS`."""
+    from ..io import (
+        CAMPAIGN_SCHEMA,
+        IDENTIFICATION_SCHEMA,
+        KEY_DOCS,
+        SCHEMA,
+        VEHICLE_SCHEMA,
+        vehicle_docs,
+    )
+
+    docs = KEY_DOCS | vehicle_docs()
 
     def kind(t: Any) -> str:
         return " or ".join(x.__name__ for x in t) if isinstance(t, tuple) else t.__name__
@@ -365,7 +375,7 @@ def key_reference() -> str:
         if table == "identification":
             keys = IDENTIFICATION_SCHEMA
         for key, t in keys.items():
-            unit, meaning = KEY_DOCS[table, key]
+            unit, meaning = docs[table, key]
             if table == "identification":
                 by = [k for k, v in _IDENTIFICATION_USE.items() if key in v]
             else:

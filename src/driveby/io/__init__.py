@@ -26,6 +26,7 @@ from ._schema import (
     set_field,
     speed_from_table,
     typed,
+    vehicle_docs,
     vehicle_from_table,
     wrap,
 )
@@ -52,6 +53,7 @@ __all__ = [
     "set_field",
     "speed_from_table",
     "typed",
+    "vehicle_docs",
     "vehicle_from_table",
     "wrap",
     "write_csv",

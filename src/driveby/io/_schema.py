@@ -31,11 +31,11 @@ from ..model import DEFAULT_ELEMENTS
 from ..model.presets import PAPER_BRIDGE, PAPER_SPEED
 from ..validation import InputError
 
-__all__ = ["CAMPAIGN_SCHEMA", "IDENTIFICATION_SCHEMA", "KEY_DOCS", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA",
-           "bridge_from_table", "check_table",
+__all__ = ["CAMPAIGN_SCHEMA", "IDENTIFICATION_SCHEMA", "KEY_DOCS", "SCHEMA", "TRUCK_PARTS",
+           "VEHICLE_SCHEMA", "bridge_from_table", "check_table",
            "construct", "read_csv_columns", "road_from_table", "run_options_from_tables",
-           "sensor_from_table", "set_field", "speed_from_table", "typed", "vehicle_from_table",
-           "wrap"]
+           "sensor_from_table", "set_field", "speed_from_table", "typed", "vehicle_docs",
+           "vehicle_from_table", "wrap"]
 
 #: The tables of a scenario and the type of each key.
 SCHEMA: dict[str, dict[str, type | tuple]] = {
@@ -148,34 +148,46 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str]] = {
     ("wander", "sd"): ("m", "each pass's lateral offset ~ N(0, sd)"),
     ("wander", "step"): ("m", "the lateral grid"),
     ("wander", "seed"): ("", "the surface beside the road's line"),
-    # a [[vehicles]] (or [[traffic]]) table: its type's keys, and where it stands
+    # a [[vehicles]] (or [[traffic]]) table: where it stands and its type; its type's keys
+    # are documented on the model's fields (`vehicle_docs`)
     ("vehicles", "type"): ("", '"sprung_mass" (default), "quarter_car", "half_car", "truck"'),
     ("vehicles", "offset"): ("m", "a scenario's: ahead of the rear vehicle"),
-    ("vehicles", "mass"): ("kg", "sprung mass"),
-    ("vehicles", "stiffness"): ("N/m", "sprung mass's spring (or frequency)"),
     ("vehicles", "frequency"): ("Hz", "sprung mass's frequency (sets stiffness)"),
-    ("vehicles", "damping"): ("N s/m", "sprung mass's dashpot"),
-    ("vehicles", "body_mass"): ("kg", "quarter/half car body"),
-    ("vehicles", "axle_mass"): ("kg", "unsprung mass (per axle; a list for a half car)"),
-    ("vehicles", "pitch_inertia"): ("kg m^2", "half car body's pitch inertia"),
-    ("vehicles", "front_distance"): ("m", "half car: body centre to front axle"),
-    ("vehicles", "rear_distance"): ("m", "half car: body centre to rear axle"),
-    ("vehicles", "suspension_stiffness"): ("N/m", "suspension spring"),
-    ("vehicles", "suspension_damping"): ("N s/m", "suspension dashpot"),
-    ("vehicles", "tyre_stiffness"): ("N/m", "tyre spring"),
-    ("vehicles", "tyre_damping"): ("N s/m", "tyre dashpot"),
     ("vehicles", "preset"): ("", "a truck preset's name (driveby.Truck.presets())"),
 }
-#: The keys of each vehicle type (a truck: ``preset`` or ``TRUCK_PARTS``).
-VEHICLE_SCHEMA: dict[str, dict[str, type | tuple]] = {
-    "sprung_mass": {"mass": float, "stiffness": float, "frequency": float, "damping": float},
-    "quarter_car": {"body_mass": float, "axle_mass": float, "suspension_stiffness": float,
-                    "suspension_damping": float, "tyre_stiffness": float, "tyre_damping": float},
-    "half_car": {"body_mass": float, "pitch_inertia": float, "axle_mass": (float, list),
-                 "front_distance": float, "rear_distance": float,
-                 "suspension_stiffness": (float, list), "suspension_damping": (float, list),
-                 "tyre_stiffness": (float, list), "tyre_damping": (float, list)},
-}
+def _vehicle_types() -> dict[str, Any]:
+    from ..model import HalfCar, QuarterCar, SprungMass
+
+    return {"sprung_mass": SprungMass, "quarter_car": QuarterCar, "half_car": HalfCar}
+
+
+def _vehicle_schema() -> dict[str, dict[str, type | tuple]]:
+    """The keys of each vehicle type: its dataclass's quantities (`driveby.model.file_keys`:
+    type, unit and meaning declared on the field), and a sprung mass's ``frequency`` (Hz),
+    which sets its stiffness."""
+    from ..model import file_keys
+
+    out = {name: {k: t for k, (t, _, _) in file_keys(cls).items()}
+           for name, cls in _vehicle_types().items()}
+    out["sprung_mass"]["frequency"] = float
+    return out
+
+
+def vehicle_docs() -> dict[tuple[str, str], tuple[str, str]]:
+    """KEY_DOCS's entries of the vehicles' quantities, from their dataclass fields (the
+    first type that declares a key documents it)."""
+    from ..model import file_keys
+
+    out: dict[tuple[str, str], tuple[str, str]] = {}
+    for cls in _vehicle_types().values():
+        for key, (_, unit, meaning) in file_keys(cls).items():
+            out.setdefault(("vehicles", key), (unit, meaning))
+    return out
+
+
+#: The keys of each vehicle type (a truck: ``preset`` or ``TRUCK_PARTS``), from the model's
+#: dataclasses.
+VEHICLE_SCHEMA: dict[str, dict[str, type | tuple]] = _vehicle_schema()
 #: Keys of a truck's part tables (driveby.model's Body, Hinge, Axle, AxleGroup), each typed.
 TRUCK_PARTS: dict[str, dict[str, type | tuple]] = {
     "bodies": {"name": str, "mass": float, "pitch_inertia": float, "cg": float},
@@ -297,8 +309,6 @@ def vehicle_from_table(where: str, v, extra: tuple[str, ...] = ()):
     caller. Errors name ``where`` and the key."""
     import math
 
-    from ..model import HalfCar, QuarterCar, SprungMass
-
     if not isinstance(v, dict):
         raise InputError(f"{where} must be a table.")
     vtype = str(v.get("type", "sprung_mass"))
@@ -307,7 +317,7 @@ def vehicle_from_table(where: str, v, extra: tuple[str, ...] = ()):
     if vtype not in VEHICLE_SCHEMA:
         raise InputError(f"{where} type must be one of {sorted([*VEHICLE_SCHEMA, 'truck'])}, "
                          f"got {vtype!r}.")
-    makers = {"sprung_mass": SprungMass, "quarter_car": QuarterCar, "half_car": HalfCar}
+    makers = _vehicle_types()
     schema = VEHICLE_SCHEMA[vtype]
     args: dict[str, Any] = {}
     for key, value in v.items():

@@ -22,6 +22,7 @@ from ._damage import StiffnessLoss, damaged, first_order_shift, strain_energy_sh
 from ._harmonic_grid import Harmonics
 from ._kinematics import ConstantAcceleration, ConstantSpeed, SpeedHistory, SpeedProfile, as_speed_profile
 from ._newmark import AVERAGE_ACCELERATION, Newmark, max_omega_dt
+from ._quantity import check_fields, file_keys, quantity
 from ._road import ISO_CLASSES, ISO_GEOMETRIC_MEAN, PAPER_GD0, RoadProfile, derivatives_of_many
 from ._run import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_LIMIT, RunOptions, Start
 from ._sensor import Sensor
@@ -67,14 +68,17 @@ __all__ = [
     "Vehicle",
     "as_speed_profile",
     "as_traffic",
+    "check_fields",
     "convoy",
     "damaged",
     "derivatives_of_many",
+    "file_keys",
     "first_order_shift",
     "hermite",
     "isotropic_coherence",
     "max_omega_dt",
     "presets",
+    "quantity",
     "strain_energy_share",
     "traffic_load",
     "vehicle_on_bridge",

@@ -28,6 +28,7 @@ from functools import cached_property
 import numpy as np
 
 from ..validation import InputError, non_negative, positive
+from ._quantity import check_fields, quantity
 
 __all__ = ["GRAVITY", "Contacts", "HalfCar", "QuarterCar", "SprungMass", "Vehicle", "convoy"]
 
@@ -165,16 +166,14 @@ class SprungMass(Vehicle):
         c_v, suspension damping (N s/m), default 0.
     """
 
-    mass: float
-    stiffness: float
-    damping: float = 0.0
+    mass: float = quantity("kg", "sprung mass", positive)
+    stiffness: float = quantity("N/m", "sprung mass's spring (or frequency)", positive)
+    damping: float = quantity("N s/m", "sprung mass's dashpot", non_negative, 0.0)
 
     dof_names = ("body",)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", positive("mass", self.mass))
-        object.__setattr__(self, "stiffness", positive("stiffness", self.stiffness))
-        object.__setattr__(self, "damping", non_negative("damping", self.damping))
+        check_fields(self)
 
     def internal_matrices(self):
         return np.array([[self.mass]]), np.zeros((1, 1)), np.zeros((1, 1))
@@ -206,20 +205,18 @@ class QuarterCar(Vehicle):
         Between axle and road (N/m, N s/m).
     """
 
-    body_mass: float
-    axle_mass: float
-    suspension_stiffness: float
-    suspension_damping: float
-    tyre_stiffness: float
-    tyre_damping: float = 0.0
+    body_mass: float = quantity("kg", "quarter/half car body", positive)
+    axle_mass: float = quantity("kg", "unsprung mass (a half car: per axle, or a pair)",
+                                positive)
+    suspension_stiffness: float = quantity("N/m", "suspension spring", positive)
+    suspension_damping: float = quantity("N s/m", "suspension dashpot", non_negative)
+    tyre_stiffness: float = quantity("N/m", "tyre spring", positive)
+    tyre_damping: float = quantity("N s/m", "tyre dashpot", non_negative, 0.0)
 
     dof_names = ("body", "axle")
 
     def __post_init__(self) -> None:
-        for name in ("body_mass", "axle_mass", "suspension_stiffness", "tyre_stiffness"):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
-        for name in ("suspension_damping", "tyre_damping"):
-            object.__setattr__(self, name, non_negative(name, getattr(self, name)))
+        check_fields(self)
 
     def internal_matrices(self):
         s = np.array([[1.0, -1.0], [-1.0, 1.0]])
@@ -252,13 +249,6 @@ def convoy(vehicles, kind: type = Vehicle) -> tuple:
     return fleet
 
 
-def _pair(name: str, value, check) -> tuple[float, float]:
-    vals = (value, value) if np.ndim(value) == 0 else tuple(value)
-    if len(vals) != 2:
-        raise InputError(f"`{name}` must be a number or a (front, rear) pair, got {value!r}.")
-    return check(f"{name}[0]", vals[0]), check(f"{name}[1]", vals[1])
-
-
 @dataclass(frozen=True, eq=False)
 class HalfCar(Vehicle):
     """Two-axle half car: body bounce and pitch, front and rear axles (4 DOF).
@@ -283,25 +273,24 @@ class HalfCar(Vehicle):
         Axle-road springs (N/m) and dashpots (N s/m).
     """
 
-    body_mass: float
-    pitch_inertia: float
-    axle_mass: float | tuple[float, float]
-    front_distance: float
-    rear_distance: float
-    suspension_stiffness: float | tuple[float, float]
-    suspension_damping: float | tuple[float, float]
-    tyre_stiffness: float | tuple[float, float]
-    tyre_damping: float | tuple[float, float] = 0.0
+    body_mass: float = quantity("kg", "quarter/half car body", positive)
+    pitch_inertia: float = quantity("kg m^2", "half car body's pitch inertia", positive)
+    axle_mass: float | tuple[float, float] = quantity(
+        "kg", "unsprung mass (a half car: per axle, or a pair)", positive)
+    front_distance: float = quantity("m", "half car: body centre to front axle", positive)
+    rear_distance: float = quantity("m", "half car: body centre to rear axle", positive)
+    suspension_stiffness: float | tuple[float, float] = quantity(
+        "N/m", "suspension spring", positive)
+    suspension_damping: float | tuple[float, float] = quantity(
+        "N s/m", "suspension dashpot", non_negative)
+    tyre_stiffness: float | tuple[float, float] = quantity("N/m", "tyre spring", positive)
+    tyre_damping: float | tuple[float, float] = quantity("N s/m", "tyre dashpot",
+                                                         non_negative, 0.0)
 
     dof_names = ("body", "pitch", "front_axle", "rear_axle")
 
     def __post_init__(self) -> None:
-        for name in ("body_mass", "pitch_inertia", "front_distance", "rear_distance"):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
-        for name, check in (("axle_mass", positive), ("suspension_stiffness", positive),
-                            ("suspension_damping", non_negative), ("tyre_stiffness", positive),
-                            ("tyre_damping", non_negative)):
-            object.__setattr__(self, name, _pair(name, getattr(self, name), check))
+        check_fields(self)
 
     @property
     def wheelbase(self) -> float:
