@@ -238,11 +238,17 @@ def run_scenario(sc: Scenario, out_dir: Path, *, progress=None) -> dict:
     if sc.output["netcdf"]:
         res.to_netcdf(out_dir / "result.nc")
     if sc.output["csv"]:
-        # the body acceleration and front-contact x of every vehicle (what `identify` reads
-        # by default), then every DOF and every wheel, for `identify --column`
-        cols = ["time"] + [f"acceleration_{i}" for i in range(res.n_vehicles)] + [
-            f"position_{i}" for i in range(res.n_vehicles)]
-        series = [res.time, *res.vehicle_acceleration, *res.front_contact_x]
+        # the declared quantities with CSV columns (the body acceleration and front-contact
+        # x of every vehicle: what `identify` reads by default), then every DOF and every
+        # wheel, for `identify --column`
+        from ..io import VARIABLES
+
+        cols, series = ["time"], [res.time]
+        for var in VARIABLES:
+            values = var.of(res) if var.csv else None
+            if var.csv and values is not None:
+                cols += [var.csv.format(i=i) for i in range(len(values))]
+                series += list(values)
         for i, veh in enumerate(res.vehicles):
             for k, name in enumerate(veh.dof_names):
                 cols.append(f"v{i}_{name.replace(' ', '_')}")
@@ -401,10 +407,13 @@ def _report(sc: Scenario, res, out_dir: Path, modal: list[dict]) -> str:
                             "threshold (dB)", "outcome"], rows))
         parts.append(_modal_html(modal[i], out_dir / f"shapes_{i}.png"))
     parts.append(_methods_html(sc, res, fb, v))
-    png = out_dir / "bridge_deflection.png"
-    if png.is_file():
-        parts.append("<h2>bridge</h2>" + figure_png(base64.b64encode(png.read_bytes()).decode(),
-                                                      png.name))
+    from ..io import VARIABLES
+
+    for var in VARIABLES:  # the declared quantities' figures (`_plots`)
+        png = out_dir / f"{var.plot}.png"
+        if var.plot and png.is_file():
+            parts.append(f"<h2>{html.escape(var.meaning)}</h2>"
+                         + figure_png(base64.b64encode(png.read_bytes()).decode(), png.name))
     return page("driveby simulation", parts)
 
 
@@ -499,12 +508,26 @@ def _plots(res, out_dir: Path) -> None:
         fig = response_figure(res, res.spectrum(i, window="hann"), exp, vehicle=i,
                               title=f"vehicle {i}")
         save(fig, out_dir / f"vehicle_{i}.png")
-    if not res.rigid_bridge:
+    from ..io import VARIABLES
+
+    for var in VARIABLES:  # each declared quantity with a figure: its rows against time
+        values = var.of(res) if var.plot else None
+        if values is None:
+            continue
         fig, ax = plt.subplots(figsize=(8, 3.5), constrained_layout=True)
-        for x, w in zip(res.bridge.midspans, res.midspan_displacement, strict=True):
-            ax.plot(res.time, w * 1e3, lw=0.8, label=f"x = {x:g} m")
+        for i, row in enumerate(np.atleast_2d(values)):
+            ax.plot(res.time, row, lw=0.8, label=_row_label(res, var.dims[0], i))
         ax.set_xlabel("time t (s)")
-        ax.set_ylabel("bridge deflection (mm, up)")
+        ax.set_ylabel(f"{var.meaning} ({var.unit})")
         ax.legend()
         ax.grid(alpha=0.3)
-        save(fig, out_dir / "bridge_deflection.png")
+        save(fig, out_dir / f"{var.plot}.png")
+
+
+def _row_label(res, dim: str, i: int) -> str:
+    """A figure's legend for row ``i`` of a quantity of leading dimension ``dim``."""
+    from ..io import COORDINATES
+
+    if dim in COORDINATES:
+        return f"x = {float(COORDINATES[dim][1](res)[i]):g} m"
+    return f"{dim} {i}"

@@ -30,15 +30,20 @@ from ._schema import (
     vehicle_from_table,
     wrap,
 )
+from ._variables import COORDINATES, KEEPABLE, VARIABLES, Variable, variable
 
 __all__ = [
     "CAMPAIGN_SCHEMA",
+    "COORDINATES",
     "IDENTIFICATION_SCHEMA",
+    "KEEPABLE",
     "KEY_DOCS",
     "SCHEMA",
     "TRUCK_PARTS",
+    "VARIABLES",
     "VEHICLE_SCHEMA",
     "Record",
+    "Variable",
     "atomic_path",
     "bridge_from_table",
     "check_table",
@@ -53,6 +58,7 @@ __all__ = [
     "set_field",
     "speed_from_table",
     "typed",
+    "variable",
     "vehicle_docs",
     "vehicle_from_table",
     "wrap",

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ..io import KEEPABLE as io_keepable
 from ..model import (
     AVERAGE_ACCELERATION,
     GRAVITY,
@@ -51,7 +52,8 @@ MODAL = True
 
 __all__ = ["KEEPABLE", "simulate_batch"]
 
-KEEPABLE = ("vehicle_acceleration", "vehicle_displacement")
+#: The histories a batch can keep: the declared ones (`driveby.io.VARIABLES`, ``batch``).
+KEEPABLE = io_keepable
 
 
 def simulate_batch(bridge, vehicles: Vehicle | Sequence[Vehicle],
