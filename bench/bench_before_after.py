@@ -12,7 +12,8 @@ Cases: the paper's Case 1 on class C (20 elements, 15 s at dt = 1 ms); a 3-span 
 roads (per realization); the banded kernels (400 elements, above the modal kernel's DOF
 limit: one run, and a batch of 10 roads per realization); a 100-pass campaign
 (`bench_campaign.py`'s, the passes kernel's one-contact path) and 20 passes of two quarter
-cars (its general path, per pass). Compile caches are warmed before timing.
+cars (its general path, per pass); a 20-pass campaign with traffic (1500 vehicles/h: the
+passes with traffic, each its own contacts). Compile caches are warmed before timing.
 """
 
 from __future__ import annotations
@@ -64,6 +65,16 @@ def campaign100():  # bench_campaign.py's 100 passes: the passes kernel, one con
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         run_campaign(c, seed=1)
+def campaign_traffic():  # 20 passes with traffic (1500 vehicles/h): pass by pass, or one call
+    from driveby.campaign import Campaign, Distribution, Traffic, run_campaign
+    t = Traffic(1500.0, Distribution.uniform(2000.0, 20000.0, "mass"),
+                Distribution.normal(15.0, 2.0, "speed"))
+    c = Campaign(db.presets.paper_bridge(), db.presets.case1_vehicle(), db.RoadProfile.smooth(),
+                 20, Distribution.normal(10.0, 1.0, "speed"), sensor=db.Sensor(200.0, noise_rms=0.01),
+                 traffic=t, speed_step=0.25)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        run_campaign(c, seed=1)
 def passes_pair():  # simulate_passes of two quarter cars: the passes kernel's general path
     bridge = db.Bridge.simply_supported(n_elements=20, **B)
     car = db.QuarterCar(1000.0, 100.0, 170e3, 2e3, 1e6, 100.0)
@@ -76,7 +87,8 @@ def passes_pair():  # simulate_passes of two quarter cars: the passes kernel's g
 out = {}
 for name, fn, per in (("case1", case1, 1), ("three_span", three_span, 1), ("batch100", batch, 100),
                       ("banded", banded, 1), ("batch_banded10", batch_banded, 10),
-                      ("campaign100", campaign100, 1), ("passes_pair20", passes_pair, 20)):
+                      ("campaign100", campaign100, 1), ("passes_pair20", passes_pair, 20),
+                      ("campaign_traffic20", campaign_traffic, 1)):
     fn()
     best = min((lambda t0: (fn(), time.perf_counter() - t0)[1])(time.perf_counter())
                for _ in range(3))

@@ -85,3 +85,38 @@ def test_passes_refuse_bad_input(setting):
         simulate_passes(springs, cars[0], [4.0, 5.0], stiffness_factors=[1.0, 0.9])
     with pytest.warns(db.TimeStepWarning, match="coarser than the accuracy rule"):
         simulate_passes(bridge, cars[0], [4.0], dx=0.5)
+
+
+def test_passes_with_traffic_are_one_call_each_equal_to_its_single_run(setting):
+    # each pass its own traffic (other vehicles, their speeds, directions and lane roads):
+    # its contacts are its own, integrated in one call (padding the passes' tables to the
+    # most contacts and DOFs); each pass is simulate of that pass with its traffic at its
+    # dt (round-off: ~1e-10 of the peak, bound 1e-8), a pass without traffic among them
+    # too; the step meets every pass's rule with its traffic (faster and stiffer ones)
+    from driveby.model import TrafficVehicle
+
+    bridge, cars, roads = setting
+    heavy = db.SprungMass(8000.0, 8000.0 * (2 * np.pi * 2.5) ** 2, 2e3)
+    lorry = db.QuarterCar(4000.0, 300.0, 3e5, 8e3, 2e6, 200.0)
+    traffic = [[TrafficVehicle(heavy, 0.5, 14.0, -1, roads[1])],
+               [],
+               [TrafficVehicle(heavy, 1.0, 9.0), TrafficVehicle(lorry, 2.0, 22.0, -1)]]
+    speeds, factors = np.array([4.0, 5.0, 6.0]), np.array([1.0, 0.97, 1.02])
+    res = simulate_passes(bridge, cars[0], speeds, roads=[roads[0]] * 3,
+                          stiffness_factors=factors, traffic=traffic)
+    for k in range(3):
+        need = pass_step(bridge.with_rigidity(bridge.flexural_rigidity * 1.02), cars[0],
+                         float(speeds[k]), roads[0], traffic=traffic[k])
+        assert res.dx <= need * (1 + 1e-12)
+        one = _single(bridge, factors[k], cars[0], speeds[k], None, roads[0], res.dt[k],
+                      traffic=traffic[k] or None)
+        a, b = res.vehicle_acceleration[k, 0], one.vehicle_acceleration[0]
+        assert a.size == b.size and np.max(np.abs(a - b)) < 1e-8 * np.max(np.abs(b)), k
+    # the traffic is felt: the first pass without its traffic differs
+    quiet = simulate_passes(bridge, cars[0], speeds[:1], roads=[roads[0]], dx=res.dx)
+    assert np.max(np.abs(quiet.vehicle_acceleration[0, 0] - res.vehicle_acceleration[0, 0])) \
+        > 1e-3 * np.max(np.abs(quiet.vehicle_acceleration[0, 0]))
+    with pytest.raises(db.InputError, match="`traffic` must hold one entry"):
+        simulate_passes(bridge, cars[0], speeds, traffic=traffic[:2])
+    with pytest.raises(db.InputError, match="`traffic` must be a TrafficVehicle"):
+        simulate_passes(bridge, cars[0], speeds, traffic=[["car"], [], []])

@@ -219,3 +219,34 @@ def test_a_run_with_traffic_is_written_with_its_traffic(paper_bridge, case1_vehi
     ds.close()
     plain = db.simulate(paper_bridge, case1_vehicle, 10.0)
     assert plain.parameters()["traffic"] == "none"
+
+
+def test_a_campaigns_passes_with_traffic_are_one_passes_call(paper_bridge, case1_vehicle,
+                                                             monkeypatch):
+    # every pass with traffic in one simulate_passes call (each its own contacts), none by
+    # simulate_batch (each pass equals its single run: test_passes)
+    import driveby.solver as solver
+
+    traffic = Traffic(1500.0, Distribution.uniform(2000.0, 20000.0, "mass"),
+                      Distribution.normal(15.0, 2.0, "speed"))
+    c = Campaign(paper_bridge, case1_vehicle, db.RoadProfile.smooth(), 5,
+                 Distribution.normal(10.0, 1.0, "speed"), sensor=db.Sensor(200.0, noise_rms=0.01),
+                 traffic=traffic, speed_step=0.5)
+    calls = {"passes": [], "batch": 0}
+    real = solver.simulate_passes
+
+    def passes(*a, **kw):
+        calls["passes"].append(kw.get("traffic"))
+        return real(*a, **kw)
+
+    def batch(*a, **kw):
+        calls["batch"] += 1
+        raise AssertionError("simulate_batch called")
+
+    monkeypatch.setattr(solver, "simulate_passes", passes)
+    monkeypatch.setattr(solver, "simulate_batch", batch)
+    r = run_campaign(c, seed=3)
+    with_traffic = [t for t in calls["passes"] if t is not None]
+    assert calls["batch"] == 0 and len(with_traffic) == 1
+    assert sum(1 for t in with_traffic[0] if t) >= 4  # the passes that drew traffic
+    assert np.isfinite(r.frequencies[:, 0]).sum() >= 4

@@ -207,7 +207,8 @@ def _batch_runs(plans, groups: dict, cache: dict) -> None:
     bridge's stiffness factor) and road (passes on their own wheel paths, `Wander`) are
     one `simulate_passes` (each column its own speed and factor, one spatial grid; where
     it applies: `passes_apply`); otherwise the runs of one speed are one
-    `simulate_batch`, and a pass with traffic is its own run. Every kernel's numbers equal
+    `simulate_batch` (a pass with traffic its own run); passes with traffic are one
+    `simulate_passes` of their own where it applies. Every kernel's numbers equal
     single runs' at the same step to round-off (~1e-10)."""
     sets: dict[tuple, list] = {}
     for key, members in groups.items():
@@ -218,7 +219,7 @@ def _batch_runs(plans, groups: dict, cache: dict) -> None:
         _, p, i = items[0]
         made = make_runs(p.campaign, p.vehicles[i], [(float(q.speeds[k]), float(q.factors[k]),
                                                   q.roads[k]) for _, q, k in items],
-                     cache, p.traffic[i])
+                         cache, [q.traffic[k] for _, q, k in items])
         for (key, q, k), run in zip(items, made, strict=True):
             cache[(*key, None)] = (*run, q.traffic[k])
 
@@ -361,6 +362,6 @@ def _run(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
     vehicle ``spacing`` apart instead (the shapes' three connected vehicles). A call of
     one (`_runs`: the step of its `rule_factor` and `step_speed`, as in a call of many)."""
     return make_runs(campaign, vehicle, [(speed, factor, campaign.road if road is None else road)],
-                 cache, traffic, n_connected)[0]
+                     cache, [traffic], n_connected)[0]
 
 

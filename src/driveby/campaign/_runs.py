@@ -5,9 +5,10 @@ temperature (the bridge's stiffness factor) and road (wheel paths) are one
 `simulate_passes` call: every pass on one spatial grid, each its own dt = dx / v, its own
 stiffness factor in the shared modes (docs/campaigns.md "How the passes are run"). A
 pass's step is its campaign's alone (`step_speed`, `rule_factor`), so its numbers do not
-depend on which other passes share its call. Runs with traffic, a bridge the modal kernel
+depend on which other passes share its call. Passes with traffic are one such call too
+(each pass its own contacts: `simulate_passes`' ``traffic``). A bridge the modal kernel
 does not take and a campaign with a ``dt`` of its own are `simulate_batch` calls (one
-speed each). `kept_modes` says which bridge modes the runs integrate.
+speed each; a pass with traffic alone). `kept_modes` says which bridge modes the runs integrate.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from ._spec import Campaign
 
 __all__ = ["CUTOFF_MULTIPLE", "PASS_OPTIONS", "RULE_FACTOR", "convoy", "expected_at",
            "kept_modes", "make_runs", "passes_apply", "rule_factor", "run_set", "sampled",
-           "scaled", "set_key", "speed_floor", "step_speed"]
+           "scaled", "set_key", "speed_floor", "step_speed", "traffic_bound"]
 
 
 def set_key(key: tuple) -> tuple:
@@ -31,11 +32,12 @@ def set_key(key: tuple) -> tuple:
 
 
 def run_set(campaign: Campaign, key: tuple) -> tuple:
-    """The runs made in one call: all of `_key` but road, speed and stiffness factor for
-    `simulate_passes`; but road and factor (one speed) for `simulate_batch`; a pass with
-    traffic alone."""
-    if passes_apply(campaign) and key[-1] is None:
-        return ("passes", *key[:2], *key[3:5], *key[7:])
+    """The runs made in one call: all of `_key` but road, speed, stiffness factor and
+    traffic for `simulate_passes` (the passes with traffic, each its own contacts, in a
+    call of their own); but road and factor (one speed) for `simulate_batch`, where a pass
+    with traffic is alone."""
+    if passes_apply(campaign):
+        return ("passes", *key[:2], *key[3:5], *key[7:-1], key[-1] is not None)
     return ("batch", *set_key(key))
 
 
@@ -57,6 +59,27 @@ PASS_OPTIONS = frozenset({"start", "approach_length", "exit_length", "gravity", 
                           "n_modes", "memory_limit", "time_limit"})
 
 
+def traffic_bound(campaign: Campaign) -> tuple:
+    """One traffic vehicle at the high ends of the campaign's traffic distributions (its
+    speed, its frequency; mean + 4 sd for a normal), both lanes: the step of a call of
+    passes with traffic is this one's, so that it depends on the campaign alone, unless a
+    pass drew beyond it (then that pass's own, for the call)."""
+    from ..model import SprungMass, TrafficVehicle
+
+    t = campaign.traffic
+    if t is None:
+        return ()
+
+    def high(d) -> float:
+        return float(d.a + 4.0 * d.b if d.kind == "normal" else d.b if d.kind == "uniform"
+                     else d.a)
+
+    f = high(t.frequency)
+    car = SprungMass(1.0, (2.0 * np.pi * f) ** 2)
+    return tuple(TrafficVehicle(car, 0.0, high(t.speed), 1, road)
+                 for road in (t.lane_road, t.opposite_road))
+
+
 def speed_floor(campaign: Campaign) -> float:
     """The slowest speed (m/s) whose accuracy rule sets the spatial step of the campaign's
     passes: the speed distribution's low end (a normal's mean - 3 sd, at least a quarter
@@ -76,17 +99,19 @@ def step_speed(campaign: Campaign, speed: float) -> float:
 
 
 def make_runs(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
-              traffic: tuple = (), n_connected: int | None = None) -> list[tuple]:
+              traffic: list | None = None, n_connected: int | None = None) -> list[tuple]:
     """The runs of ``columns`` ((speed, stiffness factor, road) each, one `run_set`): one
-    `driveby.campaign._run._run` tuple each."""
-    if passes_apply(campaign) and not traffic:
-        return _run_passes(campaign, vehicle, columns, cache, n_connected)
+    `driveby.campaign._run._run` tuple each; ``traffic`` each column's traffic (a `run_set`
+    of `simulate_batch` holds one pass where there is traffic)."""
+    traffic = list(traffic) if traffic is not None else [()] * len(columns)
+    if passes_apply(campaign):
+        return _run_passes(campaign, vehicle, columns, cache, n_connected, traffic)
     return _run_batch(campaign, vehicle, columns[0][0], [f for _, f, _ in columns], cache,
-                      [r for _, _, r in columns], traffic, n_connected)
+                      [r for _, _, r in columns], traffic[0], n_connected)
 
 
 def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
-                n_connected: int | None) -> list[tuple]:
+                n_connected: int | None, traffic: list) -> list[tuple]:
     """`make_runs` by `simulate_passes` (one `rule_factor` and `step_speed` among the columns):
     the bridge at the rule factor, each column its own factor relative to it, the spatial
     step of `pass_step` at the step speed; each speed's columns through the sensor
@@ -99,11 +124,16 @@ def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
     factors = [f for _, f, _ in columns]
     top = rule_factor(campaign, max(factors))
     bridge = scaled(campaign.bridge, top, cache)
-    dx = pass_step(bridge, vehicles, step_speed(campaign, float(np.min(speeds))), campaign.road,
-                   n_modes=campaign.run_options.n_modes)
+    v_step = step_speed(campaign, float(np.min(speeds)))
+    dx = pass_step(bridge, vehicles, v_step, campaign.road, n_modes=campaign.run_options.n_modes)
+    if any(traffic):  # the campaign's traffic at its fastest and stiffest (one step for all)
+        dx = min([dx, *(pass_step(bridge, vehicles, v_step, campaign.road, traffic=t,
+                                  n_modes=campaign.run_options.n_modes)
+                        for t in (traffic_bound(campaign), *traffic) if t)])
     res = simulate_passes(bridge, vehicles, speeds, offsets, [r for _, _, r in columns],
                           stiffness_factors=[f / top for f in factors], dx=dx,
-                          bridge_modes=kept_modes(campaign), options=campaign.run_options)
+                          bridge_modes=kept_modes(campaign), options=campaign.run_options,
+                          traffic=traffic if any(traffic) else None)
     acc = res.vehicle_acceleration
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_passes kept no vehicle acceleration")

@@ -52,7 +52,7 @@ from ._steps import (
 
 drop_stale(__file__, ("_steps",))  # its helpers are compiled into this module
 
-__all__ = ["integrate_modal", "integrate_modal_serial", "replay_rates"]
+__all__ = ["integrate_modal", "integrate_modal_serial", "march", "replay_rates"]
 
 #: LLVM's fast-math flags of the step: sums reassociated (the mode passes vectorise) and
 #: multiply-adds fused, measured 1.2x on a Case 1 run; not "nnan"/"ninf", which would let
@@ -200,7 +200,7 @@ def _record_contacts(out_contact, s, phi, m, u, ud, udd):
 
 @njit(cache=True, inline="always")
 def _pass_a_one(coef, u, ud, udd, cmod, inv_d, on, nwm, pjm, hcb, rb, dsum, g):
-    """Pass A of `_chunk` for one realization: the modes' effective loads y0 = rb, then
+    """Pass A of `march` for one realization: the modes' effective loads y0 = rb, then
     N_j^T hc and P_j y0."""
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     nb = inv_d.size
@@ -222,7 +222,7 @@ def _pass_a_one(coef, u, ud, udd, cmod, inv_d, on, nwm, pjm, hcb, rb, dsum, g):
 
 @njit(cache=True, inline="always")
 def _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb):
-    """Pass B of `_chunk` for one realization: the contacts' loads through A_b^-1, then
+    """Pass B of `march` for one realization: the contacts' loads through A_b^-1, then
     Newmark's update of the modes (the operations of `replay_rates`)."""
     a0, a2, a3, a6, a7 = coef[0], coef[2], coef[3], coef[6], coef[7]
     nb = inv_d.size
@@ -240,8 +240,10 @@ def _pass_b_one(coef, u, ud, udd, inv_d, on, nwm, load, rb):
 
 
 @njit(cache=True, fastmath=FAST)
-def _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
-           out_modal, out_vehicle, out_contact, first, last):
+def march(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
+          out_modal, out_vehicle, out_contact, first, last):
+    """Realizations lo..hi-1 of ``integrate_modal`` from step ``first`` to ``last`` - 1 on
+    the calling thread (`integrate_modal_serial`'s arguments)."""
     # The step of ``_batch_kernel`` with the bridge diagonal, arranged so that each mode's
     # row is read twice a step and written once (the bridge is most of the state):
     #   pass A, mode by mode: y0 = (h_m + c h_c) / d and its sums under the contacts,
@@ -391,7 +393,7 @@ def integrate_modal(s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, ou
         lo = c * total // n_split
         hi = (c + 1) * total // n_split
         if hi > lo:
-            _chunk(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
+            march(lo, hi, s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc, out_disp,
                    np.zeros((0, 0)), np.zeros((3, 0, 0)), np.zeros((6, 0, 0)), 0, rr.shape[2])
 
 
@@ -404,5 +406,5 @@ def integrate_modal_serial(s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_
     contacts at every step (a single run), or have no time axis. Steps ``first`` to
     ``last`` - 1, from the state in u0, ud0, udd0 at step ``first``, which are left holding
     step ``last`` - 1 (a run in consecutive pieces: first = previous last - 1)."""
-    _chunk(0, rr.shape[0], s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc,
+    march(0, rr.shape[0], s, phi, dvec, cmod, rr, rp, u0, ud0, udd0, body, out_acc,
            out_disp, out_modal, out_vehicle, out_contact, first, last)

@@ -26,6 +26,7 @@ from ..model import (
     RunOptions,
     Start,
     Vehicle,
+    as_traffic,
     convoy,
 )
 from ..validation import InputError, positive, positive_int
@@ -103,13 +104,21 @@ class PassesResult:
 
 
 def pass_step(bridge: Bridge, vehicles, speed: float, road: RoadProfile | None = None, *,
-              n_modes: int = 3) -> float:
+              n_modes: int = 3, traffic=()) -> float:
     """The spatial step (m) of the accuracy rule for passes as slow as ``speed`` (m/s):
     the bridge's and the vehicles' limits times the speed (they are limits on time), the
-    road's as it is (a limit on distance: 20 steps per shortest wavelength)."""
+    road's as it is (a limit on distance: 20 steps per shortest wavelength). With
+    ``traffic`` (a pass's `TrafficVehicle`s): their vehicles' limits too, and the road's
+    under the fastest of them (it covers more road per step than the convoy: the step
+    shrinks by speed / its speed), on its lane's road where it has one."""
     road = RoadProfile.smooth() if road is None else road
-    rule = time_step_rule(bridge, convoy(vehicles), speed, road, n_modes=n_modes)
-    return float(min(min(rule.bridge, rule.vehicle) * speed, rule.road * speed))
+    others = list(traffic or ())
+    fleet = convoy(vehicles) + tuple(t.vehicle for t in others)
+    roads = [road] + [t.road for t in others if t.road is not None]
+    roughest = max(roads, key=lambda r: r.max_spatial_frequency)
+    fastest = max([speed] + [t.speed for t in others])
+    rule = time_step_rule(bridge, fleet, fastest, roughest, n_modes=n_modes)
+    return float(min(rule.bridge, rule.vehicle, rule.road) * speed)
 
 
 def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speeds,
@@ -122,7 +131,7 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
                     n_modes: int = 3, keep: Sequence[str] = ("vehicle_acceleration",),
                     threads: int | None = None, memory_limit: float = DEFAULT_MEMORY_LIMIT,
                     time_limit: float = DEFAULT_TIME_LIMIT,
-                    options: RunOptions | None = None) -> PassesResult:
+                    options: RunOptions | None = None, traffic=None) -> PassesResult:
     """Passes of one convoy over one bridge, each at its own constant speed, bridge
     stiffness and road, integrated together.
 
@@ -156,6 +165,11 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
     options : RunOptions, optional
         The run's options as one object, instead of the keywords ``start`` to
         ``time_limit`` (which must then be left at their defaults).
+    traffic : sequence, optional
+        (n_passes,) each pass's other vehicles (a sequence of
+        [TrafficVehicle][driveby.model.TrafficVehicle], empty or None for none), at their
+        own speeds: each pass then has contacts of its own (its tables stacked,
+        `_passes_kernel.integrate_passes_own`), still one call over the shared modes.
 
     Returns
     -------
@@ -214,6 +228,15 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
     v_ref = float(np.min(v))
     rule = time_step_rule(stiffest, fleet, float(np.max(v)), roughest, n_modes=n_modes)
     needed = pass_step(stiffest, fleet, v_ref, roughest, n_modes=n_modes)
+    if traffic is not None:  # each pass with its traffic at its own speed (dt = dx / v)
+        if isinstance(traffic, (str, bytes)) or not hasattr(traffic, "__len__") \
+                or len(traffic) != n:
+            raise InputError(f"`traffic` must hold one entry (a sequence of TrafficVehicle, "
+                             f"or None) per pass ({n}), got {traffic!r:.80}.")
+        traffic = [as_traffic(t) for t in traffic]
+        needed = min([needed] + [pass_step(stiffest, fleet, float(v[c]), road_list[c],
+                                           n_modes=n_modes, traffic=t)
+                                 for c, t in enumerate(traffic) if t])
     step = needed if dx is None else positive("dx", dx)
     if step > needed * (1 + 1e-9):
         warnings.warn(f"dx={step:g} m is coarser than the accuracy rule's {needed:.3g} m at "
@@ -252,6 +275,13 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
     ratio = (f / top)[None, :]
     cmod = np.ascontiguousarray(cdiag[:k, None] * np.sqrt(ratio))
     dvec = np.ascontiguousarray(omega2 * ratio + coefs[:, 0][None, :] + coefs[:, 1][None, :] * cmod)
+    n_veh = len(fleet)
+    if traffic is not None and any(traffic):
+        acc, disp, last = _own_passes(
+            stiffest, fleet, v, offsets, road_list, options, step, dts, list(traffic),
+            np.ascontiguousarray(phi[:, :k]), to_modal[:k], dvec, cmod, system, keep,
+            min(n_threads, n))
+        return _finished(v, dts, step, rule, system, acc, disp, last)
     orders = (0, 1) if np.any(s.cc != 0.0) else (0,)
     evaluated = system.roads_under(list(unique.values()), orders)
     # step-major (a step's values of every road together), each pass an index into them
@@ -270,14 +300,17 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
         out[:, :k] = x[:, :nbp] @ to_modal[:k].T
         out[:, k:] = x[:, nbp:]
         states.append(out)
-    n_veh = len(fleet)
     acc = np.empty((n, n_veh, nt if "vehicle_acceleration" in keep else 0))
     disp = np.empty((n, n_veh, nt if "vehicle_displacement" in keep else 0))
     kernel: Any = _passes_kernel.integrate_passes  # a numba dispatcher
     kernel(
         s, np.ascontiguousarray(phi[:, :k]), dvec, cmod, coefs, v.copy(), kappas, avvs, zs,
         dmats, rr, rp, which, *states, system.body_dofs, acc, disp, min(n_threads, n))
-    last = states[0]
+    return _finished(v, dts, step, rule, system, acc, disp, states[0])
+
+
+def _finished(v, dts, step, rule, system, acc, disp, last) -> PassesResult:
+    """The result of the passes, refused if the run overflowed."""
     if not np.isfinite(last).all() or (acc.size and not np.isfinite(acc).all()):
         bad = int(np.argmin(np.isfinite(last).all(axis=1)))
         raise InputError(f"the run overflowed: pass {bad} is not finite; check the vehicles' "
@@ -288,3 +321,72 @@ def simulate_passes(bridge: Bridge, vehicles: Vehicle | Sequence[Vehicle], speed
         bridge_length=system.bridge.length, contact_vehicle=system.contact_vehicle,
         contact_x=system.contact_x, vehicle_acceleration=acc if acc.shape[2] else None,
         vehicle_displacement=disp if disp.shape[2] else None)
+
+
+def _own_passes(stiffest, fleet, v, offsets, road_list, options, step, dts, traffic, phi,
+                to_modal, dvec, cmod, system, keep, n_split):
+    """`simulate_passes` with traffic: each pass assembled with its own traffic at its own
+    dt (its contacts' elements, shape functions and speeds, its vehicles' matrices), the
+    tables stacked with padding (contacts off the bridge with no stiffness, DOFs with no
+    mass: they stay at rest and add exact zeros) and integrated in one call. Returns the
+    kept histories and each pass's last state."""
+    from ._passes_kernel import integrate_passes_own
+
+    n = v.size
+    systems = []
+    with warnings.catch_warnings(), single_threaded_blas():
+        warnings.simplefilter("ignore", TimeStepWarning)  # dx was checked with the traffic
+        for c in range(n):
+            systems.append(assemble(stiffest, fleet, float(v[c]), offsets, [road_list[c]],
+                                    replace(options, dt=float(dts[c])),
+                                    traffic=list(traffic[c] or ())))
+    nt = system.time.size
+    if any(sc.time.size != nt for sc in systems):  # an invariant of the spatial grid
+        raise RuntimeError("a pass's time grid differs from the spatial grid's")
+    nc = max(sc.matrices.kc.size for sc in systems)
+    nv = max(sc.n_vehicle_dof for sc in systems)
+    k = phi.shape[1]
+    nbp = system.n_bridge_dof
+    tables = {name: np.zeros((n, *shape)) for name, shape in (
+        ("nw", (nc, nt, 4)), ("ns", (nc, nt, 4)), ("nss", (nc, nt, 4)), ("mv", (nv, nv)),
+        ("cv", (nv, nv)), ("avv", (nv, nv)), ("att", (nc, nv)), ("z", (nv, nc)),
+        ("dmat", (nc, nc)), ("kc", (nc,)), ("cc", (nc,)), ("wc", (nc,)), ("vel", (nc, nt)),
+        ("acc", (nc, nt)), ("rr", (nc, nt)), ("rp", (nc, nt)), ("coefs", (8,)))}
+    elem = -np.ones((n, nc, nt), dtype=np.int64)
+    states = [np.zeros((n, k + nv)) for _ in range(3)]
+    for c, sc in enumerate(systems):
+        m = sc.matrices
+        j, q = m.kc.size, sc.n_vehicle_dof
+        elem[c, :j] = m.elem
+        for name, value in (("nw", m.nw), ("ns", m.ns), ("nss", m.nss), ("vel", m.vel),
+                            ("acc", m.acc)):
+            tables[name][c, :j] = value
+        for name, value in (("mv", m.mv), ("cv", m.cv), ("avv", m.avv_inv)):
+            tables[name][c, :q, :q] = value
+        tables["att"][c, :j, :q] = m.att
+        tables["z"][c, :q, :j] = m.z
+        tables["dmat"][c, :j, :j] = m.dmat
+        for name in ("kc", "cc", "wc"):
+            tables[name][c, :j] = getattr(m, name)
+        tables["coefs"][c] = m.coef
+        orders = (0, 1) if np.any(m.cc != 0.0) else (0,)
+        values = sc.roads_under([road_list[c]], orders)[0]
+        tables["rr"][c, :j] = values[0]
+        if len(values) == 2:
+            tables["rp"][c, :j] = values[1]
+        start = sc.initial_state(tables["rr"][c, :j, 0], tables["rp"][c, :j, 0])
+        for out, x in zip(states, start, strict=True):
+            row = np.atleast_2d(x)[0]
+            out[c, :k] = row[:nbp] @ to_modal.T
+            out[c, k:k + q] = row[nbp:]
+    n_veh = len(fleet)
+    acc = np.empty((n, n_veh, nt if "vehicle_acceleration" in keep else 0))
+    disp = np.empty((n, n_veh, nt if "vehicle_displacement" in keep else 0))
+    s = system.matrices
+    kernel: Any = integrate_passes_own  # a numba dispatcher
+    kernel(tables["coefs"], s.chol, s.mband, s.cband, s.edofs, elem, tables["nw"],
+           tables["ns"], tables["nss"], tables["mv"], tables["cv"], tables["avv"],
+           tables["att"], tables["z"], tables["dmat"], tables["kc"], tables["cc"],
+           tables["wc"], tables["vel"], tables["acc"], phi, dvec, cmod, tables["rr"],
+           tables["rp"], *states, system.body_dofs, acc, disp, n_split)
+    return acc, disp, states[0]

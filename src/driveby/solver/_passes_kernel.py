@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._cache import drop_stale
-from ._modal_kernel import FAST
+from ._modal_kernel import FAST, march
 from ._steps import (
     add_py_stack,
     attached,
@@ -41,10 +41,11 @@ from ._steps import (
     vehicle_load_cols,
     vehicle_side_load,
 )
+from ._system import StepMatrices
 
 drop_stale(__file__, ("_steps", "_modal_kernel"))  # helpers compiled in; FAST
 
-__all__ = ["integrate_passes"]
+__all__ = ["integrate_passes", "integrate_passes_own"]
 
 
 @njit(cache=True, inline="always")
@@ -346,3 +347,31 @@ def integrate_passes(s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, r
         if hi > lo:
             _chunk(lo, hi, s, phi, dvec, cmod, coefs, vels, kappas, avvs, zs, dmats, rr, rp,
                    which, u0, ud0, udd0, body, out_acc, out_disp)
+
+
+@njit(cache=True, parallel=True)
+def integrate_passes_own(coefs, chol, mband, cband, edofs, elem, nw, ns, nss, mv, cv, avv, att,
+                         z, dmat, kc, cc, wc, vel, acc, phi, dvec, cmod, rr, rp, u0, ud0, udd0,
+                         body, out_acc, out_disp, n_split):
+    """Passes each of its own contacts (traffic: other vehicles, each pass its own, at their
+    own speeds): pass c's `StepMatrices` are row c of each stacked table (``elem`` (n, nc,
+    nt), ``nw`` (n, nc, nt, 4), ``mv`` (n, nv, nv), ``kc`` (n, nc), ``vel`` (n, nc, nt),
+    ...; contacts and DOFs beyond a pass's own are padding: off the bridge, no stiffness,
+    no mass, no load), sharing the bridge's ``edofs`` and modes ``phi``; ``dvec``, ``cmod``
+    (n_modes, n) its modes' effective stiffness and damping; ``rr``, ``rp`` (n, nc, nt) the
+    roads under its contacts; ``u0``, ... (n, n_modes + nv) its initial state. Each pass
+    is the modal kernel's single run (`march`) on its own tables: `simulate` of that pass
+    to round-off. Threads over the passes (``n_split`` chunks)."""
+    total = coefs.shape[0]
+    none_m = np.zeros((0, 0))
+    none_v = np.zeros((3, 0, 0))
+    none_c = np.zeros((6, 0, 0))
+    for k in prange(n_split):
+        lo = k * total // n_split
+        hi = (k + 1) * total // n_split
+        for c in range(lo, hi):
+            s = StepMatrices(coefs[c], chol, mband, cband, edofs, elem[c], nw[c], ns[c],
+                             nss[c], mv[c], cv[c], avv[c], att[c], z[c], dmat[c], kc[c], cc[c],
+                             wc[c], vel[c], acc[c])
+            march(c, c + 1, s, phi, dvec[:, c:c + 1], cmod[:, c:c + 1], rr, rp, u0, ud0, udd0,
+                  body, out_acc, out_disp, none_m, none_v, none_c, 0, elem.shape[2])
