@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..validation import InputError
+from ._registry import Registry, column_name
 
 __all__ = ["EstimateInput", "Estimator", "estimators", "register_estimator", "unregister_estimator"]
 
@@ -71,7 +71,7 @@ class Estimator:
 
     def column(self, quantity: str, mode: int | None = None) -> str:
         """The name of one of its columns (``mode`` 1-based; None for ``status``)."""
-        return f"{self.name}_{quantity}" if mode is None else f"{self.name}_{quantity}_{mode}"
+        return column_name(self.name, quantity, mode)
 
     def columns(self, n_modes: int) -> list[tuple[str, str, str]]:
         """Every column it adds: (name, unit, meaning)."""
@@ -82,26 +82,22 @@ class Estimator:
         return out
 
 
-_REGISTRY: dict[str, Estimator] = {}
+_REGISTRY: Registry[Estimator] = Registry("estimator")
 
 
 def register_estimator(estimator: Estimator) -> Estimator:
     """Add an estimator to the ones sweeps may run (a name used once)."""
-    if not estimator.name.isidentifier() or estimator.name in _REGISTRY:
-        raise InputError(f"estimator name {estimator.name!r} must be a new identifier; taken: "
-                         f"{sorted(_REGISTRY)}.")
-    _REGISTRY[estimator.name] = estimator
-    return estimator
+    return _REGISTRY.add(estimator)
 
 
 def unregister_estimator(name: str) -> None:
     """Remove a registered estimator (a test's toy one)."""
-    _REGISTRY.pop(name, None)
+    _REGISTRY.remove(name)
 
 
 def estimators() -> tuple[Estimator, ...]:
     """The registered estimators, in registration order."""
-    return tuple(_REGISTRY.values())
+    return _REGISTRY.items()
 
 
 def _fe_shapes(bridge, n: int, x: np.ndarray) -> np.ndarray:

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..validation import InputError
+from ._registry import Registry, column_name
 
 __all__ = ["ENTRY_POINTS", "MODE_QUANTITIES", "OUTCOMES", "TOLERANCE_CELLS", "Column",
            "Measurement", "Method", "PluginWarning", "accepted", "method_named", "methods",
@@ -252,7 +253,7 @@ class Method:
 
     def column(self, quantity: str, mode: int | None = None) -> str:
         """The name of a column of this method (``mode`` 1-based; None for ``status``)."""
-        return f"{self.name}_{quantity}" if mode is None else f"{self.name}_{quantity}_{mode}"
+        return column_name(self.name, quantity, mode)
 
     def columns(self, n_modes: int) -> list[Column]:
         """Every column this method adds to a row, with units and meaning."""
@@ -274,24 +275,20 @@ def _coupled_band(bridge, vehicles: tuple, offsets: tuple, n: int) -> tuple:
     return tuple(along.mean), tuple(along.low), tuple(along.high)
 
 
-_REGISTRY: dict[str, Method] = {}
+_REGISTRY: Registry[Method] = Registry("method")
 
 
 def register(method: Method) -> Method:
     """Add a method to the ones sweeps run and reports show (a name used once)."""
-    if not method.name.isidentifier() or method.name in _REGISTRY:
-        raise InputError(f"method name {method.name!r} must be a new identifier; taken: "
-                         f"{sorted(_REGISTRY)}.")
     if method.coupled not in ("single", "pair"):
         raise InputError(f"method {method.name!r}: coupled must be 'single' or 'pair', got "
                          f"{method.coupled!r}.")
-    _REGISTRY[method.name] = method
-    return method
+    return _REGISTRY.add(method)
 
 
 def unregister(name: str) -> None:
     """Remove a registered method (a test's toy method)."""
-    _REGISTRY.pop(name, None)
+    _REGISTRY.remove(name)
 
 
 #: The entry-point group of methods from outside driveby.
@@ -327,7 +324,7 @@ def methods() -> tuple[Method, ...]:
     """The registered methods, in registration order (the ``driveby.methods`` entry
     points' included)."""
     _load_plugins()
-    return tuple(_REGISTRY.values())
+    return _REGISTRY.items()
 
 
 def method_named(spec: str) -> Method:
