@@ -489,7 +489,7 @@ def test_a_run_killed_during_its_swap_is_finished_by_the_next(workdir, killed_af
 def test_a_live_runs_temporary_directory_is_left_alone(workdir):
     tmp = workdir / ".driveby-new-live"
     tmp.mkdir()
-    outputs._write_manifest_data(tmp, outputs._new_manifest(tmp, "test", target="o",
+    outputs.write_manifest_data(tmp, outputs.new_manifest(tmp, "test", target="o",
                                                             state="building"))
     proc = _hold_lock(tmp)
     try:
@@ -609,7 +609,7 @@ def test_a_disk_full_before_the_first_manifest_leaves_no_temporary_directory(wor
     def full(directory, data):
         raise OSError(errno.ENOSPC, "No space left on device", str(directory))
 
-    monkeypatch.setattr(outputs, "_write_manifest_data", full)
+    monkeypatch.setattr(outputs, "write_manifest_data", full)
     assert _simulate("--out", "o") == 2
     assert "No space left on device" in _one_line(capsys)
     assert _leftovers(workdir) == [] and not (workdir / "o").exists()

@@ -175,7 +175,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (0, 2 for bad input, 130/143 when
     interrupted by SIGINT/SIGTERM)."""
-    from .outputs import Terminated, signals_as_interrupts
+    from .signals import Terminated, signals_as_interrupts
 
     try:
         with signals_as_interrupts():

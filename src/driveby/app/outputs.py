@@ -30,25 +30,41 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import fcntl
-import hashlib
-import json
 import os
 import shutil
-import signal
 import stat
 import tempfile
-import threading
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
-from datetime import UTC, datetime
 from pathlib import Path
 
 from ..validation import InputError
+from .manifest import (
+    MANIFEST,
+    foreign_contents,
+    forget_files,
+    hold,
+    is_bound,
+    listed_sha256,
+    listed_unchanged,
+    locked,
+    new_manifest,
+    read_manifest,
+    record_files,
+    release,
+    seal,
+    try_lock,
+    unlocked,
+    write_manifest,
+    write_manifest_data,
+    written_by_driveby,
+)
+from .signals import Terminated, signals_as_interrupts
 
 __all__ = [
     "MANIFEST",
+    "NAME_LIMIT",
     "OutputWarning",
     "Terminated",
     "check_output_dir",
@@ -68,8 +84,6 @@ __all__ = [
     "written_by_driveby",
 ]
 
-#: Name of the manifest file in every output directory driveby writes.
-MANIFEST = ".driveby-output.json"
 _NEW, _OLD = ".driveby-new-", ".driveby-old-"
 _NAME_MAX = 255
 #: The longest ``--out`` name accepted: the file system's 255 bytes less the temporary
@@ -77,12 +91,6 @@ _NAME_MAX = 255
 NAME_LIMIT = _NAME_MAX - len(_NEW) - 10
 #: Seconds to wait for another driveby process's swap in the same parent directory.
 LOCK_WAIT = 10.0
-#: Locks this process holds: (device, inode) -> file descriptor.
-_HELD: dict[tuple[int, int], int] = {}
-
-
-class Terminated(KeyboardInterrupt):
-    """Raised in the main thread when the process receives SIGTERM."""
 
 
 class OutputWarning(UserWarning):
@@ -90,312 +98,11 @@ class OutputWarning(UserWarning):
 
 
 @contextmanager
-def signals_as_interrupts() -> Iterator[None]:
-    """Within the block, SIGTERM raises `Terminated` (as SIGINT raises
-    KeyboardInterrupt), so that clean-up code runs for both; once one has arrived, further
-    SIGINT and SIGTERM are ignored until the block ends, so that a second Ctrl-C cannot cut
-    the clean-up short."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    import sys
-
-    raised: dict[str, int] = {}
-
-    def _raise(signum, frame):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raised["signum"] = signum
-        raise Terminated(signum) if signum == signal.SIGTERM else KeyboardInterrupt
-
-    hook = sys.unraisablehook
-
-    def _unraisable(info):
-        # the handler ran inside a callback whose exceptions Python ignores (a gc or weakref
-        # callback: seen about once in eight SIGTERMs during a sweep): the run would go on
-        # with the signals ignored, so the signal is delivered again, outside it
-        if isinstance(info.exc_value, KeyboardInterrupt) and "signum" in raised:
-            for s in (signal.SIGINT, signal.SIGTERM):
-                signal.signal(s, _raise)
-            # from another thread, a moment later: the handler then runs in the main
-            # thread's own code, not in this hook (where its exception is ignored too)
-            threading.Timer(0.01, os.kill, (os.getpid(), raised.pop("signum"))).start()
-            return
-        hook(info)
-
-    previous = {s: signal.signal(s, _raise) for s in (signal.SIGINT, signal.SIGTERM)}
-    sys.unraisablehook = _unraisable
-    try:
-        yield
-    finally:
-        sys.unraisablehook = hook
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-
-
-def _version() -> str:
-    from ..version import __version__
-
-    return __version__
-
-
-# ---------------------------------------------------------------------------- manifest
-
-
-def _identity(path: Path) -> list[int]:
-    st = os.lstat(path)
-    return [st.st_dev, st.st_ino]
-
-
-def _key(path: Path) -> tuple[int, int]:
-    st = os.lstat(path)
-    return (st.st_dev, st.st_ino)
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def _walk(directory: Path) -> tuple[list[str], list[str], list[str]]:
-    """(files, directories, others) below ``directory``, relative POSIX paths, symbolic
-    links never followed (a link is an "other"); the top-level manifest left out."""
-    files: list[str] = []
-    dirs: list[str] = []
-    others: list[str] = []
-
-    def visit(d: Path, rel: str) -> None:
-        with os.scandir(d) as it:
-            for e in it:
-                r = f"{rel}{e.name}"
-                if r == MANIFEST:
-                    continue
-                if e.is_symlink():
-                    others.append(r)
-                elif e.is_dir(follow_symlinks=False):
-                    dirs.append(r)
-                    visit(Path(e.path), r + "/")
-                elif e.is_file(follow_symlinks=False):
-                    files.append(r)
-                else:
-                    others.append(r)
-
-    visit(directory, "")
-    return sorted(files), sorted(dirs), sorted(others)
-
-
-def read_manifest(directory: str | os.PathLike) -> dict | None:
-    """The manifest of ``directory`` if it is a regular file holding driveby's JSON (a
-    symbolic link is not a manifest), else None. Its binding is not checked here."""
-    p = Path(directory) / MANIFEST
-    try:
-        if not stat.S_ISREG(os.lstat(p).st_mode):
-            return None
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError):
-        return None
-    return data if isinstance(data, dict) and data.get("written_by") == "driveby" else None
-
-
-def _bound(directory: Path, data: dict) -> bool:
-    try:
-        return data.get("directory") == _identity(directory)
-    except OSError:
-        return False
-
-
-def _write_manifest_data(directory: Path, data: dict) -> None:
-    from ..io import write_text
-
-    write_text(Path(directory) / MANIFEST, json.dumps(data, indent=1) + "\n")
-
-
-def _new_manifest(directory: Path, command: str, **extra) -> dict:
-    return {"written_by": "driveby", "version": _version(), "command": command,
-            "created": datetime.now(UTC).isoformat(timespec="seconds"),
-            "directory": _identity(directory), "state": "complete", "dirs": [], "files": {},
-            **extra}
-
-
-def _entry(path: Path) -> dict:
-    return {"size": os.lstat(path).st_size, "sha256": _sha256(path)}
-
-
-def seal(directory: str | os.PathLike, command: str, **extra) -> dict:
-    """List every file of ``directory`` (all written by this run) in a new manifest bound
-    to it; returns the manifest. Refuses (RuntimeError) a symbolic link or special file."""
-    d = Path(directory)
-    files, dirs, others = _walk(d)
-    if others:
-        raise RuntimeError(f"driveby wrote no {others[0]!r} (not a regular file) in {str(d)!r}")
-    data = _new_manifest(d, command, **extra)
-    data["dirs"] = dirs
-    data["files"] = {rel: _entry(d / rel) for rel in files}
-    _write_manifest_data(d, data)
-    return data
-
-
-def write_manifest(directory: str | os.PathLike, command: str) -> None:
-    """Mark ``directory`` as made by driveby, listing no file yet: files are added with
-    `record_files` as driveby writes them (a sweep). Whatever the directory already holds
-    stays unlisted, so it is never taken for driveby's."""
-    d = Path(directory)
-    _write_manifest_data(d, _new_manifest(d, command))
-
-
-def record_files(directory: str | os.PathLike, names: Iterable[str] | Mapping[str, Path], *,
-                 partial: bool = False) -> None:
-    """Add files driveby has written in ``directory`` to its manifest (a sweep's parts, a
-    report). ``names``: file names, or a mapping of names to the file to describe them by
-    (a temporary file about to take the name). ``partial``: a file being written, deletable
-    whatever it holds; otherwise each is listed with its size and SHA-256. A directory
-    without a manifest is left without one."""
-    d = Path(directory)
-    data = read_manifest(d)
-    if data is None:
-        return
-    sources = dict(names) if isinstance(names, Mapping) else {n: d / n for n in names}
-    files = data.setdefault("files", {})
-    for name, source in sources.items():
-        files[name] = {"partial": True} if partial else _entry(Path(source))
-    _write_manifest_data(d, data)
-
-
-def forget_files(directory: str | os.PathLike, names: Iterable[str]) -> None:
-    """Drop names from the manifest (files driveby removed or set aside as not its own)."""
-    d = Path(directory)
-    data = read_manifest(d)
-    if data is None:
-        return
-    for name in names:
-        data.get("files", {}).pop(name, None)
-    _write_manifest_data(d, data)
-
-
-def listed_sha256(directory: str | os.PathLike) -> dict[str, str]:
-    """name -> SHA-256 of every complete file the manifest lists (empty without one)."""
-    data = read_manifest(directory) or {}
-    return {k: v["sha256"] for k, v in data.get("files", {}).items() if "sha256" in v}
-
-
-def listed_unchanged(directory: str | os.PathLike, name: str) -> bool:
-    """True if the file ``name`` of ``directory`` is a regular file listed in its manifest
-    and unchanged since (driveby may overwrite it)."""
-    p = Path(directory) / name
-    entry = ((read_manifest(directory) or {}).get("files") or {}).get(name) or {}
-    try:
-        return (stat.S_ISREG(os.lstat(p).st_mode) and entry.get("size") == os.lstat(p).st_size
-                and entry.get("sha256") == _sha256(p))
-    except OSError:
-        return False
-
-
-def foreign_contents(directory: str | os.PathLike) -> list[str]:
-    """What in ``directory`` driveby cannot prove it wrote (empty: all of it is its own).
-
-    Everything, when the manifest is missing, not a regular file or bound to another
-    directory; otherwise every entry not listed, every file changed since it was listed,
-    and every symbolic link."""
-    d = Path(directory)
-    data = read_manifest(d)
-    if data is None:
-        return [f"{MANIFEST} (missing, unreadable or not a regular file)"]
-    if not _bound(d, data):
-        return [f"{MANIFEST} (made for another directory: a copy, or not driveby's)"]
-    listed, dirs = data.get("files", {}), set(data.get("dirs", []))
-    files, subdirs, others = _walk(d)
-    problems = [f"{r} (a link or special file)" for r in others]
-    problems += [f"{r}/ (not written by driveby)" for r in subdirs if r not in dirs]
-    for r in files:
-        entry = listed.get(r)
-        if entry is None:
-            problems.append(f"{r} (not written by driveby)")
-        elif entry.get("partial"):
-            continue
-        elif os.lstat(d / r).st_size != entry.get("size") or _sha256(d / r) != entry.get("sha256"):
-            problems.append(f"{r} (changed since driveby wrote it)")
-    return problems
-
-
-def written_by_driveby(directory: str | os.PathLike) -> bool:
-    """True if every entry of ``directory`` is listed, unchanged, in its bound manifest."""
-    return not foreign_contents(directory)
-
-
-# ------------------------------------------------------------------------------ locks
-
-
-def _try_lock(directory: Path) -> int | None:
-    """An exclusive ``flock`` on a directory; its descriptor, or None if another process
-    holds it."""
-    fd = os.open(directory, os.O_RDONLY | os.O_DIRECTORY)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as exc:
-        os.close(fd)
-        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            return None
-        raise
-    return fd
-
-
-def _hold(directory: Path) -> bool:
-    """Lock ``directory`` for this process (kept until `_release`); False if another
-    process holds it."""
-    key = _key(directory)
-    if key in _HELD:
-        return True
-    fd = _try_lock(directory)
-    if fd is None:
-        return False
-    _HELD[key] = fd
-    return True
-
-
-@contextmanager
-def locked(directory: str | os.PathLike, what: str) -> Iterator[None]:
-    """Hold ``directory``'s lock for the block (kept if this process holds it already);
-    refuse, naming ``what``, if another process holds it."""
-    d = Path(directory)
-    mine = _key(d) in _HELD
-    if not _hold(d):
-        raise InputError(f"{what} {str(d)!r} is in use by another driveby run (it holds the "
-                         "directory's lock); wait for it to finish or name another directory.")
-    try:
-        yield
-    finally:
-        if not mine:
-            _release(d)
-
-
-def _release(directory: Path) -> None:
-    with contextlib.suppress(OSError):
-        fd = _HELD.pop(_key(directory), None)
-        if fd is not None:
-            os.close(fd)
-
-
-def _unlocked(directory: Path) -> bool:
-    """True if no other process holds ``directory``'s lock (its writer is gone)."""
-    if _key(directory) in _HELD:
-        return True
-    fd = _try_lock(directory)
-    if fd is None:
-        return False
-    os.close(fd)
-    return True
-
-
-@contextmanager
 def _parent_lock(parent: Path, option: str, raw) -> Iterator[None]:
     """Serialise swaps in one parent directory between driveby processes."""
     deadline = time.monotonic() + LOCK_WAIT
     while True:
-        fd = _try_lock(parent)
+        fd = try_lock(parent)
         if fd is not None:
             break
         if time.monotonic() > deadline:
@@ -451,12 +158,12 @@ def remove_tree(path: str | os.PathLike) -> None:
     """
     path = Path(path)
     data = read_manifest(path)
-    if _protected(path.resolve()) or data is None or not _bound(path, data):
+    if _protected(path.resolve()) or data is None or not is_bound(path, data):
         raise RuntimeError(f"driveby refused to delete {str(path)!r}: not a directory it wrote")
     if data.get("state") == "building":
-        if not (path.name.startswith(_NEW) and _unlocked(path)):
+        if not (path.name.startswith(_NEW) and unlocked(path)):
             raise RuntimeError(f"driveby refused to delete {str(path)!r}: another run builds it")
-        _release(path)
+        release(path)
         shutil.rmtree(path)
         return
     problems = foreign_contents(path)
@@ -567,10 +274,10 @@ def _recover(parent: Path, name: str) -> None:
     for e in parent.iterdir():
         if e.name.startswith((_NEW, _OLD)) and e.is_dir() and not e.is_symlink():
             data = read_manifest(e)
-            if data is not None and data.get("target") == name and _bound(e, data):
+            if data is not None and data.get("target") == name and is_bound(e, data):
                 found.append((e, data))
     for e, data in sorted(found, key=lambda ed: not ed[0].name.startswith(_NEW)):
-        if not _unlocked(e):
+        if not unlocked(e):
             continue  # a live run's
         if e.name.startswith(_NEW):
             if data.get("state") == "building":
@@ -612,7 +319,7 @@ def _swap(tmp: Path, target: Path, *, force: bool, option: str, raw) -> None:
     aside = Path(tempfile.mkdtemp(prefix=_OLD, dir=target.parent))
     os.rmdir(aside)  # a free name beside the target; rename() takes it
     data = read_manifest(tmp) or {}
-    _write_manifest_data(tmp, data | {"aside": aside.name})  # for a run killed mid-swap
+    write_manifest_data(tmp, data | {"aside": aside.name})  # for a run killed mid-swap
     os.rename(target, aside)
     if foreign_contents(aside):  # changed between the check and the rename: put it back
         os.rename(aside, target)
@@ -653,22 +360,22 @@ def output_dir(out: str | os.PathLike, *, force: bool, command: str,
     tmp = Path(tempfile.mkdtemp(prefix=_NEW, dir=target.parent))
     try:
         make_public_dir(tmp)
-        _hold(tmp)
-        _write_manifest_data(tmp, _new_manifest(tmp, command, target=target.name,
+        hold(tmp)
+        write_manifest_data(tmp, new_manifest(tmp, command, target=target.name,
                                                 state="building"))
         yield tmp
         seal(tmp, command, target=target.name)
         with _parent_lock(target.parent, option, out):
             check_output_dir(out, force=force, inputs=inputs, option=option, replace=False)
             _swap(tmp, target, force=force, option=option, raw=out)
-        _release(target)
+        release(target)
     except BaseException:
         if tmp.exists():
             try:
-                _write_manifest_data(tmp, (read_manifest(tmp) or {}) | {"state": "building"})
+                write_manifest_data(tmp, (read_manifest(tmp) or {}) | {"state": "building"})
                 remove_tree(tmp)
             except OSError:  # a full disk: no manifest to prove it by; an empty one goes
-                _release(tmp)
+                release(tmp)
                 with contextlib.suppress(OSError):
                     os.rmdir(tmp)
         for p in reversed(created):  # parents made for this run, if still empty
@@ -692,7 +399,7 @@ def _put_back(aside: Path, target: Path) -> None:
     os.rename(aside, target)
     data = read_manifest(target) or {}
     data.pop("target", None)
-    _write_manifest_data(target, data)
+    write_manifest_data(target, data)
 
 
 def _recover_sweep(parent: Path, name: str) -> None:
@@ -705,14 +412,14 @@ def _recover_sweep(parent: Path, name: str) -> None:
         if not (e.name.startswith(_OLD) and e.is_dir() and not e.is_symlink()):
             continue
         data = read_manifest(e)
-        if data is None or data.get("target") != name or not _bound(e, data) \
-                or data.get("command") != "sweep" or not _unlocked(e):
+        if data is None or data.get("target") != name or not is_bound(e, data) \
+                or data.get("command") != "sweep" or not unlocked(e):
             continue
         if not target.exists():
             os.rename(e, target)
             continue
         new = read_manifest(target) or {}
-        if new.get("aside") != e.name or not _bound(target, new) or not _unlocked(target):
+        if new.get("aside") != e.name or not is_bound(target, new) or not unlocked(target):
             continue
         if _has_parts(target):
             remove_tree(e)
@@ -742,7 +449,7 @@ def sweep_dir(out: str | os.PathLike, *, same_sweep: Callable[[Path], bool], for
     target.mkdir(parents=True, exist_ok=True)
     with _parent_lock(target.parent, "--out", out):
         _recover_sweep(target.parent, target.name)
-    if not _hold(target):
+    if not hold(target):
         raise InputError(f"--out {str(out)!r} is in use by another driveby sweep (it holds the "
                          "directory's lock); wait for it to finish or name another directory.")
     aside: Path | None = None
@@ -761,13 +468,13 @@ def sweep_dir(out: str | os.PathLike, *, same_sweep: Callable[[Path], bool], for
         yield target
     except BaseException:
         if aside is None and fresh and written_by_driveby(target) and not _has_parts(target):
-            _release(target)
+            release(target)
             remove_tree(target)  # nothing recorded: leave nothing
         raise
     finally:
         if aside is not None:
             _settle(aside, target, out)
-        _release(target)
+        release(target)
 
 
 def _set_aside(target: Path, out) -> Path:
@@ -779,17 +486,17 @@ def _set_aside(target: Path, out) -> Path:
         os.rmdir(aside)  # a free name beside the target; rename() takes it
         mode = stat.S_IMODE(os.stat(target).st_mode)
         old = read_manifest(target) or {}
-        _write_manifest_data(target, old | {"target": target.name})
+        write_manifest_data(target, old | {"target": target.name})
         os.rename(target, aside)
         try:
             target.mkdir(mode=mode)
-            _hold(target)
-            _write_manifest_data(target, _new_manifest(target, "sweep", aside=aside.name))
+            hold(target)
+            write_manifest_data(target, new_manifest(target, "sweep", aside=aside.name))
         except BaseException:  # the old sweep back as it was, the new directory gone
-            _release(target)
+            release(target)
             shutil.rmtree(target, ignore_errors=True)
             os.rename(aside, target)
-            _write_manifest_data(target, old)
+            write_manifest_data(target, old)
             raise
     return aside
 
@@ -804,12 +511,12 @@ def _settle(aside: Path, target: Path, out) -> None:
         recorded = target.is_dir() and _has_parts(target)
         try:
             if recorded:
-                _release(aside)
+                release(aside)
                 remove_tree(aside)
             else:
-                _release(target)  # the new directory's lock; the old one's is kept
+                release(target)  # the new directory's lock; the old one's is kept
                 _put_back(aside, target)
         except (RuntimeError, OSError) as exc:
-            _release(aside)
+            release(aside)
             warnings.warn(f"the sweep that was in {str(target)!r} is kept as {str(aside)!r}: "
                           f"{exc}", OutputWarning, stacklevel=3)

@@ -371,7 +371,7 @@ def _write_in_sweep(sweep_dir: Path, target: Path, page: str) -> None:
     ``report.html`` driveby did not write there is never overwritten, and a sweep that
     another run is writing is left alone."""
     from ..io import write_text
-    from .outputs import listed_unchanged, locked, record_files
+    from .manifest import listed_unchanged, locked, record_files
 
     with locked(sweep_dir, "sweep directory"):
         if target.exists() and not listed_unchanged(sweep_dir, target.name):

@@ -553,7 +553,7 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler: str | None = None, n_worke
     """
     from distributed import as_completed
 
-    from ..outputs import locked
+    from ..manifest import locked
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -48,7 +48,7 @@ def mark_sweep(out_dir, spec) -> str:
     ``sweep.json`` (written atomically and listed, when missing or different); returns the
     sweep's id."""
     from ...io import write_text
-    from ..outputs import read_manifest, record_files, write_manifest
+    from ..manifest import read_manifest, record_files, write_manifest
     from .spec import spec_json
 
     out = Path(out_dir)
@@ -99,7 +99,7 @@ def read_parts(out_dir, *, expected_id: str | None = None, n_points: int | None 
     import pandas as pd
     import xarray as xr
 
-    from ..outputs import listed_sha256
+    from ..manifest import listed_sha256
 
     out = Path(out_dir)
     if expected_id is None or n_points is None:
@@ -185,7 +185,7 @@ def write_part(out_dir: Path, rows: list[dict], index: int, *, sweep: str = "") 
     import xarray as xr
 
     from ...io import atomic_path
-    from ..outputs import forget_files, read_manifest, record_files, write_manifest
+    from ..manifest import forget_files, read_manifest, record_files, write_manifest
 
     out = Path(out_dir)
     target = out / f"part-{index:06d}.nc"
