@@ -2,6 +2,7 @@
 result.csv, the scenario report's figures and a batch's keepable set are read off them."""
 
 import numpy as np
+import pytest
 
 import driveby as db
 from driveby.app import scenario
@@ -50,3 +51,39 @@ def test_a_new_declaration_reaches_netcdf_csv_and_the_report(tmp_path, monkeypat
     assert (tmp_path / "run" / "vehicle_jerk.png").is_file()
     assert "<h2>body jerk, up</h2>" in (tmp_path / "run" / "report.html").read_text()
     assert variable("vehicle_acceleration").csv == "acceleration_{i}"
+
+
+def test_every_crossing_gives_its_records_as_one_type():
+    # a single run, a batch's realization and a pass are each a Record (time, each
+    # vehicle's body acceleration, its front-contact x), as measured data are; a vehicle's
+    # Track is the tuple every method reads (t, a, x)
+    from driveby.analysis import Measurement
+    from driveby.io import Record, Track
+    from driveby.solver import simulate_passes
+
+    b = db.Bridge.simply_supported(12.0, 27.5e9, 0.175, 1000.0, 2.0, 6)
+    car = db.SprungMass(1000.0, 170e3)
+    one = db.simulate(b, [car, car], 10.0, offsets=[0.0, 3.0])
+    rec = one.record()
+    assert isinstance(rec, Record) and rec.n_vehicles == 2
+    t, a, x = one.track(1)
+    np.testing.assert_array_equal(a, one.vehicle_acceleration[1])
+    np.testing.assert_array_equal(x, one.front_contact_x[1])
+    roads = [db.RoadProfile.iso8608("A", seed=s) for s in range(2)]
+    batch = db.simulate_batch(b, car, 10.0, roads=roads, dt=one.dt)
+    np.testing.assert_array_equal(batch.track(0, k=1).acceleration,
+                                  batch.vehicle_acceleration[1, 0])
+    passes = simulate_passes(b, car, [8.0, 10.0])
+    assert isinstance(passes.track(0, k=1), Track)
+    np.testing.assert_array_equal(passes.record(1).time, passes.time(1))
+    m = Measurement.of(rec, car, 12.0)
+    assert m.single == () and len(m.pair) == 2
+    for got, want in zip(m.connected(2), rec.tracks(), strict=True):
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)
+    with pytest.raises(db.InputError, match="realization k"):
+        batch.record()
+    with pytest.raises(db.InputError, match="no realization index"):
+        one.record(k=0)
+    with pytest.raises(db.InputError, match="vehicle index must be in 0..1"):
+        rec.track(2)

@@ -104,17 +104,17 @@ class Measurement:
 
     Attributes
     ----------
-    single : (time, acceleration, position)
-        The vehicle alone: sample times (s), body acceleration (m/s^2), front contact
-        position (m).
-    pair : ((time, acceleration, position), (time, acceleration, position))
+    single : Track
+        The vehicle alone (`driveby.io.Track`: sample times (s), body acceleration
+        (m/s^2), front contact position (m); a tuple ``t, a, x``).
+    pair : (Track, Track)
         Rear and front vehicle of the pair.
     vehicle : Vehicle or None
         The (one) vehicle's model; None where it is not known (a measured record without
         the vehicle's parameters: its contacts are then taken as one point).
     bridge_length : float
         Length of the bridge (m): records are kept where the vehicle is on it.
-    tracks : tuple of (time, acceleration, position)
+    tracks : tuple of Track
         The records of ``n`` connected vehicles of the model, rear first, for a method of
         ``vehicles = n`` (`Method`); ``connected(n)`` gives them (the single and pair
         records for 1 and 2).
@@ -125,6 +125,18 @@ class Measurement:
     vehicle: Any
     bridge_length: float
     tracks: tuple = ()
+
+    @classmethod
+    def of(cls, tracks, vehicle, bridge_length: float) -> Measurement:
+        """The measurement of one crossing's connected vehicles, rear first (their
+        `Track`s, or a `driveby.io.Record`): the single vehicle's where there is one,
+        the pair's where there are two."""
+        from ..io import Record, Track
+
+        rows = tracks.tracks() if isinstance(tracks, Record) else tuple(Track(*t)
+                                                                        for t in tracks)
+        return cls(rows[0] if len(rows) == 1 else (), tuple(rows) if len(rows) == 2 else (),
+                   vehicle, float(bridge_length), rows)
 
     def connected(self, n: int) -> tuple:
         """The records of ``n`` connected vehicles, rear first (InputError if not measured)."""

@@ -155,10 +155,9 @@ def _method_record(args, rec) -> tuple:
     if method.vehicle_model and vehicle is None:
         raise InputError(f"--method {method.name} needs the vehicle's parameters: give --mass "
                          "and --stiffness (and --vehicle-damping).")
-    tracks = tuple((t, acc[k], xs[k]) for k in range(acc.shape[0]))
-    crossing = Measurement(tracks[0] if len(tracks) == 1 else (),
-                           tracks[:2] if len(tracks) == 2 else (), vehicle,
-                           float(args.bridge_length), tracks)
+    from ..io import Record
+
+    crossing = Measurement.of(Record(t, acc, xs), vehicle, args.bridge_length)
     try:
         t2, a2 = method.record(crossing)
     except InputError as exc:

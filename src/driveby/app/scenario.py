@@ -117,15 +117,19 @@ class Scenario:
         return sensor_from_table(self.sensor, dt)
 
     def recorded(self, res, i: int):
-        """Vehicle i's body acceleration on the bridge as the [sensor] records it: (time,
-        acceleration, front-contact x), the exact response where there is no sensor."""
+        """Vehicle i's body acceleration on the bridge as the [sensor] records it (a
+        `driveby.io.Track`: time, acceleration, front-contact x), the exact response where
+        there is no sensor."""
+        from ..io import Track
+
         on = res.on_bridge(i)
-        t, a, x = res.time[on], res.vehicle_acceleration[i][on], res.front_contact_x[i][on]
+        t, a, x = res.track(i)
+        t, a, x = t[on], a[on], x[on]
         sensor = self.instrument(res.dt)
         if sensor is None:
-            return t, a, x
+            return Track(t, a, x)
         t2, a2 = sensor.record(t, a, seed=np.random.default_rng([self.sensor.get("seed", 1), i]))
-        return t2, a2, np.interp(t2, t, x)
+        return Track(t2, a2, np.interp(t2, t, x))
 
 
 def load_scenario(path) -> Scenario:

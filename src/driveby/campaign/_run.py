@@ -344,11 +344,8 @@ def pass_record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tup
     noisy = [row + campaign.sensor.noise(t.size, rng) if campaign.sensor is not None
              else row for row in a]
     tracks = [(t, row, xs) for row, xs in zip(noisy, x, strict=True)]
-    single = tracks[0] if len(tracks) == 1 else ()  # what the method does not use: empty
-    pair = (tracks[0], tracks[1]) if len(tracks) == 2 else ()
     try:
-        return method.record(Measurement(single, pair, vehicle, campaign.bridge.length,
-                                         tuple(tracks)))
+        return method.record(Measurement.of(tracks, vehicle, campaign.bridge.length))
     except InputError as exc:
         raise InputError(f"campaign method {method.name!r}: {exc}") from None
 

@@ -9,7 +9,7 @@ here, and the application layer (`driveby.app`) builds on it.
 
 from ._files import atomic_path, make_public_dir, read_toml, write_csv, write_json, write_text
 from ._netcdf import result_dataset, write_dataset
-from ._records import Record, read_record
+from ._records import Record, Track, read_record
 from ._schema import (
     CAMPAIGN_SCHEMA,
     IDENTIFICATION_SCHEMA,
@@ -43,6 +43,7 @@ __all__ = [
     "VARIABLES",
     "VEHICLE_SCHEMA",
     "Record",
+    "Track",
     "Variable",
     "atomic_path",
     "bridge_from_table",

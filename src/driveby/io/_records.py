@@ -11,21 +11,62 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from ..validation import InputError
 
-__all__ = ["Record", "read_record"]
+__all__ = ["Record", "Track", "read_record"]
 
 
-@dataclass(frozen=True, eq=False)
-class Record:
-    """time (nt,), acceleration (n_vehicles, nt), position (n_vehicles, nt) or None."""
+class Track(NamedTuple):
+    """One vehicle's record of a crossing: what every identification method reads.
+
+    A tuple (``t, a, x = track``): ``time`` (nt,) s, ``acceleration`` (nt,) m/s^2 (the
+    body's, up, or whichever channel was chosen), ``position`` (nt,) m (its front contact's
+    x; None where not recorded).
+    """
 
     time: np.ndarray
     acceleration: np.ndarray
     position: np.ndarray | None
+
+
+@dataclass(frozen=True, eq=False)
+class Record:
+    """A crossing's records, one row per vehicle (rear first): what was measured, or a
+    view of a simulated crossing (`SimulationResult.record`, `BatchResult.record`,
+    `PassesResult.record`).
+
+    Attributes
+    ----------
+    time : ndarray
+        (nt,) s.
+    acceleration : ndarray
+        (n_vehicles, nt) m/s^2, each vehicle's body acceleration, up.
+    position : ndarray or None
+        (n_vehicles, nt) m, each vehicle's front-contact x; None where not recorded.
+    """
+
+    time: np.ndarray
+    acceleration: np.ndarray
+    position: np.ndarray | None
+
+    @property
+    def n_vehicles(self) -> int:
+        return int(np.atleast_2d(self.acceleration).shape[0])
+
+    def track(self, i: int = 0) -> Track:
+        """Vehicle ``i``'s `Track`."""
+        if not (isinstance(i, (int, np.integer)) and 0 <= i < self.n_vehicles):
+            raise InputError(f"vehicle index must be in 0..{self.n_vehicles - 1}, got {i!r}.")
+        pos = None if self.position is None else np.atleast_2d(self.position)[i]
+        return Track(self.time, np.atleast_2d(self.acceleration)[i], pos)
+
+    def tracks(self) -> tuple[Track, ...]:
+        """Every vehicle's `Track`, rear first."""
+        return tuple(self.track(i) for i in range(self.n_vehicles))
 
 
 def read_record(path, column: str | None = None) -> Record:

@@ -95,6 +95,21 @@ class PassesResult:
         """(n_steps,) pass ``k``'s sample times (s)."""
         return np.arange(self.n_steps) * float(self.dt[k])
 
+    def record(self, k: int):
+        """Pass ``k``'s records (`driveby.io.Record`: its times, each vehicle's body
+        acceleration, the front contacts' x)."""
+        from ..io import Record
+
+        if self.vehicle_acceleration is None:
+            raise InputError("these passes kept no vehicle_acceleration (keep=...).")
+        if not (isinstance(k, (int, np.integer)) and 0 <= k < self.n_passes):
+            raise InputError(f"pass index must be in 0..{self.n_passes - 1}, got {k!r}.")
+        return Record(self.time(k), self.vehicle_acceleration[k], self.front_contact_x)
+
+    def track(self, i: int = 0, k: int = 0):
+        """Vehicle ``i``'s `driveby.io.Track` in pass ``k``."""
+        return self.record(k).track(i)
+
     @property
     def front_contact_x(self) -> np.ndarray:
         """(n_vehicles, n_steps) x of each vehicle's front contact (m)."""

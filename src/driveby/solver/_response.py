@@ -177,6 +177,25 @@ class Crossing:
         if not (isinstance(i, (int, np.integer)) and 0 <= i < self.n_vehicles):
             raise InputError(f"vehicle index must be in 0..{self.n_vehicles - 1}, got {i!r}.")
 
+    def _body_acceleration(self, k: int | None) -> np.ndarray:
+        """(n_vehicles, nt) body accelerations (of realization ``k`` for a batch): each
+        result type's own."""
+        raise NotImplementedError
+
+    def record(self, k: int | None = None):
+        """The crossing's records as measured data are held (`driveby.io.Record`: time,
+        each vehicle's body acceleration, its front-contact x), of realization ``k`` for
+        a batch: what `driveby identify` reads and the methods' tracks come from."""
+        from ..io import Record
+
+        return Record(self.time, self._body_acceleration(k), self.front_contact_x)
+
+    def track(self, i: int = 0, k: int | None = None):
+        """Vehicle ``i``'s `driveby.io.Track` (time, body acceleration, front-contact x), of
+        realization ``k`` for a batch."""
+        self._check_vehicle(i)
+        return self.record(k).track(i)
+
 
 @dataclass(frozen=True, eq=False)
 class SimulationResult(Crossing):
@@ -252,6 +271,11 @@ class SimulationResult(Crossing):
     def vehicle_acceleration(self) -> np.ndarray:
         """(n_vehicles, nt) body (sprung mass) vertical acceleration (m/s^2)."""
         return self._body("acceleration")
+
+    def _body_acceleration(self, k: int | None) -> np.ndarray:
+        if k is not None:
+            raise InputError(f"a single run has no realization index, got k={k!r}.")
+        return self.vehicle_acceleration
 
     def wheel_acceleration(self, i: int = 0) -> np.ndarray:
         """(n_contacts of vehicle i, nt) vertical acceleration (m/s^2, up) of the points the
@@ -441,3 +465,12 @@ class BatchResult(Crossing):
     reduced: list
     n_roads: int
     first_road: int = 0
+
+    def _body_acceleration(self, k: int | None) -> np.ndarray:
+        if self.vehicle_acceleration is None:
+            raise InputError("this batch kept no vehicle_acceleration (keep=...).")
+        if k is None or not (isinstance(k, (int, np.integer)) and
+                             0 <= k < self.vehicle_acceleration.shape[0]):
+            raise InputError(f"a batch's record takes its realization k in 0.."
+                             f"{self.vehicle_acceleration.shape[0] - 1}, got {k!r}.")
+        return self.vehicle_acceleration[k]

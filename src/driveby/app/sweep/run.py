@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...io import Record
+from ...io import Record, Track
 from ...validation import InputError
 from .spec import GRID_KEYS, SweepSpec, base_bridge, point_sensor, point_vehicle
 from .storage import mark_sweep, next_part_index, read_parts, set_aside, write_part
@@ -70,10 +70,8 @@ def evaluate_point(spec: SweepSpec, point: dict) -> dict:
         if "residuals" in _estimator_records(spec):  # three connected vehicles
             s = point["spacing"]
             run3 = simulate(bridge, [car] * 3, _speed(point), offsets=[0.0, s, 2 * s], **kw)
-            trio = Record(run3.time, run3.vehicle_acceleration, run3.front_contact_x)
-    pending = _measure(spec, point, bridge, car,
-                       Record(one.time, one.vehicle_acceleration, one.front_contact_x),
-                       Record(two.time, two.vehicle_acceleration, two.front_contact_x), one.dt,
+            trio = run3.record()
+    pending = _measure(spec, point, bridge, car, one.record(), two.record(), one.dt,
                        trio=trio)
     return _identify_rows(spec, bridge, car, [pending])[0]
 
@@ -190,13 +188,14 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
 
     def measured(res: Record, i):
         # a run's records always carry the front contact's x (Record.position)
-        t, a, x = res.time, res.acceleration[i], np.asarray(res.position)[i]
+        t, a, x = res.track(i)
+        x = np.asarray(x)
         if sensor is None:
-            return t, a, x
+            return Track(t, a, x)
         if sampled:  # filtered and sampled already: the noise, from the point's seed
-            return t, a + sensor.noise(t.size, rng), x
+            return Track(t, a + sensor.noise(t.size, rng), x)
         t2, a = sensor.record(t, a, seed=rng)
-        return t2, a, np.interp(t2, t, x)
+        return Track(t2, a, np.interp(t2, t, x))
 
     row: dict = {k: point[k] for k in (*GRID_KEYS, *spec.grid, "point") if k in point}
     f_v = float(car.frequencies()[0])  # the lowest (body bounce) frequency of any vehicle
