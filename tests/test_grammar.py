@@ -259,7 +259,7 @@ def test_the_key_reference_is_made_from_the_schema(capsys):
     # and meaning, declared once (a vehicle's on its dataclass field)
     from pathlib import Path
 
-    from driveby.io import KEY_DOCS, vehicle_docs
+    from driveby.io import KEY_DOCS, field_docs
 
     page = (Path(__file__).resolve().parents[1] / "docs" / "files.md").read_text()
     assert "<!-- key reference -->" in page
@@ -267,7 +267,7 @@ def test_the_key_reference_is_made_from_the_schema(capsys):
     printed = capsys.readouterr().out
     assert printed == grammar.key_reference()
     rows = [line for line in printed.splitlines() if line.startswith("| `[")]
-    assert len(rows) == len(KEY_DOCS | vehicle_docs())
+    assert len(rows) == len(KEY_DOCS | field_docs())
     assert "| `[[vehicles]]` | `pitch_inertia` | float | kg m^2 |" in printed
 
 

@@ -67,6 +67,7 @@ def test_every_crossing_gives_its_records_as_one_type():
     rec = one.record()
     assert isinstance(rec, Record) and rec.n_vehicles == 2
     t, a, x = one.track(1)
+    np.testing.assert_array_equal(t, one.time)
     np.testing.assert_array_equal(a, one.vehicle_acceleration[1])
     np.testing.assert_array_equal(x, one.front_contact_x[1])
     roads = [db.RoadProfile.iso8608("A", seed=s) for s in range(2)]
@@ -85,5 +86,5 @@ def test_every_crossing_gives_its_records_as_one_type():
         batch.record()
     with pytest.raises(db.InputError, match="no realization index"):
         one.record(k=0)
-    with pytest.raises(db.InputError, match="vehicle index must be in 0..1"):
+    with pytest.raises(db.InputError, match=r"vehicle index must be in 0\.\.1"):
         rec.track(2)

@@ -224,7 +224,7 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
         false_alarm_rate,
         target_probability,
     )
-    from ..model import Sensor, StiffnessLoss, damaged
+    from ..model import Sensor, StiffnessLoss, damaged, file_keys
     from .grammar import identification_table
 
     known = (*SCHEMA, *CAMPAIGN_SCHEMA, "vehicles")
@@ -258,8 +258,7 @@ def _from_data(data: dict, p: Path) -> CampaignFile:
     if "sampling_rate" not in s:
         raise InputError("[sensor] sampling_rate: a campaign needs its instrument (the passes "
                          "differ by its noise).")
-    sensor = wrap("[sensor]", lambda: Sensor(s["sampling_rate"], s.get("noise_rms", 0.0),
-                                             s.get("cutoff"), s.get("filter_order", 4)))
+    sensor = wrap("[sensor]", lambda: Sensor(**{k: s[k] for k in file_keys(Sensor) if k in s}))
     c = table("campaign")
     ident = identification_table(data, "campaign")
     for key in ("passes", "speed_mean"):

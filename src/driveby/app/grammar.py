@@ -355,10 +355,10 @@ def key_reference() -> str:
         KEY_DOCS,
         SCHEMA,
         VEHICLE_SCHEMA,
-        vehicle_docs,
+        field_docs,
     )
 
-    docs = KEY_DOCS | vehicle_docs()
+    docs = KEY_DOCS | field_docs()
 
     def kind(t: Any) -> str:
         return " or ".join(x.__name__ for x in t) if isinstance(t, tuple) else t.__name__

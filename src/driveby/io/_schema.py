@@ -31,11 +31,33 @@ from ..model import DEFAULT_ELEMENTS
 from ..model.presets import PAPER_BRIDGE, PAPER_SPEED
 from ..validation import InputError
 
-__all__ = ["CAMPAIGN_SCHEMA", "IDENTIFICATION_SCHEMA", "KEY_DOCS", "SCHEMA", "TRUCK_PARTS",
-           "VEHICLE_SCHEMA", "bridge_from_table", "check_table",
-           "construct", "read_csv_columns", "road_from_table", "run_options_from_tables",
-           "sensor_from_table", "set_field", "speed_from_table", "typed", "vehicle_docs",
-           "vehicle_from_table", "wrap"]
+__all__ = [
+    "CAMPAIGN_SCHEMA",
+    "IDENTIFICATION_SCHEMA",
+    "KEY_DOCS",
+    "SCHEMA",
+    "TRUCK_PARTS",
+    "VEHICLE_SCHEMA",
+    "bridge_from_table",
+    "check_table",
+    "construct",
+    "field_docs",
+    "read_csv_columns",
+    "road_from_table",
+    "run_options_from_tables",
+    "sensor_from_table",
+    "set_field",
+    "speed_from_table",
+    "typed",
+    "vehicle_from_table",
+    "wrap",
+]
+
+def _file_keys(name: str) -> dict:
+    from .. import model
+
+    return model.file_keys(getattr(model, name))
+
 
 #: The tables of a scenario and the type of each key.
 SCHEMA: dict[str, dict[str, type | tuple]] = {
@@ -47,8 +69,9 @@ SCHEMA: dict[str, dict[str, type | tuple]] = {
     "motion": {"speed": float, "acceleration": float, "start": str, "approach_length": float,
                "exit_length": float},
     "solver": {"dt": float, "rigid_bridge": bool},
-    "sensor": {"sampling_rate": float, "noise_rms": float, "cutoff": float,
-               "filter_order": int, "seed": int},
+    # the instrument's fields (`driveby.model.Sensor`, declared there), and a scenario's
+    # noise seed
+    "sensor": {**{k: t for k, (t, _, _) in _file_keys("Sensor").items()}, "seed": int},
     "output": {"netcdf": bool, "csv": bool, "plots": bool},
 }
 #: The tables a campaign file adds to a scenario's (`driveby campaign`; docs/campaigns.md).
@@ -101,10 +124,6 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str]] = {
     ("motion", "exit_length"): ("m", "road after the bridge (approach start)"),
     ("solver", "dt"): ("s", "time step; left out: driveby's accuracy rule"),
     ("solver", "rigid_bridge"): ("", "a bridge that does not move (the roughness alone)"),
-    ("sensor", "sampling_rate"): ("Hz", "the instrument's rate; 0: the run's own"),
-    ("sensor", "noise_rms"): ("m/s^2", "white noise added to each record"),
-    ("sensor", "cutoff"): ("Hz", "anti-alias low-pass cut-off (needs sampling_rate)"),
-    ("sensor", "filter_order"): ("", "Butterworth order of the anti-alias filter"),
     ("sensor", "seed"): ("", "the noise's seed (a scenario's; vehicle i draws from [seed, i])"),
     ("output", "netcdf"): ("", "write run.nc"),
     ("output", "csv"): ("", "write the histories as CSV"),
@@ -149,7 +168,7 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str]] = {
     ("wander", "step"): ("m", "the lateral grid"),
     ("wander", "seed"): ("", "the surface beside the road's line"),
     # a [[vehicles]] (or [[traffic]]) table: where it stands and its type; its type's keys
-    # are documented on the model's fields (`vehicle_docs`)
+    # are documented on the model's fields (`field_docs`)
     ("vehicles", "type"): ("", '"sprung_mass" (default), "quarter_car", "half_car", "truck"'),
     ("vehicles", "offset"): ("m", "a scenario's: ahead of the rear vehicle"),
     ("vehicles", "frequency"): ("Hz", "sprung mass's frequency (sets stiffness)"),
@@ -173,15 +192,17 @@ def _vehicle_schema() -> dict[str, dict[str, type | tuple]]:
     return out
 
 
-def vehicle_docs() -> dict[tuple[str, str], tuple[str, str]]:
-    """KEY_DOCS's entries of the vehicles' quantities, from their dataclass fields (the
-    first type that declares a key documents it)."""
-    from ..model import file_keys
+def field_docs() -> dict[tuple[str, str], tuple[str, str]]:
+    """KEY_DOCS's entries of the quantities declared on the model's dataclass fields: the
+    vehicles' (the first type that declares a key documents it) and the sensor's."""
+    from ..model import Sensor, file_keys
 
     out: dict[tuple[str, str], tuple[str, str]] = {}
     for cls in _vehicle_types().values():
         for key, (_, unit, meaning) in file_keys(cls).items():
             out.setdefault(("vehicles", key), (unit, meaning))
+    for key, (_, unit, meaning) in file_keys(Sensor).items():
+        out["sensor", key] = (unit, meaning)
     return out
 
 
@@ -465,7 +486,10 @@ def sensor_from_table(s: dict, dt: float, where: str = "[sensor]"):
         raise InputError(f"{where} sampling_rate must be >= 0 (0: the run's rate), got {rate}.")
     if rate == 0 and noise == 0:
         return None
-    kw = {k: s[k] for k in ("cutoff", "filter_order") if k in s}
+    from ..model import file_keys
+
+    kw = {k: s[k] for k in file_keys(Sensor) if k in s and k not in ("sampling_rate",
+                                                                       "noise_rms")}
     return wrap(where, lambda: Sensor(sampling_rate=min(rate or 1.0 / dt, 1.0 / dt),
                                       noise_rms=noise, **kw))
 

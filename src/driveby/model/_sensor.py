@@ -17,6 +17,7 @@ from ..validation import (
     positive_int,
     uniform_step,
 )
+from ._quantity import quantity
 
 __all__ = ["Sensor"]
 
@@ -41,10 +42,11 @@ class Sensor:
         Order of the Butterworth anti-alias filter (causal, as in hardware).
     """
 
-    sampling_rate: float
-    noise_rms: float = 0.0
-    cutoff: float | None = None
-    filter_order: int = 4
+    sampling_rate: float = quantity("Hz", "the instrument's rate; 0 in a file: the run's own")
+    noise_rms: float = quantity("m/s^2", "white noise added to each record", default=0.0)
+    cutoff: float | None = quantity("Hz", "anti-alias low-pass cut-off (needs sampling_rate)",
+                                    default=None)
+    filter_order: int = quantity("", "Butterworth order of the anti-alias filter", default=4)
 
     def __post_init__(self) -> None:
         fs = positive("sampling_rate", self.sampling_rate)
