@@ -41,6 +41,20 @@ seed = {seeds}
 """
 
 
+def in_grammar_of(src: str, text: str) -> str:
+    """The sweep file as the tree at ``src`` reads it: the one grammar (since 0.3,
+    ``app/grammar.py``) or 0.x's, through that tree's own ``driveby upgrade``."""
+    if not (Path(src) / "driveby" / "app" / "grammar.py").is_file():
+        return text
+    with tempfile.TemporaryDirectory() as d:
+        old = Path(d) / "old.toml"
+        old.write_text(text)
+        out = subprocess.run([sys.executable, "-m", "driveby.app.cli", "upgrade", str(old)],
+                             capture_output=True, text=True, check=True,
+                             env=dict(os.environ, PYTHONPATH=src))
+    return out.stdout
+
+
 def one_simulate(src: str) -> float:
     """Best of 5 single-vehicle Case 1 runs at 2 m/s on the paper's class B (the sweeps'
     base case), in a subprocess of the same tree."""
@@ -62,7 +76,7 @@ def one_simulate(src: str) -> float:
 def run(src: str, text: str = SPEC) -> tuple[float, float, float]:
     with tempfile.TemporaryDirectory() as d:
         spec = Path(d) / "s.toml"
-        spec.write_text(text)
+        spec.write_text(in_grammar_of(src, text))
         module = "driveby.app.cli" if (Path(src) / "driveby" / "app").is_dir() else "driveby.cli"
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
