@@ -292,3 +292,37 @@ def test_a_field_declared_on_a_vehicle_reaches_every_file(tmp_path):
                                    "rear_distance": 1.0, "suspension_stiffness": 1e5,
                                    "suspension_damping": 1e3, "tyre_stiffness": 1e6,
                                    "tyre_damping": [0.0, -1.0]})
+
+
+def test_the_example_files_state_the_declared_units():
+    # every key of the printed example files (scenario, sweep, campaign) is a key of the
+    # schema, and where its comment opens with a unit it is the unit declared for the key
+    # (on the model's field or in KEY_DOCS): the examples cannot drift from the schema
+    import re
+
+    from driveby.app.campaign import EXAMPLE as CAMPAIGN
+    from driveby.app.sweep import EXAMPLE as SWEEP
+    from driveby.io import KEY_DOCS, field_docs
+
+    docs = KEY_DOCS | field_docs()
+    units = {u for u, _ in docs.values() if u}
+    checked = 0
+    for text in (scenario.EXAMPLE, SWEEP, CAMPAIGN):
+        table = None
+        for line in text.splitlines():
+            line = line.lstrip("# ") if re.match(r"#\s*\[", line) or re.match(
+                r"#\s*\w+\s*=", line) else line
+            head = re.match(r"\[\[?(\w+)\]?\]", line)
+            if head:
+                table = head.group(1)
+                continue
+            entry = re.match(r"(\w+)\s*=\s*[^#]*#\s*(\S+)", line)
+            if not entry or table in (None, "grid"):
+                continue
+            key, first = entry.group(1), entry.group(2).rstrip(";,:")
+            assert (table, key) in docs, (table, key)
+            if first in units or "/" in first or "^" in first:
+                want = docs[table, key][0]
+                assert first == want, (table, key, first, want)
+                checked += 1
+    assert checked >= 15

@@ -77,10 +77,10 @@ method = "single"        # "single" (body), "contact" (contact point) or "pair" 
 spacing = 3.0            #   residual of two such vehicles this far apart, m)
 
 [temperature]            # optional: E(T) = E_ref (1 + coefficient (T - reference))
-coefficient = -0.003     # 1/deg C
-mean = 15.0              # the season, deg C
+coefficient = -0.003     # 1/degC
+mean = 15.0              # degC: the season
 sd = 8.0
-step = 2.0               # deg C: logged at this resolution
+step = 2.0               # degC: logged at this resolution
 
 [damage]                 # EI lost over [location - length/2, location + length/2]
 location = 15.0
