@@ -169,3 +169,22 @@ def test_a_trucks_record_lasts_until_its_rear_axle_leaves():
     assert front[-1] == pytest.approx(30.0 + truck.length, abs=0.01)  # one sample spacing
     res_rule = db.model.vehicle_on_bridge(x, x - truck.length, 30.0)
     assert res_rule.sum() == tt.size
+
+
+def test_a_sweeps_identity_holds_its_instrument_and_its_methods(toy):
+    # two sweeps that differ only in their [sensor] are two sweeps (a resume of one into
+    # the other's directory is refused); a method registered beside the built-ins (a
+    # plugin) is part of the identity, whose rows carry its columns; a sweep.json so
+    # written reads back
+    import json
+
+    base = {"bridge": {"n_elements": 10}, "grid": {"speed": [4.0]}}
+    quiet = sweep.parse_spec(base)
+    noisy = sweep.parse_spec(base | {"sensor": {"sampling_rate": 200.0, "noise_rms": 0.01}})
+    assert sweep.spec_json(quiet) != sweep.spec_json(noisy)
+    assert json.loads(sweep.spec_json(noisy))["sensor"]["noise_rms"] == 0.01
+    with_toy = json.loads(sweep.spec_json(quiet))
+    assert with_toy["methods"] == ["single", "pair", "contact", "toy"]
+    assert len(sweep.parse_spec(with_toy).points()) == 1
+    dm.unregister("toy")
+    assert "methods" not in json.loads(sweep.spec_json(quiet))  # the built-ins: 0.x's id

@@ -182,7 +182,7 @@ def load_spec(path) -> SweepSpec:
 def parse_spec(data: dict) -> SweepSpec:
     """Validate the sections of a sweep given as a dict (see the module docstring)."""
     sections = ("bridge", "vehicle", "road", "motion", "solver", "sensor", "run", "grid",
-                "models")
+                "models", "methods")  # methods: a sweep.json's record of them (`spec_json`)
     for key in data:
         if key not in sections:
             raise InputError(f"unknown section [{key}]; accepted: {', '.join(sections)}.")
@@ -512,11 +512,25 @@ def point_vehicle(spec: SweepSpec, point: dict):
     return vehicle_from_table("[vehicle]", v)
 
 
+#: The identification methods driveby registers itself: a sweep run with only these has
+#: no "methods" entry in its identity (the sweeps of earlier versions keep their ids).
+BUILT_IN_METHODS = ("single", "pair", "contact")
+
+
 def spec_json(spec: SweepSpec) -> str:
+    """The sweep's identity (``sweep.json``, hashed into its id): everything that sets its
+    rows. Its instrument (``[sensor]``) where there is one, and the registered methods
+    (whose columns the rows carry) where plugins add to the built-in ones: a resume with
+    another instrument or other methods is another sweep."""
     import json
 
+    from ...analysis import methods
+
+    names = [m.name for m in methods()]
     return json.dumps({"bridge": spec.bridge, "vehicle": spec.vehicle, "run": spec.run,
-                       "grid": spec.grid} | ({"models": spec.models} if spec.models else {}),
+                       "grid": spec.grid} | ({"models": spec.models} if spec.models else {})
+                      | ({"sensor": spec.sensor} if spec.sensor else {})
+                      | ({"methods": names} if tuple(names) != BUILT_IN_METHODS else {}),
                       indent=2)
 
 
