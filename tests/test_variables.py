@@ -82,6 +82,16 @@ def test_every_crossing_gives_its_records_as_one_type():
     for got, want in zip(m.connected(2), rec.tracks(), strict=True):
         for g, w in zip(got, want, strict=True):
             np.testing.assert_array_equal(g, w)
+    # the pair's residual is a view of the same kind: the "pair" method's record
+    from driveby.analysis import methods, subtract_records
+
+    pair = subtract_records(*one.track(0)[::2], one.track(0)[1], *one.track(1)[::2],
+                            one.track(1)[1], window=(0.0, 12.0))
+    t_p, a_p, x_p = pair.track()
+    t_m, a_m = methods()[1].record(m)
+    np.testing.assert_array_equal(t_p, t_m)
+    np.testing.assert_array_equal(a_p, a_m)
+    assert pair.record().n_vehicles == 1
     with pytest.raises(db.InputError, match="realization k"):
         batch.record()
     with pytest.raises(db.InputError, match="no realization index"):

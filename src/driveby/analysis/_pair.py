@@ -72,6 +72,19 @@ class PairResponse:
     front: np.ndarray
     front_time: np.ndarray
 
+    def track(self):
+        """The residual as a `driveby.io.Track` (time, rear - front, the rear's position):
+        the record the "pair" method identifies."""
+        from ..io import Track
+
+        return Track(self.time, self.acceleration, self.position)
+
+    def record(self):
+        """The residual as a one-row `driveby.io.Record`, as measured data are held."""
+        from ..io import Record
+
+        return Record(self.time, self.acceleration[None, :], self.position[None, :])
+
 
 def spacing_factor(frequency, spacing: float, speed: float) -> np.ndarray:
     """2 |sin(pi f s / v)|: what subtraction keeps of a bridge component at f (Hz).
