@@ -89,6 +89,7 @@ def test_every_crossing_gives_its_records_as_one_type():
                             one.track(1)[1], window=(0.0, 12.0))
     t_p, a_p, x_p = pair.track()
     t_m, a_m = methods()[1].record(m)
+    np.testing.assert_array_equal(x_p, pair.position)
     np.testing.assert_array_equal(t_p, t_m)
     np.testing.assert_array_equal(a_p, a_m)
     assert pair.record().n_vehicles == 1
