@@ -33,75 +33,10 @@ from ..io import (
     wrap,
 )
 from ..validation import InputError
+from .examples import CAMPAIGN as EXAMPLE
 
 __all__ = ["EXAMPLE", "CampaignFile", "load_campaign", "run_campaign_file"]
 
-#: A commented campaign file (`driveby example-campaign`).
-EXAMPLE = """\
-# A drive-by campaign: how small a stiffness loss can N passes of one car see?
-# (driveby campaign FILE --out DIR; docs/campaigns.md)
-[bridge]                 # the paper's 30 m bridge by default (any scenario [bridge])
-damping_ratio = 0.0
-
-[[vehicles]]             # the instrumented vehicle (one; any scenario vehicle)
-type = "sprung_mass"
-mass = 1000.0
-stiffness = 170e3
-
-[road]                   # the one road every pass drives over
-type = "smooth"
-
-[motion]
-start = "on-bridge"
-
-[sensor]                 # needed: the passes differ by their noise
-sampling_rate = 200.0
-noise_rms = 0.01
-
-[campaign]
-passes = [3, 10, 30]     # passes per campaign (baseline and test alike)
-repeats = 50             # campaign pairs per cell
-speed_mean = 5.0         # m/s; each pass's speed ~ N(speed_mean, speed_sd)
-speed_sd = 0.5
-speed_step = 0.25        # m/s: the speeds are logged at this resolution (shared runs)
-false_alarm = 0.05
-target = 0.9             # P(detect) that defines the minimum detectable damage
-seed = 1
-# shapes = true          # also the shape detector and the located zone (three connected
-# shape_repeats = 10     #   vehicles `spacing` apart, at the largest pass count)
-# bridge_modes = "all"   # the bridge's modes integrated: "sensor" (default: below twice
-#                        #   the sensor's cut-off), "all" (exact), or a count
-
-[identification]
-method = "single"        # "single" (body), "contact" (contact point) or "pair" (the
-spacing = 3.0            #   residual of two such vehicles this far apart, m)
-
-[temperature]            # optional: E(T) = E_ref (1 + coefficient (T - reference))
-coefficient = -0.003     # 1/degC
-mean = 15.0              # degC: the season
-sd = 8.0
-step = 2.0               # degC: logged at this resolution
-
-[damage]                 # EI lost over [location - length/2, location + length/2]
-location = 15.0
-length = 3.0
-severities = [0.02, 0.05, 0.1, 0.2]
-
-# [traffic_stream]       # optional: other vehicles on the bridge, drawn per pass
-# flow = 600.0           # vehicles an hour, both directions
-# mass_min = 1500.0      # kg: each a sprung mass of uniform mass in [mass_min, mass_max]
-# mass_max = 20000.0
-# speed_mean = 15.0      # m/s: N(speed_mean, speed_sd)
-# speed_sd = 2.0
-# frequency = 2.0        # Hz: their body frequency
-# opposite = 0.5         # the share going the other way
-
-# [wander]               # optional: each pass's wheel path across the lane (a rough
-#                        #   [road] only: every path of a smooth road is the same)
-# sd = 0.2               # m: offset ~ N(0, sd), on the isotropic surface beside the road
-# step = 0.05            # m: the lateral grid
-# seed = 0               # the surface beside the road's line
-"""
 
 
 @dataclass(frozen=True)

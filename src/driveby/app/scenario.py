@@ -27,9 +27,9 @@ from ..io import (
     vehicle_from_table,
     wrap,
 )
-from ..model import DEFAULT_ELEMENTS
-from ..model.presets import CASE1_VEHICLE, PAPER_SPEED
+from ..model.presets import CASE1_VEHICLE
 from ..validation import InputError
+from .examples import SCENARIO as EXAMPLE
 
 __all__ = [
     "EXAMPLE", "OUTPUTS_PER_HISTORY", "SCHEMA", "TRUCK_PARTS", "VEHICLE_SCHEMA", "Scenario",
@@ -37,60 +37,6 @@ __all__ = [
     "vehicle_from_table",
 ]
 
-EXAMPLE = f"""\
-# driveby scenario: one simulation. SI units; see docs/conventions.md.
-[bridge]
-type = "simply_supported"   # or "continuous" (then give spans = [25.0, 25.0])
-length = 30.0               # m
-E = 27.5e9                  # Pa
-I = 0.175                   # m^4
-mass_per_length = 1000.0    # kg/m
-area = 2.0                  # m^2
-elements_per_span = {DEFAULT_ELEMENTS:<7d} # (n_elements: the whole bridge's, one span)
-damping_ratio = 0.0         # Rayleigh, modes 1 and 2
-
-[[vehicles]]                # rear vehicle first
-type = "sprung_mass"        # sprung_mass | quarter_car | half_car
-mass = 1000.0               # kg
-stiffness = 170e3           # N/m
-damping = 0.0               # N s/m
-offset = 0.0                # m ahead of the rear vehicle
-
-[[vehicles]]
-type = "sprung_mass"
-mass = 1000.0
-stiffness = 170e3
-offset = 3.0
-
-[road]
-type = "iso8608"            # iso8608 | smooth | samples (file = "profile.csv", columns x,r)
-class = "B"
-seed = 1
-convention = "iso"          # "iso" or "paper"
-reading = "standard"        # "standard" (2 pi) or "literal" (Eq. 3 as printed)
-tyre_envelope = 0.0         # m (moving average), 0 = none
-
-[motion]
-speed = {PAPER_SPEED:<19} # m/s at t = 0
-acceleration = 0.0          # m/s^2 (constant)
-start = "on-bridge"         # or "approach"
-approach_length = 0.0       # m (approach only)
-exit_length = 0.0           # m (approach only)
-
-[solver]
-dt = 0.0                    # s; 0 = driveby's accuracy rule
-rigid_bridge = false
-
-[sensor]                    # the instrument on every vehicle (recorded.csv, the report)
-sampling_rate = 0.0         # Hz; 0 = the run's own rate
-noise_rms = 0.0             # m/s^2; with sampling_rate 0: no sensor (the exact response)
-seed = 1                    # of the noise (vehicle i draws from [seed, i])
-
-[output]
-netcdf = true
-csv = false
-plots = true
-"""
 
 @dataclass(frozen=True)
 class Scenario:

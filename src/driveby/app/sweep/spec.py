@@ -20,9 +20,9 @@ from ...io import (
     set_field,
     vehicle_from_table,
 )
-from ...model import DEFAULT_ELEMENTS
 from ...model.presets import CASE1_VEHICLE, PAPER_BRIDGE, PAPER_SPEED
 from ...validation import InputError
+from ..examples import SWEEP as EXAMPLE
 
 __all__ = [
     "BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "RUN_KEYS", "VEHICLE_KEYS",
@@ -30,45 +30,6 @@ __all__ = [
     "spec_json",
 ]
 
-EXAMPLE = f"""\
-# driveby sweep file: a scenario's tables and a [grid] (the sweep is the product of its
-# lists; each key is a path into the tables). SI units; see docs/files.md.
-[bridge]                 # simply supported span
-length = 30.0            # m
-E = 27.5e9               # Pa
-I = 0.175                # m^4
-mass_per_length = 1000.0 # kg/m
-area = 2.0               # m^2
-elements_per_span = {DEFAULT_ELEMENTS}
-
-[[vehicles]]             # the vehicle the methods drive (the pair: two of it)
-type = "sprung_mass"
-mass = 1000.0            # kg
-stiffness = 170e3        # N/m (or frequency = 2.07, Hz)
-damping = 0.0            # N s/m
-
-[road]
-convention = "paper"     # road preset: "iso" or "paper"
-reading = "literal"      # Eq. (3): "standard" (2 pi) or "literal"
-
-[motion]
-start = "on-bridge"      # used where approach_length = 0
-
-[identification]
-false_alarm = {FALSE_ALARM:<10g} # per mode
-spacing = 3.0            # m: the pair's vehicles apart
-
-[grid]                   # paths: motion.speed, motion.acceleration,
-                         # motion.approach_length, road.class, road.seed, road.convention,
-                         # road.reading, identification.spacing, bridge.length,
-                         # bridge.damping_ratio, sensor.noise_rms, sensor.sampling_rate,
-                         # vehicles.0.frequency, vehicles.0.stiffness, vehicles.0.damping,
-                         # any field (bridge.E, vehicles.0.KEY, sensor.KEY), or
-                         # vehicles = [{{name = "car", ...}}, ...] (whole vehicles)
-"road.class" = ["A", "B", "C"]
-"motion.speed" = [1.0, 2.0, 4.0]
-"road.seed" = [1, 2, 3, 4, 5]
-"""
 
 GRID_KEYS = {
     "speed": float, "vehicle_frequency": float, "stiffness": float, "road_class": str,
