@@ -99,7 +99,7 @@ def test_modal_kernel_equals_the_banded_one(monkeypatch, kind):
         offsets = [0.0, 4.0]
     roads = [db.RoadProfile.iso8608("B", seed=s) for s in range(3)]
     system = db.solver.assemble(bridge, vehicles, 6.0, offsets, roads)
-    assert db.solver._system.modal_basis(system) is not None  # the modal path applies
+    assert db.solver._modes.modal_basis(system) is not None  # the modal path applies
     runs = {}
     for modal in (True, False):
         monkeypatch.setattr(batch_module, "MODAL", modal)
@@ -115,7 +115,7 @@ def test_modal_basis_refuses_a_damping_its_modes_do_not_diagonalise():
     # used (None), while the bridge's own Rayleigh damping is diagonal in them
     from types import SimpleNamespace
 
-    from driveby.solver._system import modal_basis
+    from driveby.solver._modes import modal_basis
 
     bridge = db.Bridge.simply_supported(30.0, 27.5e9, 0.175, 1000.0, 2.0, 8, damping_ratio=0.02)
     system = db.solver.assemble(bridge, db.SprungMass(1000.0, 170e3), 4.0,
@@ -163,7 +163,7 @@ def test_a_single_run_steps_in_modal_coordinates_as_the_banded_kernel(monkeypatc
         bridge = db.Bridge.continuous([20.0, 25.0], 3e10, 0.9, 5000.0, 1.5, 8, damping_ratio=0.01)
         vehicle, speed = db.QuarterCar(500.0, 60.0, 90e3, 1e3, 8e5, 50.0), 5.0
         kw = {"road": db.RoadProfile.iso8608("C", seed=3)}
-    assert db.solver._system.modal_basis(
+    assert db.solver._modes.modal_basis(
         db.solver.assemble(bridge, vehicle, speed, roads=[kw.get("road", db.RoadProfile.smooth())],
                            options=db.RunOptions(**{k: v for k, v in kw.items() if k != "road"}))
     ) is not None
@@ -198,7 +198,7 @@ def test_the_bridge_histories_of_a_modal_run_are_its_own_on_a_second_pass():
     road = db.RoadProfile.iso8608("B", seed=2)
     res = db.simulate(bridge, db.presets.case1_vehicle(), 5.0, road=road)
     system = db.solver.assemble(bridge, db.presets.case1_vehicle(), 5.0, roads=[road])
-    modes = db.solver._system.modal_basis(system)
+    modes = db.solver._modes.modal_basis(system)
     under = road.derivatives(system.contact_x, (0, 1, 2))
     state = system.initial_state(under[0][:, 0], under[1][:, 0])
     nt, nb = system.time.size, system.n_bridge_dof

@@ -16,11 +16,12 @@
 
 from ..model import RunOptions, Start
 from ._batch import KEEPABLE, simulate_batch
+from ._modes import MODAL_LIMIT
 from ._passes import PassesResult, pass_step, simulate_passes
 from ._response import BatchResult, Crossing, SimulationResult, VehicleResponse
 from ._simulate import run, simulate
 from ._sources import SourceSeparation, separate_sources
-from ._system import MODAL_LIMIT, StepMatrices, VBISystem, assemble, check_memory
+from ._system import StepMatrices, VBISystem, assemble, check_memory
 from ._threads import single_threaded_blas
 from ._time_step import TimeStepRule, time_step_rule
 

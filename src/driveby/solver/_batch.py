@@ -36,6 +36,7 @@ from ..model import (
     convoy,
 )
 from ..validation import InputError, positive_int
+from ._modes import modal_basis
 from ._response import BatchResult
 from ._system import (
     DEFAULT_MEMORY_LIMIT,
@@ -43,7 +44,6 @@ from ._system import (
     RunOptions,
     Start,
     assemble,
-    modal_basis,
 )
 from ._threads import single_threaded_blas
 

@@ -30,12 +30,12 @@ from ..model import (
     convoy,
 )
 from ..validation import InputError, positive, positive_int
+from ._modes import modal_basis
 from ._system import (
     DEFAULT_MEMORY_LIMIT,
     DEFAULT_TIME_LIMIT,
     TimeStepWarning,
     assemble,
-    modal_basis,
     run_geometry,
     vehicle_step,
 )

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..model import AVERAGE_ACCELERATION, GRAVITY, Newmark, RoadProfile, SpeedProfile, TrafficVehicle, Vehicle
 from ..validation import InputError
+from ._modes import modal_basis
 from ._response import BridgeDofs, SimulationResult, VehicleResponse
 from ._system import (
     DEFAULT_MEMORY_LIMIT,
@@ -29,7 +30,6 @@ from ._system import (
     VBISystem,
     assemble,
     check_memory,
-    modal_basis,
 )
 from ._threads import single_threaded_blas
 
