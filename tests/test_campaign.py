@@ -700,3 +700,17 @@ def test_workers_without_a_grid_are_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "--workers 2: has no effect without a [grid]" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_campaign_file_runs_its_passes_together(tmp_path):
+    # a file's campaign states the run's dt as the rule's (None) and a flexible bridge:
+    # its passes are one simulate_passes call, as the API's are (0.x's files ran each
+    # speed by simulate_batch); a dt of the file's own keeps simulate_batch
+    from driveby.app.campaign import load_campaign
+    from driveby.campaign._runs import passes_apply
+
+    f = tmp_path / "c.toml"
+    f.write_text(SMALL)
+    assert passes_apply(load_campaign(f).campaign)
+    f.write_text(SMALL.replace("[campaign]", "[solver]\ndt = 1e-3\n[campaign]"))
+    assert not passes_apply(load_campaign(f).campaign)
