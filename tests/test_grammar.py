@@ -284,6 +284,17 @@ def test_a_field_declared_on_a_vehicle_reaches_every_file(tmp_path):
         "stiffness": (float, "N/m", "sprung mass's spring (or frequency)"),
         "damping": (float, "N s/m", "sprung mass's dashpot")}
     assert VEHICLE_SCHEMA["half_car"]["axle_mass"] == (float, list)  # a pair field
+    # the run's options are RunOptions' fields, each declared with the table it stands in
+    from driveby.io import SCHEMA, run_options_from_tables
+
+    assert file_keys(db.RunOptions, "solver") == {
+        "dt": (float, "s", "time step; left out or 0: driveby's accuracy rule"),
+        "rigid_bridge": (bool, "", "a bridge that does not move (the roughness alone)")}
+    assert set(SCHEMA["motion"]) == {"speed", "acceleration", "start", "approach_length",
+                                     "exit_length"}
+    assert run_options_from_tables({"start": "approach", "approach_length": 5.0},
+                                   {"dt": 0.0}) == {"start": "approach",
+                                                    "approach_length": 5.0, "dt": None}
     names = [f.name for f in dataclasses.fields(db.HalfCar) if "check" in f.metadata]
     assert len(names) == 9
     with pytest.raises(db.InputError, match=r"`tyre_damping\[1\]` must be >= 0"):

@@ -53,10 +53,10 @@ __all__ = [
     "wrap",
 ]
 
-def _file_keys(name: str) -> dict:
+def _file_keys(name: str, table: str | None = None) -> dict:
     from .. import model
 
-    return model.file_keys(getattr(model, name))
+    return model.file_keys(getattr(model, name), table)
 
 
 #: The tables of a scenario and the type of each key.
@@ -66,9 +66,10 @@ SCHEMA: dict[str, dict[str, type | tuple]] = {
                "elements_per_span": int, "damping_ratio": float},
     "road": {"type": str, "class": str, "seed": int, "convention": str, "reading": str,
              "tyre_envelope": float, "file": str},
-    "motion": {"speed": float, "acceleration": float, "start": str, "approach_length": float,
-               "exit_length": float},
-    "solver": {"dt": float, "rigid_bridge": bool},
+    # the run's options (`driveby.model.RunOptions`' fields of each table, declared there)
+    "motion": {"speed": float, "acceleration": float,
+               **{k: t for k, (t, _, _) in _file_keys("RunOptions", "motion").items()}},
+    "solver": {k: t for k, (t, _, _) in _file_keys("RunOptions", "solver").items()},
     # the instrument's fields (`driveby.model.Sensor`, declared there), and a scenario's
     # noise seed
     "sensor": {**{k: t for k, (t, _, _) in _file_keys("Sensor").items()}, "seed": int},
@@ -119,11 +120,6 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str]] = {
     ("road", "file"): ("", "CSV of x, r (m) samples, for type = \"samples\""),
     ("motion", "speed"): ("m/s", "speed at t = 0"),
     ("motion", "acceleration"): ("m/s^2", "constant acceleration"),
-    ("motion", "start"): ("", '"on-bridge" or "approach"'),
-    ("motion", "approach_length"): ("m", "road before the bridge (approach start)"),
-    ("motion", "exit_length"): ("m", "road after the bridge (approach start)"),
-    ("solver", "dt"): ("s", "time step; left out: driveby's accuracy rule"),
-    ("solver", "rigid_bridge"): ("", "a bridge that does not move (the roughness alone)"),
     ("sensor", "seed"): ("", "the noise's seed (a scenario's; vehicle i draws from [seed, i])"),
     ("output", "netcdf"): ("", "write run.nc"),
     ("output", "csv"): ("", "write the histories as CSV"),
@@ -195,7 +191,7 @@ def _vehicle_schema() -> dict[str, dict[str, type | tuple]]:
 def field_docs() -> dict[tuple[str, str], tuple[str, str]]:
     """KEY_DOCS's entries of the quantities declared on the model's dataclass fields: the
     vehicles' (the first type that declares a key documents it) and the sensor's."""
-    from ..model import Sensor, file_keys
+    from ..model import RunOptions, Sensor, file_keys
 
     out: dict[tuple[str, str], tuple[str, str]] = {}
     for cls in _vehicle_types().values():
@@ -203,6 +199,9 @@ def field_docs() -> dict[tuple[str, str], tuple[str, str]]:
             out.setdefault(("vehicles", key), (unit, meaning))
     for key, (_, unit, meaning) in file_keys(Sensor).items():
         out["sensor", key] = (unit, meaning)
+    for table in ("motion", "solver"):
+        for key, (_, unit, meaning) in file_keys(RunOptions, table).items():
+            out[table, key] = (unit, meaning)
     return out
 
 
@@ -464,12 +463,12 @@ def speed_from_table(m: dict):
 def run_options_from_tables(m: dict, s: dict) -> dict:
     """The run's keyword arguments from checked ``[motion]`` and ``[solver]`` tables,
     validated now (as a RunOptions) so that a bad one is refused before any work."""
-    from ..model import RunOptions
+    from ..model import RunOptions, file_keys
 
-    options = {"start": m.get("start", "on-bridge"),
-               "approach_length": m.get("approach_length", 0.0),
-               "exit_length": m.get("exit_length", 0.0),
-               "dt": s.get("dt") or None, "rigid_bridge": s.get("rigid_bridge", False)}
+    options = {k: m[k] for k in file_keys(RunOptions, "motion") if k in m}
+    options |= {k: s[k] for k in file_keys(RunOptions, "solver") if k in s}
+    if options.get("dt") == 0:  # 0: the accuracy rule's step, as leaving it out
+        options["dt"] = None
     wrap("[motion]/[solver]", lambda: RunOptions(**options))
     return options
 

@@ -21,10 +21,14 @@ _MISSING: Any = dataclasses.MISSING
 
 
 def quantity(unit: str, meaning: str, check: Callable[[str, Any], Any] | None = None,
-             default: Any = _MISSING) -> Any:
+             default: Any = _MISSING, *, table: str | None = None,
+             kind: type | None = None) -> Any:
     """A dataclass field of a model quantity: its ``unit`` ("" for none), its ``meaning``
-    in a few words, and the ``check(name, value) -> value`` that validates it."""
-    meta = {"unit": unit, "meaning": meaning, "check": check}
+    in a few words, and the ``check(name, value) -> value`` that validates it; ``table``
+    the file table that sets it where it is not the class's own (`RunOptions`' fields
+    stand in [motion] and [solver]); ``kind`` what a file gives where the annotation does
+    not say (a ``Literal`` alias: str)."""
+    meta = {"unit": unit, "meaning": meaning, "check": check, "table": table, "kind": kind}
     if default is _MISSING:
         return dataclasses.field(metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
@@ -45,10 +49,13 @@ def _file_type(annotation: Any) -> type | tuple:
     return float
 
 
-def file_keys(cls) -> dict[str, tuple[type | tuple, str, str]]:
-    """A model dataclass's quantities: name -> (file type, unit, meaning), in field order."""
-    return {f.name: (_file_type(f.type), f.metadata["unit"], f.metadata["meaning"])
-            for f in dataclasses.fields(cls) if f.init and "unit" in f.metadata}
+def file_keys(cls, table: str | None = None) -> dict[str, tuple[type | tuple, str, str]]:
+    """A model dataclass's quantities: name -> (file type, unit, meaning), in field order
+    (those of file table ``table`` only, where given)."""
+    return {f.name: (f.metadata.get("kind") or _file_type(f.type), f.metadata["unit"],
+                     f.metadata["meaning"])
+            for f in dataclasses.fields(cls) if f.init and "unit" in f.metadata
+            and (table is None or f.metadata.get("table") == table)}
 
 
 def _pair(name: str, value, check) -> tuple[float, float]:

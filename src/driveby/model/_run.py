@@ -14,6 +14,7 @@ import numpy as np
 
 from ..validation import InputError, choice, non_negative, positive, positive_int
 from ._newmark import AVERAGE_ACCELERATION, Newmark
+from ._quantity import quantity
 from ._vehicles import GRAVITY
 
 __all__ = ["DEFAULT_MEMORY_LIMIT", "DEFAULT_TIME_LIMIT", "RunOptions", "Start"]
@@ -57,11 +58,16 @@ class RunOptions:
         before it starts (``time_estimate``).
     """
 
-    start: Start = "on-bridge"
-    approach_length: float = 0.0
-    exit_length: float = 0.0
-    dt: float | None = None
-    rigid_bridge: bool = False
+    start: Start = quantity("", '"on-bridge" or "approach"', default="on-bridge",
+                            table="motion", kind=str)
+    approach_length: float = quantity("m", "road before the bridge (approach start)",
+                                      default=0.0, table="motion")
+    exit_length: float = quantity("m", "road after the bridge (approach start)", default=0.0,
+                                  table="motion")
+    dt: float | None = quantity("s", "time step; left out or 0: driveby's accuracy rule",
+                                default=None, table="solver")
+    rigid_bridge: bool = quantity("", "a bridge that does not move (the roughness alone)",
+                                  default=False, table="solver")
     gravity: float = GRAVITY
     newmark: Newmark = AVERAGE_ACCELERATION
     n_modes: int = 3
