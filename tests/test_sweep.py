@@ -110,8 +110,9 @@ def test_bad_sweep_files(tmp_path, text, match, capsys):
 
 
 def test_point_row_has_every_method_and_mode():
-    spec = sweep.parse_spec({"grid": {"road_class": ["A"], "noise_rms": [1e-4],
-                                      "sampling_rate": [200.0]}})
+    # (the one grammar's tables, as an API user gives them: read_spec)
+    spec = sweep.read_spec({"grid": {"road.class": ["A"], "sensor.noise_rms": [1e-4],
+                                     "sensor.sampling_rate": [200.0]}})
     row = sweep.evaluate_point(spec, spec.points()[0])
     for method in [m.name for m in methods()]:
         for k in (1, 2, 3):

@@ -24,12 +24,32 @@ from .spec import (
     SweepSpec,
     load_spec,
     parse_spec,
+    read_spec,
     spec_json,
 )
 from .statistics import error_table, identification_table, wilson_interval
 from .storage import read_parts, read_rows, write_part
 
-__all__ = ["BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "RUN_KEYS",
-           "VEHICLE_KEYS", "SweepSpec", "connect", "error_table", "evaluate_point", "evaluate_points",
-           "identification_table", "load_spec", "parse_spec", "read_parts", "read_rows",
-           "run_sweep", "spec_json", "wilson_interval", "write_part"]
+__all__ = [
+    "BRIDGE_KEYS",
+    "DEFAULTS",
+    "EXAMPLE",
+    "GRID_KEYS",
+    "RUN_KEYS",
+    "VEHICLE_KEYS",
+    "SweepSpec",
+    "connect",
+    "error_table",
+    "evaluate_point",
+    "evaluate_points",
+    "identification_table",
+    "load_spec",
+    "parse_spec",
+    "read_parts",
+    "read_rows",
+    "read_spec",
+    "run_sweep",
+    "spec_json",
+    "wilson_interval",
+    "write_part",
+]

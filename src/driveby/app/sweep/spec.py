@@ -27,6 +27,7 @@ from ..examples import SWEEP as EXAMPLE
 __all__ = [
     "BRIDGE_KEYS", "DEFAULTS", "EXAMPLE", "GRID_KEYS", "RUN_KEYS", "VEHICLE_KEYS",
     "SweepSpec", "base_bridge", "check_values", "load_spec", "parse_spec", "point_vehicle",
+    "read_spec",
     "spec_json",
 ]
 
@@ -129,10 +130,16 @@ def load_spec(path) -> SweepSpec:
     scenario's tables and a ``[grid]`` of paths); errors name the key and what is expected,
     a 0.x sweep file's key its new spelling."""
     from ...io import read_toml
+
+    return read_spec(read_toml(Path(path), "sweep file"))
+
+
+def read_spec(data: dict) -> SweepSpec:
+    """A sweep of the one grammar given as tables (a parsed sweep file: a scenario's tables
+    and a ``[grid]`` of paths), checked; errors in the file's words. `parse_spec` takes
+    the engine's own tables (0.x's spelling)."""
     from ..grammar import in_file_words, sweep_tables
 
-    p = Path(path)
-    data = read_toml(p, "sweep file")
     tables = sweep_tables(data)
     try:
         return parse_spec(tables)
