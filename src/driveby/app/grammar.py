@@ -212,6 +212,12 @@ def sweep_tables(data: dict) -> dict:
             raise InputError(f"[grid] {key!r}: not a path a sweep varies; accepted: "
                              f"{sorted(GRID_PATHS)}, or a field by its path (bridge.E, "
                              "vehicles.0.pitch_inertia, sensor.cutoff).")
+    if "vehicle_model" in grid:
+        also = [k for k in grid_in if k.startswith("vehicles.")]
+        if also:
+            raise InputError(f"[grid] vehicles and {also[0]} both set the vehicle's fields "
+                             f"(each whole table of vehicles would leave {also[0]} unused): "
+                             "grid one or the other.")
     for label, value in base.items():
         if label in grid:
             path = _LABEL_PATH[label]
