@@ -77,7 +77,7 @@ def load_campaign(path) -> CampaignFile:
     import math
 
     from ..io import read_toml
-    from .grammar import refuse_old
+    from .grammar import refuse_old, refuse_vehicles_twice
 
     p = Path(path)
     data = read_toml(p, "campaign file")
@@ -116,12 +116,7 @@ def load_campaign(path) -> CampaignFile:
         if twice:
             raise InputError(f"[grid] {key}: {twice[0]!r} is listed twice (each value once: a "
                              "point would run twice).")
-    if "vehicles" in grid:
-        also = [k for k in keys if k.startswith("vehicles.")]
-        if also:
-            raise InputError(f"[grid] vehicles and {also[0]} both set the vehicle's fields "
-                             f"(the whole table would override {also[0]}): grid one or the "
-                             "other.")
+    refuse_vehicles_twice(grid)
     count = math.prod(len(grid[k]) for k in keys)  # before any point is made
     if count > MAX_GRID_POINTS:
         raise InputError(f"[grid] makes {count} points, more than {MAX_GRID_POINTS} (each "

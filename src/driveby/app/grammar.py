@@ -27,8 +27,9 @@ from typing import Any
 
 from ..validation import InputError
 
-__all__ = ["GRID_PATHS", "file_kind", "identification_table", "key_reference", "old_spelling", "refuse_old",
-           "sweep_tables", "to_toml", "upgrade"]
+__all__ = ["GRID_PATHS", "file_kind", "identification_table", "in_file_words", "key_reference",
+           "old_spelling", "refuse_old", "refuse_vehicles_twice", "sweep_tables", "to_toml",
+           "upgrade"]
 
 #: Which command reads each [identification] key (the others are refused there: no effect).
 _IDENTIFICATION_USE = {"sweep": ("spacing", "false_alarm", "n_modes", "estimators"),
@@ -116,6 +117,15 @@ def refuse_old(data: dict, kind: str) -> None:
     said = old_spelling(data, kind)
     if said is not None:
         raise InputError(said + ".")
+
+
+def refuse_vehicles_twice(grid: dict) -> None:
+    """A grid's ``vehicles`` (whole tables) and ``vehicles.0.KEY`` (a field of the one
+    vehicle) set the same fields: refused, in a sweep and a campaign alike."""
+    also = [k for k in grid if k.startswith("vehicles.")]
+    if "vehicles" in grid and also:
+        raise InputError(f"[grid] vehicles and {also[0]} both set the vehicle's fields (the "
+                         f"whole tables would override {also[0]}): grid one or the other.")
 
 
 def identification_table(data: dict, kind: str) -> dict:
@@ -212,12 +222,7 @@ def sweep_tables(data: dict) -> dict:
             raise InputError(f"[grid] {key!r}: not a path a sweep varies; accepted: "
                              f"{sorted(GRID_PATHS)}, or a field by its path (bridge.E, "
                              "vehicles.0.pitch_inertia, sensor.cutoff).")
-    if "vehicle_model" in grid:
-        also = [k for k in grid_in if k.startswith("vehicles.")]
-        if also:
-            raise InputError(f"[grid] vehicles and {also[0]} both set the vehicle's fields "
-                             f"(each whole table of vehicles would leave {also[0]} unused): "
-                             "grid one or the other.")
+    refuse_vehicles_twice(grid_in)
     for label, value in base.items():
         if label in grid:
             path = _LABEL_PATH[label]
