@@ -43,7 +43,7 @@ seed = {seeds}
 
 def in_grammar_of(src: str, text: str) -> str:
     """The sweep file as the tree at ``src`` reads it: the one grammar (since 0.3,
-    ``app/grammar.py``) or 0.x's, through that tree's own ``driveby upgrade``."""
+    ``app/grammar.py``) or 0.1's, through that tree's own ``driveby upgrade``."""
     if not (Path(src) / "driveby" / "app" / "grammar.py").is_file():
         return text
     with tempfile.TemporaryDirectory() as d:

@@ -504,7 +504,7 @@ def test_the_campaign_command_reports_shapes_and_the_located_zone(tmp_path):
     (("[damage]", "[identification]\nspacing = nan\n[damage]"),
      r"\[identification\] spacing must be a distance > 0"),
     (("[damage]", "[identification]\nspacing = -3.0\n[damage]"), "spacing must be a distance"),
-    # the one grammar: a 0.x campaign file's keys name their new spelling; a key another
+    # the one grammar: a 0.1 campaign file's keys name their new spelling; a key another
     # command reads is refused here
     (("speed_mean = 5.0", "speed_mean = 5.0\nmethod = \"pair\""),
      r"\[campaign\] method is now \[identification\] method .driveby upgrade"),
@@ -704,7 +704,7 @@ def test_workers_without_a_grid_are_refused(tmp_path, capsys):
 
 def test_a_campaign_file_runs_its_passes_together(tmp_path):
     # a file's campaign states the run's dt as the rule's (None) and a flexible bridge:
-    # its passes are one simulate_passes call, as the API's are (0.x's files ran each
+    # its passes are one simulate_passes call, as the API's are (0.1's files ran each
     # speed by simulate_batch); a dt of the file's own keeps simulate_batch
     from driveby.app.campaign import load_campaign
     from driveby.campaign._runs import passes_apply

@@ -1,5 +1,5 @@
 """One file grammar: a scenario's tables, a [grid] makes a sweep, a [campaign] a campaign;
-0.x files are refused naming the new spelling, and `driveby upgrade` rewrites them into
+0.1 files are refused naming the new spelling, and `driveby upgrade` rewrites them into
 files that run the same study."""
 
 import tomllib
@@ -12,7 +12,7 @@ from driveby.app import cli, grammar, scenario, sweep
 from driveby.app.campaign import load_campaign
 from driveby.app.sweep import spec as sweep_spec
 
-# the shipped paper-preset and modal-state studies as 0.x wrote them (their grids cut)
+# the shipped paper-preset and modal-state studies as 0.1 wrote them (their grids cut)
 OLD_SWEEPS = ["""\
 [bridge]
 length = 30.0
@@ -107,7 +107,7 @@ severities = [0.3]
 
 @pytest.mark.parametrize("old", OLD_SWEEPS, ids=["paper-preset", "modal-state", "models"])
 def test_an_upgraded_sweep_is_the_same_sweep(tmp_path, old, capsys):
-    # the engine's spec of the 0.x file and of the upgraded one are the same text: the same
+    # the engine's spec of the 0.1 file and of the upgraded one are the same text: the same
     # sweep id, points and rows (the engine is deterministic in its spec)
     f = tmp_path / "old.toml"
     f.write_text(old)

@@ -187,4 +187,4 @@ def test_a_sweeps_identity_holds_its_instrument_and_its_methods(toy):
     assert with_toy["methods"] == ["single", "pair", "contact", "toy"]
     assert len(sweep.parse_spec(with_toy).points()) == 1
     dm.unregister("toy")
-    assert "methods" not in json.loads(sweep.spec_json(quiet))  # the built-ins: 0.x's id
+    assert "methods" not in json.loads(sweep.spec_json(quiet))  # the built-ins: 0.1's id

@@ -220,7 +220,7 @@ def test_the_sensor_is_one_table_for_scenarios_and_sweeps(tmp_path):
 
 def test_a_files_mesh_count_means_what_it_means_on_bridge():
     # elements_per_span for every bridge; n_elements counts the whole bridge's elements as
-    # Bridge.n_elements does, so it stands only for one span: a continuous bridge's 0.x
+    # Bridge.n_elements does, so it stands only for one span: a continuous bridge's 0.1
     # n_elements (per span) is refused naming its new spelling, never silently re-read
     one = scenario.parse_scenario({"bridge": {"length": 12.0, "n_elements": 6}}).bridge
     same = scenario.parse_scenario({"bridge": {"length": 12.0, "elements_per_span": 6}}).bridge

@@ -87,7 +87,7 @@ def test_wilson_interval_known_values():
         ("[[vehicles]]\nmass = -1.0\n[grid]\n", r"\[vehicles\]\[0\].*mass"),
         ("[bogus]\n[grid]\n", "unknown section"),
         ("[grid\n", "not valid TOML"),
-        # a 0.x sweep file: its key's new spelling, and the upgrade command
+        # a 0.1 sweep file: its key's new spelling, and the upgrade command
         ("[vehicle]\nmass = 1.0\n[grid]\n", r"\[vehicle\] is now \[\[vehicles\]\].*upgrade"),
         ("[run]\ndt = 1e-3\n[grid]\n", r"\[run\] dt is now \[solver\] dt"),
         ("[grid]\nspeed = [2.0]\n", r'\[grid\] speed is now "motion.speed"'),

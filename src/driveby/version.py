@@ -1,3 +1,3 @@
 """driveby's version (one place; the package metadata reads it too)."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

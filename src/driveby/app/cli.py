@@ -43,7 +43,7 @@ COMMAND_EXAMPLES = {
                  "needed"],
     "keys": ["driveby keys                              # every key of every table: type, unit, "
              "meaning"],
-    "upgrade": ["driveby upgrade old-sweep.toml > sweep.toml # a 0.x sweep or campaign file "
+    "upgrade": ["driveby upgrade old-sweep.toml > sweep.toml # a 0.1 sweep or campaign file "
                 "in the one grammar"],
 }
 EXAMPLES = "examples:\n" + "".join(f"  {line}\n" for lines in COMMAND_EXAMPLES.values()
@@ -137,8 +137,8 @@ def _parser() -> argparse.ArgumentParser:
                     "points (default: one per point, at most the cores; 1: in this process)")
     _command(sub, "example-campaign", "print a commented campaign file")
     _command(sub, "keys", "print the key reference of driveby's files (docs/files.md)")
-    up = _command(sub, "upgrade", "print a 0.x sweep or campaign file in the one grammar")
-    up.add_argument("file", type=Path, help="sweep or campaign file (TOML) of driveby 0.x")
+    up = _command(sub, "upgrade", "print a 0.1 sweep or campaign file in the one grammar")
+    up.add_argument("file", type=Path, help="sweep or campaign file (TOML) of driveby 0.1")
     ide = _command(sub, "identify", "identify bridge frequencies in a record (CSV/NetCDF)")
     ide.add_argument("record", type=Path, help="CSV (time, acceleration[, position] or "
                      "acceleration_0/1, position_0/1) or NetCDF")

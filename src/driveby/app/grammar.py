@@ -12,9 +12,9 @@ a campaign. A grid key is always a path into those tables (``motion.speed``, ``r
 rows carry (``speed``, ``road_class``, ``seed``, ...) are the columns' labels, not keys.
 
 `sweep_tables` turns a sweep file of this grammar into the tables the sweep engine checks
-(`driveby.app.sweep.parse_spec`: its 0.x tables, kept as the engine's own); the campaign
+(`driveby.app.sweep.parse_spec`: its 0.1 tables, kept as the engine's own); the campaign
 reader (`driveby.app.campaign`) reads this grammar itself; `old_spelling` finds a key of
-the 0.x sweep and campaign grammars and names its new spelling; `upgrade` rewrites such a
+the 0.1 sweep and campaign grammars and names its new spelling; `upgrade` rewrites such a
 file (``driveby upgrade FILE``).
 """
 
@@ -34,7 +34,7 @@ __all__ = ["GRID_PATHS", "file_kind", "identification_table", "in_file_words", "
 #: Which command reads each [identification] key (the others are refused there: no effect).
 _IDENTIFICATION_USE = {"sweep": ("spacing", "false_alarm", "n_modes", "estimators"),
                        "campaign": ("spacing", "method")}
-#: A sweep's grid paths that its rows carry under a label (the 0.x grid key).
+#: A sweep's grid paths that its rows carry under a label (the 0.1 grid key).
 GRID_PATHS = {
     "motion.speed": "speed", "motion.acceleration": "acceleration",
     "motion.approach_length": "approach_length", "road.class": "road_class",
@@ -45,7 +45,7 @@ GRID_PATHS = {
     "vehicles.0.stiffness": "stiffness", "vehicles.0.damping": "vehicle_damping",
     "vehicles": "vehicle_model"}
 _LABEL_PATH = {label: path for path, label in GRID_PATHS.items()}
-#: 0.x sweep [run] keys and their tables now.
+#: 0.1 sweep [run] keys and their tables now.
 _RUN_HOME = {"convention": "road", "reading": "road", "start": "motion", "dt": "solver",
              "false_alarm": "identification", "n_modes": "identification",
              "estimators": "identification"}
@@ -68,7 +68,7 @@ def file_kind(data: dict) -> str:
 
 
 def old_spelling(data: dict, kind: str) -> str | None:
-    """The first key of a 0.x sweep or campaign file in ``data`` and its spelling in this
+    """The first key of a 0.1 sweep or campaign file in ``data`` and its spelling in this
     grammar (a one-line error), or None when the file is of this grammar."""
     raw_grid = data.get("grid")
     grid: dict = raw_grid if isinstance(raw_grid, dict) else {}
@@ -113,7 +113,7 @@ def old_spelling(data: dict, kind: str) -> str | None:
 
 
 def refuse_old(data: dict, kind: str) -> None:
-    """`old_spelling`'s words as an `InputError`, where the file is of the 0.x grammar."""
+    """`old_spelling`'s words as an `InputError`, where the file is of the 0.1 grammar."""
     said = old_spelling(data, kind)
     if said is not None:
         raise InputError(said + ".")
@@ -173,7 +173,7 @@ def sweep_tables(data: dict) -> dict:
         raise InputError("[vehicles][0] offset: has no effect in a sweep (the connected "
                          "vehicles are [identification] spacing apart).")
     ident = identification_table(data, "sweep")
-    # the engine's settings, in the order a 0.x file's [run] gave them (the road's, the
+    # the engine's settings, in the order a 0.1 file's [run] gave them (the road's, the
     # identification's, the start, the step): an upgraded file is the same sweep to its id
     run: dict[str, Any] = {}
     base: dict[str, Any] = {}
@@ -282,7 +282,7 @@ def _models(values: Any, models: dict) -> list[str]:
 
 
 def upgrade(data: dict) -> dict:
-    """A 0.x sweep or campaign file's tables in this grammar (a scenario's are unchanged).
+    """A 0.1 sweep or campaign file's tables in this grammar (a scenario's are unchanged).
     Refuses what has no spelling here (a field of one of several vehicles)."""
     kind = file_kind(data)
     out = copy.deepcopy(data)
@@ -314,7 +314,7 @@ def _upgrade_sweep(out: dict) -> dict:
     run = out.pop("run", {})
     for key, value in run.items():
         if key not in _RUN_HOME:
-            raise InputError(f"[run] {key}: not a key of a 0.x sweep file either.")
+            raise InputError(f"[run] {key}: not a key of a 0.1 sweep file either.")
         out.setdefault(_RUN_HOME[key], {})[key] = value
     models = out.pop("models", {})
     if "vehicle" in out:

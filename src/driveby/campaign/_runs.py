@@ -50,7 +50,7 @@ def passes_apply(campaign: Campaign) -> bool:
 
     b, o = campaign.bridge, campaign.options
     # a file's campaign states dt = None (the rule's) and rigid_bridge = False: no effect
-    # on the passes (0.x ran every file's campaign by simulate_batch because of them)
+    # on the passes (0.1 ran every file's campaign by simulate_batch because of them)
     return (set(o) <= PASS_OPTIONS | {"dt", "rigid_bridge"} and o.get("dt") is None
             and not o.get("rigid_bridge", False)
             and int(b.flexural_dofs.size) <= MODAL_LIMIT

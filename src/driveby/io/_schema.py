@@ -310,7 +310,7 @@ def bridge_from_table(b: dict, where: str = "[bridge]"):
 def _elements_per_span(where: str, b: dict, kind: str) -> int:
     """A file's mesh: ``elements_per_span``, or ``n_elements`` counting the whole bridge's
     elements as `Bridge.n_elements` does (so for one span only: a continuous bridge's
-    total is refused rather than divided, which a 0.x file meant per span)."""
+    total is refused rather than divided, which a 0.1 file meant per span)."""
     if "n_elements" in b and "elements_per_span" in b:
         raise InputError(f"{where} has both n_elements and elements_per_span: give one "
                          "(elements_per_span for every bridge; n_elements, the whole "
@@ -318,7 +318,7 @@ def _elements_per_span(where: str, b: dict, kind: str) -> int:
     if "n_elements" in b and kind == "continuous":
         raise InputError(f"{where} n_elements: counts the whole bridge's elements, which a "
                          "continuous bridge gives per span: write elements_per_span = "
-                         f"{b['n_elements']!r} (the meaning n_elements had in 0.x files).")
+                         f"{b['n_elements']!r} (the meaning n_elements had in 0.1 files).")
     return b.get("elements_per_span", b.get("n_elements", DEFAULT_ELEMENTS))
 
 

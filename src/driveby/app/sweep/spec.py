@@ -128,7 +128,7 @@ def _check_section(name: str, table: Any, allowed: set[str]) -> dict:
 def load_spec(path) -> SweepSpec:
     """Read and validate a sweep file of the one grammar (`driveby.app.grammar`: a
     scenario's tables and a ``[grid]`` of paths); errors name the key and what is expected,
-    a 0.x sweep file's key its new spelling."""
+    a 0.1 sweep file's key its new spelling."""
     from ...io import read_toml
 
     return read_spec(read_toml(Path(path), "sweep file"))
@@ -137,7 +137,7 @@ def load_spec(path) -> SweepSpec:
 def read_spec(data: dict) -> SweepSpec:
     """A sweep of the one grammar given as tables (a parsed sweep file: a scenario's tables
     and a ``[grid]`` of paths), checked; errors in the file's words. `parse_spec` takes
-    the engine's own tables (0.x's spelling)."""
+    the engine's own tables (0.1's spelling)."""
     from ..grammar import in_file_words, sweep_tables
 
     tables = sweep_tables(data)
