@@ -221,7 +221,7 @@ def _batch_runs(plans, groups: dict, cache: dict) -> None:
                                                   q.roads[k]) for _, q, k in items],
                          cache, [q.traffic[k] for _, q, k in items])
         for (key, q, k), run in zip(items, made, strict=True):
-            cache[(*key, None)] = (*run, q.traffic[k])
+            cache[(*key, None)] = run._replace(kept=(*run.kept, q.traffic[k]))
 
 
 def _key(p: _Plan, i: int) -> tuple:
@@ -240,9 +240,11 @@ def pass_run(p: _Plan, i: int, cache: dict, n_connected: int | None = None) -> t
     ``n_connected`` as for `_run`."""
     key = (*_key(p, i), n_connected)
     if key not in cache:
-        cache[key] = (*_run(p.campaign, p.vehicles[i], float(p.speeds[i]), float(p.factors[i]),
-                            cache, p.traffic[i], p.roads[i], n_connected), p.traffic[i])
-    return cache[key][:4]
+        run = _run(p.campaign, p.vehicles[i], float(p.speeds[i]), float(p.factors[i]), cache,
+                   p.traffic[i], p.roads[i], n_connected)
+        cache[key] = run._replace(kept=(*run.kept, p.traffic[i]))
+    run = cache[key]
+    return run.time, run.records, run.positions, run.frequencies
 
 
 @dataclass(frozen=True, eq=False)
@@ -351,11 +353,11 @@ def pass_record(method, campaign: Campaign, vehicle, t, a, x, noise_seed) -> tup
 
 
 def _run(campaign: Campaign, vehicle, speed: float, factor: float, cache: dict,
-         traffic: tuple = (), road=None, n_connected: int | None = None) -> tuple:
-    """One pass's run: (time, the vehicles' records through the sensor without its noise
-    (one row per vehicle: the pair's two for the "pair" method), their front-contact
-    positions, the bridge's frequencies at ``factor``), and the objects the cache's key
-    names (kept alive, so that their ids stay theirs). ``n_connected``: that many of the
+         traffic: tuple = (), road=None, n_connected: int | None = None):
+    """One pass's run (`driveby.campaign._runs.PassRun`: time, the vehicles' records
+    through the sensor without its noise (one row per vehicle: the pair's two for the
+    "pair" method), their front-contact positions, the bridge's frequencies at
+    ``factor``, and the objects the cache's key names). ``n_connected``: that many of the
     vehicle ``spacing`` apart instead (the shapes' three connected vehicles). A call of
     one (`_runs`: the step of its `rule_factor` and `step_speed`, as in a call of many)."""
     return make_runs(campaign, vehicle, [(speed, factor, campaign.road if road is None else road)],

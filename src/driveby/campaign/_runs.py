@@ -14,14 +14,28 @@ speed each; a pass with traffic alone). `kept_modes` says which bridge modes the
 from __future__ import annotations
 
 import warnings
+from typing import NamedTuple
 
 import numpy as np
 
 from ._spec import Campaign
 
-__all__ = ["CUTOFF_MULTIPLE", "PASS_OPTIONS", "RULE_FACTOR", "convoy", "expected_at",
+__all__ = ["CUTOFF_MULTIPLE", "PASS_OPTIONS", "RULE_FACTOR", "PassRun", "convoy", "expected_at",
            "kept_modes", "make_runs", "passes_apply", "rule_factor", "run_set", "sampled",
            "scaled", "set_key", "speed_floor", "step_speed", "traffic_bound"]
+
+
+class PassRun(NamedTuple):
+    """A pass's run: its sample times (s), its vehicles' records through the sensor
+    without its noise (one row per vehicle), their front-contact x (m), the bridge's
+    frequencies at the pass's temperature (Hz), and the objects the run's cache key names
+    by id (kept alive, so that their ids stay theirs)."""
+
+    time: np.ndarray
+    records: np.ndarray
+    positions: np.ndarray
+    frequencies: np.ndarray
+    kept: tuple
 
 
 def set_key(key: tuple) -> tuple:
@@ -102,7 +116,7 @@ def step_speed(campaign: Campaign, speed: float) -> float:
 
 
 def make_runs(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
-              traffic: list | None = None, n_connected: int | None = None) -> list[tuple]:
+              traffic: list | None = None, n_connected: int | None = None) -> list[PassRun]:
     """The runs of ``columns`` ((speed, stiffness factor, road) each, one `run_set`): one
     `driveby.campaign._run._run` tuple each; ``traffic`` each column's traffic (a `run_set`
     of `simulate_batch` holds one pass where there is traffic)."""
@@ -114,7 +128,7 @@ def make_runs(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
 
 
 def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
-                n_connected: int | None, traffic: list) -> list[tuple]:
+                n_connected: int | None, traffic: list) -> list[PassRun]:
     """`make_runs` by `simulate_passes` (one `rule_factor` and `step_speed` among the columns):
     the bridge at the rule factor, each column its own factor relative to it, the spatial
     step of `pass_step` at the step speed; each speed's columns through the sensor
@@ -149,13 +163,13 @@ def _run_passes(campaign: Campaign, vehicle, columns: list[tuple], cache: dict,
         a2 = a2.reshape(idx.size, n, -1)
         for j, k in enumerate(idx):
             f, road = columns[k][1], columns[k][2]
-            out[k] = (t2, a2[j], x2, expected_at(campaign, f, cache),
-                      campaign.bridge, vehicle, road, campaign.sensor)
+            out[k] = PassRun(t2, a2[j], x2, expected_at(campaign, f, cache),
+                             (campaign.bridge, vehicle, road, campaign.sensor))
     return out
 
 
 def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], cache: dict,
-               roads: list, traffic: tuple = (), n_connected: int | None = None) -> list[tuple]:
+               roads: list, traffic: tuple = (), n_connected: int | None = None) -> list[PassRun]:
     """`make_runs` by `simulate_batch` (one speed and `rule_factor` among the columns): the
     bridge at that factor, each column its own factor relative to it."""
     from ..solver import simulate_batch
@@ -173,10 +187,12 @@ def _run_batch(campaign: Campaign, vehicle, speed: float, factors: list[float], 
     if acc is None:  # kept by default: an invariant, not an input
         raise RuntimeError("simulate_batch kept no vehicle acceleration")
     x = np.asarray(batch.front_contact_x)[:n]
-    return [(*sampled(campaign, batch.time, np.asarray(acc[k])[:n], x),
-             expected_at(campaign, f, cache), campaign.bridge,
-             vehicle, road, campaign.sensor) for k, (road, f) in enumerate(zip(roads, factors,
-                                                                                  strict=True))]
+    out = []
+    for k, (road, f) in enumerate(zip(roads, factors, strict=True)):
+        t2, a2, x2 = sampled(campaign, batch.time, np.asarray(acc[k])[:n], x)
+        out.append(PassRun(t2, a2, x2, expected_at(campaign, f, cache),
+                           (campaign.bridge, vehicle, road, campaign.sensor)))
+    return out
 
 
 def convoy(campaign: Campaign, vehicle, n_connected: int | None) -> tuple[list, list | None]:
