@@ -220,6 +220,9 @@ noise_rms = 0.01
 
 
 @pytest.mark.parametrize("text, command, match", [
+    ("[identification]\nspacing = 3.0\n", "simulate",
+     r"\[identification\] has no effect in a scenario"),
+    ("[damage]\nlength = 3.0\n", "simulate", r"\[damage\] has no effect in a scenario"),
     ("[grid]\n", "simulate", r"has a \[grid\]: it is a sweep file"),
     ("[campaign]\n", "simulate", r"has a \[campaign\]: it is a campaign file"),
     ("[campaign]\n[grid]\n", "sweep", r"has a \[campaign\]: it is a campaign file"),

@@ -102,6 +102,10 @@ def parse_scenario(data: dict, base: Path = Path(".")) -> Scenario:
         raise InputError(f"this file has a {table}: it is a {kind} file (driveby {kind} FILE "
                          "--out DIR); a scenario is one run.")
     for key in data:
+        if key in ("identification", "damage", "temperature", "traffic_stream", "wander"):
+            whose = "a sweep's or a campaign's" if key == "identification" else "a campaign's"
+            raise InputError(f"[{key}] has no effect in a scenario (it is {whose} table: "
+                             "docs/files.md).")
         if key not in (*SCHEMA, "vehicles", "traffic"):
             raise InputError(f"unknown section [{key}]; accepted: "
                              f"{sorted([*SCHEMA, 'traffic', 'vehicles'])}.")
