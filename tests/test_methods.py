@@ -188,3 +188,17 @@ def test_a_sweeps_identity_holds_its_instrument_and_its_methods(toy):
     assert len(sweep.parse_spec(with_toy).points()) == 1
     dm.unregister("toy")
     assert "methods" not in json.loads(sweep.spec_json(quiet))  # the built-ins: 0.1's id
+
+
+def test_every_record_an_estimator_reads_is_declared():
+    # an estimator reads a method's record or a declared sensor array's (several sensors
+    # at one instant); the sweep drives as many connected vehicles as the arrays it needs
+    from driveby.analysis import estimators, sensor_arrays
+
+    declared = {m.name for m in dm.methods()} | {a.name for a in sensor_arrays()}
+    assert {e.record for e in estimators()} <= declared
+    assert {a.name: a.vehicles for a in sensor_arrays()} == {"sensors": 2, "residuals": 3}
+    spec = sweep.parse_spec({"bridge": {"n_elements": 10}, "grid": {"speed": [4.0]},
+                             "run": {"estimators": ["shape_residuals"]}})
+    assert sweep_run._connected(spec) == 3
+    assert sweep_run._connected(sweep.parse_spec({"grid": {"speed": [4.0]}})) == 2

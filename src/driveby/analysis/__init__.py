@@ -11,6 +11,7 @@ It reads model objects and plain arrays and never runs the solver.
 """
 
 from . import closed_form
+from ._arrays import SensorArray, register_sensor_array, sensor_arrays
 from ._contact_point import contact_point_acceleration
 from ._coupled import (
     CoupledCrossing,
@@ -103,6 +104,7 @@ __all__ = [
     "PairWarning",
     "Peak",
     "PluginWarning",
+    "SensorArray",
     "Spectrum",
     "accepted",
     "amplitude_spectrum",
@@ -131,8 +133,10 @@ __all__ = [
     "records_per_stack",
     "register",
     "register_estimator",
+    "register_sensor_array",
     "residual_sensors",
     "section_forces",
+    "sensor_arrays",
     "spacing_factor",
     "stacked_spectra",
     "subtract_axles",

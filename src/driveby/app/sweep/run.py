@@ -67,7 +67,7 @@ def evaluate_point(spec: SweepSpec, point: dict) -> dict:
         two = simulate(bridge, [car, car], _speed(point), offsets=[0.0, point["spacing"]],
                        **kw)
         trio = None
-        if "residuals" in _estimator_records(spec):  # three connected vehicles
+        if _connected(spec) >= 3:  # three connected vehicles (a sensor array asks for them)
             s = point["spacing"]
             run3 = simulate(bridge, [car] * 3, _speed(point), offsets=[0.0, s, 2 * s], **kw)
             trio = run3.record()
@@ -124,7 +124,7 @@ def evaluate_points(spec: SweepSpec, points: list[dict], *, threads: int = 1) ->
             two = simulate_batch(bridge, [car, car], _speed(p0), offsets=[0.0, p0["spacing"]],
                                  roads=roads, threads=threads, **kw)
             batches = [one, two]
-            if "residuals" in _estimator_records(spec):  # three connected vehicles
+            if _connected(spec) >= 3:  # three connected vehicles (a sensor array's)
                 s = p0["spacing"]
                 batches.append(simulate_batch(bridge, [car] * 3, _speed(p0),
                                               offsets=[0.0, s, 2 * s], roads=roads,
@@ -178,7 +178,7 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
     point's sensor filter and sampling already (its noise not yet added); ``trio``: three
     connected vehicles' (for the ``"residuals"`` record; their noise drawn after the
     others')."""
-    from ...analysis import Measurement, method_named, methods, spacing_factor
+    from ...analysis import Measurement, method_named, methods, sensor_arrays, spacing_factor
 
     n = spec.n_modes
     fb = bridge.frequencies(n)
@@ -201,21 +201,22 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
     f_v = float(car.frequencies()[0])  # the lowest (body bounce) frequency of any vehicle
     row["vehicle_frequency"] = f_v
     row["frequency_ratio"] = f_v / fb[0]
-    # the noise of each record drawn in this order: single, rear, front
-    crossing = Measurement(measured(one, 0), (measured(two, 0), measured(two, 1)), car,
-                        bridge.length)
-    # each method's record, or the reason why there is none
-    records: dict[str, tuple[np.ndarray, np.ndarray] | str] = {}
-    for method in methods():
+    # the noise of each record drawn in this order: single, rear, front (then the three
+    # connected vehicles' where a sensor array reads them)
+    alone, pair = measured(one, 0), (measured(two, 0), measured(two, 1))
+    tracks = tuple(measured(trio, i) for i in range(3)) if trio is not None else ()
+    crossing = Measurement(alone, pair, car, bridge.length, tracks)
+    # each method's record and each sensor array's the estimators read, or the reason
+    # why there is none
+    records: dict[str, tuple | str] = {}
+    wanted = _estimator_records(spec)
+    makers = [(m.name, m.record) for m in methods()]
+    makers += [(a.name, a.make) for a in sensor_arrays() if a.name in wanted]
+    for name, make in makers:
         try:
-            records[method.name] = method.record(crossing)
+            records[name] = make(crossing)
         except InputError as exc:
-            records[method.name] = str(exc)
-    if "sensors" in _estimator_records(spec):
-        records["sensors"] = _sensors(crossing, bridge.length)
-    if trio is not None:
-        records["residuals"] = _residuals([measured(trio, i) for i in range(3)], car,
-                                          bridge.length)
+            records[name] = str(exc)
     for k, f in enumerate(spacing_factor(fb, s, v)):
         row[f"spacing_factor_{k + 1}"] = float(f)
     # what the methods should find, each its own prediction for its vehicles of the
@@ -223,11 +224,11 @@ def _measure(spec: SweepSpec, point: dict, bridge, car, one: Record, two: Record
     # vehicle's alone and the pair's coupled frequencies averaged over the crossing
     fleet, offsets = (car,) * 3, (0.0, s, 2.0 * s)
     coupled = {m.name: m.prediction(bridge, fleet, offsets, n) for m in methods()}
-    single = method_named("single").prediction(bridge, fleet, offsets, n)
-    pair = method_named("pair").prediction(bridge, fleet, offsets, n)
+    alone_f = method_named("single").prediction(bridge, fleet, offsets, n)
+    pair_f = method_named("pair").prediction(bridge, fleet, offsets, n)
     for k in range(n):
-        row[f"coupled_frequency_{k + 1}"] = float(single[0, k])
-        row[f"pair_coupled_frequency_{k + 1}"] = float(pair[0, k])
+        row[f"coupled_frequency_{k + 1}"] = float(alone_f[0, k])
+        row[f"pair_coupled_frequency_{k + 1}"] = float(pair_f[0, k])
     return _Measured(point, row, records, coupled)
 
 
@@ -315,38 +316,13 @@ def _estimator_records(spec: SweepSpec) -> set[str]:
     return {e.record for e in estimators() if e.name in wanted}
 
 
-def _sensors(crossing, length: float):
-    """The pair's two contact-point records at one instant, each at its own x: (time,
-    (2, nt) acceleration, (2, nt) positions) while either is on the bridge, or the reason
-    there is none."""
-    from ...analysis import contact_point_acceleration
+def _connected(spec: SweepSpec) -> int:
+    """How many connected vehicles a point drives: the pair's two, or more where a sensor
+    array the estimators read asks for them (`driveby.analysis.sensor_arrays`)."""
+    from ...analysis import sensor_arrays
 
-    (tr, ar, xr), (tf, af, xf) = crossing.pair
-    if tr.size != tf.size or not np.array_equal(tr, tf):
-        return "the pair's records are not on one time base"
-    try:
-        acc = np.stack([contact_point_acceleration(tr, a, crossing.vehicle) for a in (ar, af)])
-    except InputError as exc:
-        return f"contact-point response: {exc}"
-    pos = np.stack([xr, xf])
-    on = np.any((pos >= 0.0) & (pos <= length), axis=0)
-    return tr[on], acc[:, on], pos[:, on]
-
-
-def _residuals(records, vehicle, length: float):
-    """Three connected vehicles' contact-point residuals at one instant (time, (2, nt)
-    acceleration, (2, nt) positions; `residual_sensors`), or the reason there are none."""
-    from ...analysis import contact_point_acceleration, residual_sensors
-
-    t = records[0][0]
-    if any(r[0].size != t.size or not np.array_equal(r[0], t) for r in records):
-        return "the three vehicles' records are not on one time base"
-    try:
-        acc = np.stack([contact_point_acceleration(t, a, vehicle) for _, a, _ in records])
-        r = residual_sensors(t, np.stack([x for _, _, x in records]), acc, length)
-    except InputError as exc:
-        return f"residuals: {exc}"
-    return r.time, r.acceleration, r.position
+    wanted = _estimator_records(spec)
+    return max([2, *(a.vehicles for a in sensor_arrays() if a.name in wanted)])
 
 
 def _estimate(spec: SweepSpec, bridge, car, m: _Measured, row: dict) -> None:
