@@ -1,11 +1,12 @@
 """Estimators of the bridge's modal state, each declared once (mode shapes, damping).
 
 An estimator is made on the record of an identification method (`driveby.analysis.methods`:
-"contact", "single", "pair"), or on a declared sensor array (`sensor_arrays`: ``"sensors"``, the pair's two contact-point records at
-one instant, each at its own position) or ``"residuals"`` (three connected vehicles at the
-pair's spacing, their consecutive residuals at one instant: a third run per point, made
-only when an estimator asks for it), and adds per-mode quantities to a sweep's rows: names, units,
-meaning. Sweeps run the ones their ``[run] estimators`` list names; the report shows what
+"contact", "single", "pair"), or of a declared sensor array (`sensor_arrays`:
+``"sensors"``, the pair's two contact-point records at one instant, each at its own
+position, or ``"residuals"``, three connected vehicles at the pair's spacing, their
+consecutive residuals at one instant: a third run per point, made only when an estimator
+asks for it), and adds per-mode quantities to a sweep's rows: names, units, meaning.
+Sweeps run the ones their ``[identification] estimators`` list names; the report shows what
 they add. A new estimator is one `Estimator` and one `register_estimator` call.
 
 The quantities are judged against the model the record came from: a shape by its modal
