@@ -98,6 +98,8 @@ def test_wilson_interval_known_values():
         ("[identification]\nmethod = \"pair\"\n[grid]\n",
          "method: has no effect in a sweep .it is a campaign.s: a sweep runs every registered"),
         ('[road]\nclass = "B"\n[grid]\n"road.class" = ["A"]\n', "set the same value"),
+        ('[road]\nreading = "literal"\n[grid]\n"road.reading" = ["standard"]\n',
+         "set the same value"),
         ('[grid]\nvehicles = [{mass = 1e3}]\n"vehicles.0.mass" = [2e3]\n',
          "vehicles and vehicles.0.mass both set the vehicle's fields"),
     ],

@@ -223,6 +223,10 @@ def sweep_tables(data: dict) -> dict:
                              f"{sorted(GRID_PATHS)}, or a field by its path (bridge.E, "
                              "vehicles.0.pitch_inertia, sensor.cutoff).")
     refuse_vehicles_twice(grid_in)
+    for key in ("convention", "reading"):  # a road setting in its table and in the grid
+        if key in run and key in grid:
+            raise InputError(f"[road] {key} and [grid] \"road.{key}\" set the same value; give "
+                             "one of them.")
     for label, value in base.items():
         if label in grid:
             path = _LABEL_PATH[label]
