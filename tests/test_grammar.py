@@ -14,6 +14,7 @@ from driveby.app.sweep import spec as sweep_spec
 
 # the shipped paper-preset and modal-state studies as 0.1 wrote them (their grids cut)
 OLD_SWEEPS = ["""\
+# the paper preset (a comment the upgrade keeps)
 [bridge]
 length = 30.0
 E = 27.5e9
@@ -117,6 +118,13 @@ def test_an_upgraded_sweep_is_the_same_sweep(tmp_path, old, capsys):
     new = tmp_path / "new.toml"
     new.write_text(capsys.readouterr().out)
     assert grammar.old_spelling(tomllib.loads(new.read_text()), "sweep") is None
+    # the file's own lines and comments where they give the same tables; several vehicle
+    # models are written anew (their comments not carried, and it says so)
+    if "[models." in old:
+        assert "comments not carried" in new.read_text()
+    else:
+        assert "comments not carried" not in new.read_text()
+        assert new.read_text().startswith(old.splitlines()[0])
     engine_old = sweep.parse_spec(tomllib.loads(old))
     assert sweep.spec_json(sweep.load_spec(new)) == sweep.spec_json(engine_old)
     # and upgrading again finds nothing to do

@@ -269,10 +269,15 @@ def _main(argv: list[str] | None) -> int:
 
 
 def _upgrade(args) -> int:
-    """Print the file in the one grammar (comments are not carried; the tables are checked
-    as the command that reads them would, so what is printed runs)."""
+    """Print the file in the one grammar: its own lines and comments, rewritten, where
+    they give exactly the tables of the dict rewrite (`grammar.upgrade`), else those
+    tables without the comments; checked as the command that reads them would, so what is
+    printed runs."""
+    import tomllib
+
     from ..io import read_toml
     from .grammar import file_kind, old_spelling, to_toml, upgrade
+    from .upgrade import upgrade_text
 
     data = read_toml(args.file, "file")
     kind = file_kind(data)
@@ -286,8 +291,16 @@ def _upgrade(args) -> int:
         from .sweep import parse_spec
 
         parse_spec(sweep_tables(new))
-    print(f"# upgraded by driveby upgrade from {args.file.name} (comments not carried)")
-    print(to_toml(new), end="")
+    text = upgrade_text(args.file.read_text(encoding="utf-8-sig"), kind)
+    try:
+        same = text is not None and tomllib.loads(text) == new
+    except tomllib.TOMLDecodeError:
+        same = False
+    if same:
+        print(text, end="")
+    else:
+        print(f"# upgraded by driveby upgrade from {args.file.name} (comments not carried)")
+        print(to_toml(new), end="")
     return 0
 
 

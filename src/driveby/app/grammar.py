@@ -27,9 +27,20 @@ from typing import Any
 
 from ..validation import InputError
 
-__all__ = ["GRID_PATHS", "file_kind", "identification_table", "in_file_words", "key_reference",
-           "old_spelling", "refuse_old", "refuse_vehicles_twice", "sweep_tables", "to_toml",
-           "upgrade"]
+__all__ = [
+    "GRID_PATHS",
+    "RUN_HOME",
+    "file_kind",
+    "identification_table",
+    "in_file_words",
+    "key_reference",
+    "old_spelling",
+    "refuse_old",
+    "refuse_vehicles_twice",
+    "sweep_tables",
+    "to_toml",
+    "upgrade",
+]
 
 #: Which command reads each [identification] key (the others are refused there: no effect).
 _IDENTIFICATION_USE = {"sweep": ("spacing", "false_alarm", "n_modes", "estimators"),
@@ -46,7 +57,7 @@ GRID_PATHS = {
     "vehicles": "vehicle_model"}
 _LABEL_PATH = {label: path for path, label in GRID_PATHS.items()}
 #: 0.1 sweep [run] keys and their tables now.
-_RUN_HOME = {"convention": "road", "reading": "road", "start": "motion", "dt": "solver",
+RUN_HOME = {"convention": "road", "reading": "road", "start": "motion", "dt": "solver",
              "false_alarm": "identification", "n_modes": "identification",
              "estimators": "identification"}
 #: The base values a sweep takes from its tables where the grid does not list them (the
@@ -82,8 +93,8 @@ def old_spelling(data: dict, kind: str) -> str | None:
         run = data.get("run")
         if isinstance(run, dict):
             for key in run:
-                if key in _RUN_HOME:
-                    return f"[run] {key} is now [{_RUN_HOME[key]}] {key}" + tip
+                if key in RUN_HOME:
+                    return f"[run] {key} is now [{RUN_HOME[key]}] {key}" + tip
             return "[run] is gone: its keys are in [road], [motion], [solver], [identification]" + tip
         for key in grid:
             if key in _LABEL_PATH:
@@ -261,7 +272,7 @@ def in_file_words(message: str) -> str:
                      message)
     message = re.sub(r"\[grid\] vehicle\.", "[grid] vehicles.0.", message)
     message = message.replace("[vehicle]", "[vehicles][0]")
-    for key, table in _RUN_HOME.items():
+    for key, table in RUN_HOME.items():
         message = message.replace(f"[run] {key}", f"[{table}] {key}")
     return re.sub(r"\[models\.(\w+)\]", r"[grid] vehicles (the table named \1)", message)
 
@@ -317,9 +328,9 @@ def upgrade(data: dict) -> dict:
 def _upgrade_sweep(out: dict) -> dict:
     run = out.pop("run", {})
     for key, value in run.items():
-        if key not in _RUN_HOME:
+        if key not in RUN_HOME:
             raise InputError(f"[run] {key}: not a key of a 0.1 sweep file either.")
-        out.setdefault(_RUN_HOME[key], {})[key] = value
+        out.setdefault(RUN_HOME[key], {})[key] = value
     models = out.pop("models", {})
     if "vehicle" in out:
         out["vehicles"] = [out.pop("vehicle")]
