@@ -116,6 +116,11 @@ def test_passes_with_traffic_are_one_call_each_equal_to_its_single_run(setting):
     quiet = simulate_passes(bridge, cars[0], speeds[:1], roads=[roads[0]], dx=res.dx)
     assert np.max(np.abs(quiet.vehicle_acceleration[0, 0] - res.vehicle_acceleration[0, 0])) \
         > 1e-3 * np.max(np.abs(quiet.vehicle_acceleration[0, 0]))
+    # the passes' stacked contact tables are counted before any is made (the convoy's own
+    # run needs ~4 MB here, the three passes' tables more than 10 MB)
+    with pytest.raises(db.InputError, match="the passes' contact tables"):
+        simulate_passes(bridge, cars[0], speeds, roads=[roads[0]] * 3,
+                        stiffness_factors=factors, traffic=traffic, memory_limit=1e7)
     with pytest.raises(db.InputError, match="`traffic` must hold one entry"):
         simulate_passes(bridge, cars[0], speeds, traffic=traffic[:2])
     with pytest.raises(db.InputError, match="`traffic` must be a TrafficVehicle"):

@@ -10,6 +10,8 @@ from .grammar import GRID_PATHS, RUN_HOME
 
 __all__ = ["upgrade_text"]
 
+#: A 0.1 grid key (a row's label) -> its path.
+_PATH_OF = {label: path for path, label in GRID_PATHS.items()}
 _HEADER = re.compile(r"^\s*\[\[?\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
 _KEY = re.compile(r'^(\s*)("?)([\w.]+)("?)(\s*=\s*)(.*)$')
 
@@ -73,9 +75,8 @@ def upgrade_text(text: str, kind: str) -> str | None:
             elif name == "grid":
                 new = []
                 for key, entry in _entries(body):
-                    if key in {label: p for p, label in GRID_PATHS.items()}:
-                        path = {label: p for p, label in GRID_PATHS.items()}[key]
-                        entry = [_rename(entry[0], path), *entry[1:]]
+                    if key in _PATH_OF:
+                        entry = [_rename(entry[0], _PATH_OF[key]), *entry[1:]]
                     elif key is not None and key.startswith("vehicle."):
                         entry = [_rename(entry[0], "vehicles.0." + key[8:]), *entry[1:]]
                     new.extend(entry)

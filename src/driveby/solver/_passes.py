@@ -346,54 +346,61 @@ def _own_passes(stiffest, fleet, v, offsets, road_list, options, step, dts, traf
     mass: they stay at rest and add exact zeros) and integrated in one call. Returns the
     kept histories and each pass's last state."""
     from ._passes_kernel import integrate_passes_own
+    from ._system import check_memory
 
     n = v.size
-    systems = []
-    with warnings.catch_warnings(), single_threaded_blas():
-        warnings.simplefilter("ignore", TimeStepWarning)  # dx was checked with the traffic
-        for c in range(n):
-            systems.append(assemble(stiffest, fleet, float(v[c]), offsets, [road_list[c]],
-                                    replace(options, dt=float(dts[c])),
-                                    traffic=list(traffic[c] or ())))
     nt = system.time.size
-    if any(sc.time.size != nt for sc in systems):  # an invariant of the spatial grid
-        raise RuntimeError("a pass's time grid differs from the spatial grid's")
-    nc = max(sc.matrices.kc.size for sc in systems)
-    nv = max(sc.n_vehicle_dof for sc in systems)
+    # the most contacts and vehicle DOFs of a pass (the convoy's and its traffic's)
+    nc = max(sum(x.n_contacts for x in (*fleet, *(t.vehicle for t in traffic[c] or ())))
+             for c in range(n))
+    nv = max(sum(x.n_dof for x in (*fleet, *(t.vehicle for t in traffic[c] or ())))
+             for c in range(n))
+    # the stacked tables: shape functions and slopes (4 each), speeds and roads under the
+    # contacts, elements (int64), and the kept histories; a pass's own are made one at a time
+    check_memory({"the passes' contact tables": 8.0 * n * nc * nt * 12,
+                  "the kept histories": 8.0 * n * len(fleet) * nt * len(keep)}, options)
     k = phi.shape[1]
     nbp = system.n_bridge_dof
+    # the curvatures and the contacts' accelerations are not read by the step (only by a
+    # single run's recorded contacts): no time axis
     tables = {name: np.zeros((n, *shape)) for name, shape in (
-        ("nw", (nc, nt, 4)), ("ns", (nc, nt, 4)), ("nss", (nc, nt, 4)), ("mv", (nv, nv)),
+        ("nw", (nc, nt, 4)), ("ns", (nc, nt, 4)), ("nss", (nc, 0, 4)), ("mv", (nv, nv)),
         ("cv", (nv, nv)), ("avv", (nv, nv)), ("att", (nc, nv)), ("z", (nv, nc)),
         ("dmat", (nc, nc)), ("kc", (nc,)), ("cc", (nc,)), ("wc", (nc,)), ("vel", (nc, nt)),
-        ("acc", (nc, nt)), ("rr", (nc, nt)), ("rp", (nc, nt)), ("coefs", (8,)))}
+        ("acc", (nc, 0)), ("rr", (nc, nt)), ("rp", (nc, nt)), ("coefs", (8,)))}
     elem = -np.ones((n, nc, nt), dtype=np.int64)
     states = [np.zeros((n, k + nv)) for _ in range(3)]
-    for c, sc in enumerate(systems):
-        m = sc.matrices
-        j, q = m.kc.size, sc.n_vehicle_dof
-        elem[c, :j] = m.elem
-        for name, value in (("nw", m.nw), ("ns", m.ns), ("nss", m.nss), ("vel", m.vel),
-                            ("acc", m.acc)):
-            tables[name][c, :j] = value
-        for name, value in (("mv", m.mv), ("cv", m.cv), ("avv", m.avv_inv)):
-            tables[name][c, :q, :q] = value
-        tables["att"][c, :j, :q] = m.att
-        tables["z"][c, :q, :j] = m.z
-        tables["dmat"][c, :j, :j] = m.dmat
-        for name in ("kc", "cc", "wc"):
-            tables[name][c, :j] = getattr(m, name)
-        tables["coefs"][c] = m.coef
-        orders = (0, 1) if np.any(m.cc != 0.0) else (0,)
-        values = sc.roads_under([road_list[c]], orders)[0]
-        tables["rr"][c, :j] = values[0]
-        if len(values) == 2:
-            tables["rp"][c, :j] = values[1]
-        start = sc.initial_state(tables["rr"][c, :j, 0], tables["rp"][c, :j, 0])
-        for out, x in zip(states, start, strict=True):
-            row = np.atleast_2d(x)[0]
-            out[c, :k] = row[:nbp] @ to_modal.T
-            out[c, k:k + q] = row[nbp:]
+    with single_threaded_blas():
+        for c in range(n):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", TimeStepWarning)  # dx was checked with the traffic
+                sc = assemble(stiffest, fleet, float(v[c]), offsets, [road_list[c]],
+                              replace(options, dt=float(dts[c])), traffic=list(traffic[c] or ()))
+            if sc.time.size != nt:  # an invariant of the spatial grid
+                raise RuntimeError("a pass's time grid differs from the spatial grid's")
+            m = sc.matrices
+            j, q = m.kc.size, sc.n_vehicle_dof
+            elem[c, :j] = m.elem
+            for name, value in (("nw", m.nw), ("ns", m.ns), ("vel", m.vel)):
+                tables[name][c, :j] = value
+            for name, value in (("mv", m.mv), ("cv", m.cv), ("avv", m.avv_inv)):
+                tables[name][c, :q, :q] = value
+            tables["att"][c, :j, :q] = m.att
+            tables["z"][c, :q, :j] = m.z
+            tables["dmat"][c, :j, :j] = m.dmat
+            for name in ("kc", "cc", "wc"):
+                tables[name][c, :j] = getattr(m, name)
+            tables["coefs"][c] = m.coef
+            orders = (0, 1) if np.any(m.cc != 0.0) else (0,)
+            values = sc.roads_under([road_list[c]], orders)[0]
+            tables["rr"][c, :j] = values[0]
+            if len(values) == 2:
+                tables["rp"][c, :j] = values[1]
+            start = sc.initial_state(tables["rr"][c, :j, 0], tables["rp"][c, :j, 0])
+            for out, x in zip(states, start, strict=True):
+                row = np.atleast_2d(x)[0]
+                out[c, :k] = row[:nbp] @ to_modal.T
+                out[c, k:k + q] = row[nbp:]
     n_veh = len(fleet)
     acc = np.empty((n, n_veh, nt if "vehicle_acceleration" in keep else 0))
     disp = np.empty((n, n_veh, nt if "vehicle_displacement" in keep else 0))
